@@ -1,0 +1,5 @@
+"""Entry point for ``python -m biooc``."""
+
+from biooc.cli import main
+
+main()
