@@ -1,0 +1,115 @@
+"""Minimal-coordinate dynamics of a chain for the non-structure-preserving baselines.
+
+The configuration is ``q = Phi(theta)`` (:meth:`Chain.configuration`); with ``J = dPhi/dtheta``
+the equations of motion are ``J^T M J theta'' = J^T (f_g + B tau - M (dJ/dt) theta')`` (Maas
+2014, (3.29)-(3.30)), all derivatives by CasADi's AD. Integrators: fixed-step classical RK4 and
+scipy's adaptive DOP853 and Radau (with the exact Jacobian), the counterparts of the thesis'
+ode8 and ode14x.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from biooc.errors import SimulationError
+from biooc.mechanics.chain import Chain
+
+
+class MinimalDynamics:
+    """Equations of motion of a chain in its minimal coordinates theta."""
+
+    def __init__(self, chain: Chain) -> None:
+        self.chain = chain
+        n = chain.n_dof
+        th, thd, tau = ca.SX.sym("theta", n), ca.SX.sym("theta_dot", n), ca.SX.sym("tau", n)
+        q = chain.configuration(th)
+        J = ca.jacobian(q, th)
+        qdot = J @ thd
+        M = ca.DM(chain.mass_matrix)
+        gravity_f = ca.vertcat(
+            *[ca.vertcat(ca.DM(b.mass * chain.gravity), ca.DM.zeros(9)) for b in chain.bodies]
+        )
+        bias = ca.jacobian(qdot, th) @ thd  # (dJ/dt) theta_dot
+        f_applied = gravity_f + chain.joint_forces(q, tau)
+        M_red = J.T @ M @ J
+        rhs = J.T @ (f_applied - M @ bias)
+        thdd = ca.solve(M_red, rhs)
+        qddot = J @ thdd + bias
+        # constraint force -G^T lam = M qddot - f (continuous multipliers), for reactions
+        G = chain.constraint_jacobian(q)
+        Minv = ca.DM(np.diag(1.0 / np.diag(chain.mass_matrix)))
+        lam = ca.solve(G @ Minv @ G.T, G @ Minv @ (f_applied - M @ qddot))
+        x = ca.vertcat(th, thd)
+        xdot = ca.vertcat(thd, thdd)
+        self.ode = ca.Function("minimal_ode", [x, tau], [xdot], ["x", "tau"], ["x_dot"])
+        self.ode_jac = ca.Function(
+            "minimal_ode_jacobian", [x, tau], [ca.jacobian(xdot, x)], ["x", "tau"], ["jac"]
+        )
+        self.state_map = ca.Function(
+            "minimal_state_map",
+            [x, tau],
+            [q, M @ qdot, lam],
+            ["x", "tau"],
+            ["q", "p", "lam"],
+        )
+        self.theta_of_q = ca.Function(
+            "minimal_coordinates", [chain_q := ca.SX.sym("q", chain.n_q)],
+            [chain.minimal_coordinates(chain_q)], ["q"], ["theta"],
+        )
+        self.jacobian = ca.Function("minimal_jacobian", [th], [J], ["theta"], ["J"])
+
+    def initial_state(self, q0: np.ndarray, qdot0: np.ndarray) -> np.ndarray:
+        """(theta, theta_dot) of a configuration and a tangent velocity."""
+        th0 = np.asarray(self.theta_of_q(q0)).ravel()
+        J = np.asarray(self.jacobian(th0))
+        thd0 = np.linalg.lstsq(J, qdot0, rcond=None)[0]
+        return np.concatenate([th0, thd0])
+
+    def integrate(
+        self,
+        method: str,
+        x0: np.ndarray,
+        times: np.ndarray,
+        torque: Callable[[float], np.ndarray],
+        rtol: float = 1e-10,
+        atol: float = 1e-12,
+    ) -> np.ndarray:
+        """States (N+1, 2 n_dof) at ``times`` by ``rk4`` (fixed step = output step),
+        ``dop853`` or ``radau`` (adaptive, sampled at ``times``)."""
+        n = self.chain.n_dof
+
+        def f(t, x):
+            return np.asarray(self.ode(x, torque(t))).ravel()
+
+        if method == "rk4":
+            xs = np.zeros((len(times), 2 * n))
+            xs[0] = x0
+            for k in range(len(times) - 1):
+                t, h, x = times[k], times[k + 1] - times[k], xs[k]
+                k1 = f(t, x)
+                k2 = f(t + h / 2, x + h / 2 * k1)
+                k3 = f(t + h / 2, x + h / 2 * k2)
+                k4 = f(t + h, x + h * k3)
+                xs[k + 1] = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+                if not np.all(np.isfinite(xs[k + 1])):
+                    msg = f"rk4 diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
+                    raise SimulationError(msg)
+            return xs
+        if method in ("dop853", "radau"):
+            kwargs = {}
+            if method == "radau":
+                kwargs["jac"] = lambda t, x: np.asarray(self.ode_jac(x, torque(t)))
+            sol = solve_ivp(
+                f, (times[0], times[-1]), x0, method={"dop853": "DOP853", "radau": "Radau"}[method],
+                t_eval=times, rtol=rtol, atol=atol, **kwargs,
+            )
+            if not sol.success:
+                msg = f"{method} failed: {sol.message}"
+                raise SimulationError(msg)
+            return sol.y.T
+        msg = f"unknown minimal-coordinate integrator {method!r}; known: rk4, dop853, radau"
+        raise SimulationError(msg)

@@ -1,0 +1,265 @@
+"""Forward simulation: the variational integrator (Newton on the exact CasADi Jacobian of the
+reduced discrete Euler-Lagrange equations (4.14)) and the minimal-coordinate baselines, with
+the post-processing every result carries (energies, momenta, residuals, reactions).
+"""
+
+from __future__ import annotations
+
+import time as _time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from biooc.errors import SimulationError
+from biooc.mechanics.chain import Chain
+from biooc.mechanics.discrete import DiscreteMechanics, hidden_projection, node_multipliers
+from biooc.mechanics.minimal import MinimalDynamics
+
+INTEGRATORS = ("variational", "rk4", "dop853", "radau")
+
+
+@dataclass
+class Trajectory:
+    """A simulated motion sampled at the nodes ``t_n = n dt``.
+
+    Attributes
+    ----------
+    time : (N+1,) s. q : (N+1, 12K) configurations (m, and unit directors).
+    p : (N+1, 12K) node momenta (N s). lam : (N+1, m) Lagrange multipliers (N).
+    tau : (N, n_dof) joint torques on each interval (N m; N for a free joint's force).
+    u : (N, n_dof) incremental coordinates of each step (variational only, else NaN).
+    integrator : name. wall_time_s : s. newton_iterations : (N,) per step (variational).
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    p: np.ndarray
+    lam: np.ndarray
+    tau: np.ndarray
+    u: np.ndarray
+    integrator: str
+    dt: float
+    wall_time_s: float
+    newton_iterations: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.time) - 1
+
+
+def sample_torques(torque: Callable[[float], np.ndarray], times: np.ndarray, n_dof: int) -> np.ndarray:
+    """tau_n = torque(t_n + dt/2), the midpoint value on each interval, (N, n_dof)."""
+    mids = 0.5 * (times[:-1] + times[1:])
+    return np.array([np.asarray(torque(t), float).reshape(n_dof) for t in mids]).reshape(-1, n_dof)
+
+
+def initial_momentum(dm: DiscreteMechanics, q0: np.ndarray, nu0: np.ndarray) -> np.ndarray:
+    """p_0 = M P(q_0) nu_0 (N s) for generalised velocities nu_0 of the formulation."""
+    qdot = np.asarray(dm.function("velocity")(q0, nu0)).ravel()
+    return dm.chain.mass_matrix @ qdot
+
+
+def simulate_variational(
+    chain: Chain,
+    q0: np.ndarray,
+    nu0: np.ndarray,
+    dt: float,
+    n_steps: int,
+    torque: Callable[[float], np.ndarray],
+    tol: float = 1e-13,
+    max_iter: int = 30,
+    progress: Callable[[int], None] | None = None,
+    dm: DiscreteMechanics | None = None,
+) -> Trajectory:
+    """Integrate with the symplectic-momentum scheme, Maas (2014) eqs. (4.14), (A.12).
+
+    Each step solves ``R(u_n+1) = 0`` by Newton's method on the exact Jacobian, starting from
+    the previous increment. Converged when ``|R|_inf <= tol * max(1, |p-scale|)`` where the
+    scale is the size of the reduced momentum.
+
+    Raises
+    ------
+    SimulationError
+        When Newton fails at a step: the message names the step, time and residual.
+    """
+    dm = dm or DiscreteMechanics(chain)
+    start = _time.perf_counter()
+    times = dt * np.arange(n_steps + 1)
+    tau = sample_torques(torque, times, chain.n_dof)
+    p0 = initial_momentum(dm, q0, nu0)
+    step, first = dm.function("step"), dm.function("first_step")
+    q = np.zeros((n_steps + 1, chain.n_q))
+    u = np.zeros((n_steps, chain.n_dof))
+    iters = np.zeros(n_steps, int)
+    q[0] = q0
+    u_guess = np.zeros(chain.n_dof)
+    M = chain.mass_matrix
+    for n in range(n_steps):
+        if n == 0:
+            def eval_at(x, _n=n):
+                return first(x, q[0], p0, tau[0], dt)
+            scale = np.abs(p0).max()
+        else:
+            tau_prev, tau_now = tau[n - 1], tau[n]
+
+            def eval_at(x, _n=n, _tp=tau_prev, _tn=tau_now):
+                return step(x, q[_n - 1], q[_n], _tp, _tn, dt)
+            scale = np.abs(M @ (q[n] - q[n - 1])).max() / dt
+        threshold = tol * max(1.0, scale)
+        x = u_guess.copy()
+        R, J, qn = eval_at(x)
+        R = np.asarray(R).ravel()
+        norm = np.abs(R).max()
+        k = 0
+        while not norm <= threshold:
+            if k >= max_iter or not np.isfinite(norm):
+                msg = (
+                    f"Newton did not converge at step {n + 1} (t = {times[n + 1]:.6g} s): "
+                    f"residual {norm:.3e} > {threshold:.3e} after {k} iterations; "
+                    "try a smaller dt"
+                )
+                raise SimulationError(msg)
+            delta = np.linalg.solve(np.asarray(J), -R)
+            # damped Newton: halve the step while the residual grows
+            for _ in range(8):
+                R_try, J_try, q_try = eval_at(x + delta)
+                R_try = np.asarray(R_try).ravel()
+                if np.abs(R_try).max() < norm or not np.isfinite(norm):
+                    break
+                delta *= 0.5
+            x = x + delta
+            R, J, qn = R_try, J_try, q_try
+            norm = np.abs(R).max()
+            k += 1
+        q[n + 1] = np.asarray(qn).ravel()
+        u[n] = x
+        iters[n] = k
+        u_guess = x
+        if progress is not None:
+            progress(n + 1)
+    lam, p = node_multipliers(dm, q, tau, dt, p0)
+    return Trajectory(
+        time=times, q=q, p=p, lam=lam, tau=tau, u=u, integrator="variational", dt=dt,
+        wall_time_s=_time.perf_counter() - start, newton_iterations=iters,
+    )
+
+
+def simulate_minimal(
+    chain: Chain,
+    q0: np.ndarray,
+    nu0: np.ndarray,
+    dt: float,
+    n_steps: int,
+    torque: Callable[[float], np.ndarray],
+    method: str,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    dm: DiscreteMechanics | None = None,
+) -> Trajectory:
+    """Integrate in minimal coordinates by ``rk4``, ``dop853`` or ``radau``.
+
+    The same initial configuration and velocity as the variational run; outputs sampled at
+    the same nodes. ``p`` is the continuous momentum M q-dot and ``lam`` the continuous
+    multipliers, from the accelerations.
+    """
+    dm = dm or DiscreteMechanics(chain)
+    start = _time.perf_counter()
+    md = MinimalDynamics(chain)
+    times = dt * np.arange(n_steps + 1)
+    qdot0 = np.asarray(dm.function("velocity")(q0, nu0)).ravel()
+    x0 = md.initial_state(q0, qdot0)
+    xs = md.integrate(method, x0, times, torque, rtol=rtol, atol=atol)
+    tau_nodes = np.array([np.asarray(torque(t), float).reshape(chain.n_dof) for t in times])
+    q, p, lam = (np.asarray(a).T for a in md.state_map.map(len(times))(xs.T, tau_nodes.T))
+    return Trajectory(
+        time=times, q=q, p=p, lam=lam, tau=sample_torques(torque, times, chain.n_dof),
+        u=np.full((n_steps, chain.n_dof), np.nan), integrator=method, dt=dt,
+        wall_time_s=_time.perf_counter() - start,
+    )
+
+
+@dataclass
+class Diagnostics:
+    """Invariants and loads of a trajectory; see the HDF5 layout in the README for units."""
+
+    energy_kinetic: np.ndarray
+    energy_potential: np.ndarray
+    energy_total: np.ndarray
+    angular_momentum: np.ndarray
+    momentum_residual: np.ndarray
+    constraint_residual: np.ndarray
+    com: dict[str, np.ndarray]
+    angles: dict[str, np.ndarray]
+    reaction_force: dict[str, np.ndarray]
+    reaction_torque: dict[str, np.ndarray]
+
+    @property
+    def max_constraint_residual(self) -> float:
+        return float(np.max(self.constraint_residual))
+
+    @property
+    def max_momentum_residual(self) -> float:
+        return float(np.max(np.abs(self.momentum_residual)))
+
+
+def diagnose(chain: Chain, traj: Trajectory, dm: DiscreteMechanics | None = None) -> Diagnostics:
+    """Energies, angular momentum about the reference point, the momentum balance residual,
+    constraint residuals, centres of mass, joint angles and joint reactions of a trajectory.
+
+    The momentum balance of step n is
+    ``L_(n+1) - L_n - dt/2 (T(q_n) + T(q_n+1))`` where T is the moment about x0 of gravity,
+    the applied loads (tau_n on the step) and the constraint forces ``-G^T lam`` (only the
+    ground joints' couples survive). For the variational integrator it vanishes to round-off
+    (discrete Noether theorem, Maas (2014) 4.1.3); the baselines show their error.
+    The kinetic energy uses the node momentum projected onto the hidden constraint.
+    """
+    dm = dm or DiscreteMechanics(chain)
+    n_nodes = traj.q.shape[0]
+    g, G_all, _ = dm.function("geometry").map(n_nodes)(traj.q.T)
+    g, G_all = np.asarray(g).T, np.asarray(G_all)
+    obs = dm.function("observables").map(n_nodes)
+    out = obs(traj.q.T, traj.p.T, traj.lam.T)
+    names = dm.function("observables").name_out()
+    res = {nm: np.asarray(v).T for nm, v in zip(names, out)}
+    Minv = 1.0 / np.diag(chain.mass_matrix)
+    T = np.zeros(n_nodes)
+    for n in range(n_nodes):
+        G = G_all[:, n * chain.n_q : (n + 1) * chain.n_q]
+        pt = hidden_projection(chain, G, traj.p[n])
+        T[n] = 0.5 * np.sum(pt * pt * Minv)
+    V = res["V"].ravel()
+    L = res["L"]
+    applied = dm.function("applied_moment").map(2 * traj.n_steps)
+    q_pairs = np.vstack([traj.q[:-1], traj.q[1:]])
+    tau_pairs = np.vstack([traj.tau, traj.tau])
+    mom_applied = np.asarray(applied(q_pairs.T, tau_pairs.T)).T
+    n = traj.n_steps
+    passive = res["moment_passive"]
+    impulse = traj.dt / 2 * (passive[:-1] + passive[1:] + mom_applied[:n] + mom_applied[n:])
+    residual = L[1:] - L[:-1] - impulse
+    force = {j.name: res[f"force_{j.name}"] for j in chain.joints if f"force_{j.name}" in res}
+    couple = {j.name: res[f"couple_{j.name}"] for j in chain.joints if f"couple_{j.name}" in res}
+    return Diagnostics(
+        energy_kinetic=T,
+        energy_potential=V,
+        energy_total=T + V,
+        angular_momentum=L,
+        momentum_residual=residual,
+        constraint_residual=np.abs(g).max(axis=1),
+        com={b.name: res[f"com_{b.name}"] for b in chain.bodies},
+        angles={j.name: res[f"angle_{j.name}"] for j in chain.joints},
+        reaction_force=force,
+        reaction_torque=couple,
+    )
+
+
+def simulate(chain: Chain, q0, nu0, dt, n_steps, torque, integrator="variational", **kw) -> Trajectory:
+    """Dispatch to :func:`simulate_variational` or :func:`simulate_minimal`."""
+    if integrator == "variational":
+        return simulate_variational(chain, q0, nu0, dt, n_steps, torque, **kw)
+    if integrator in INTEGRATORS:
+        kw = {k: v for k, v in kw.items() if k in ("rtol", "atol", "dm")}
+        return simulate_minimal(chain, q0, nu0, dt, n_steps, torque, integrator, **kw)
+    msg = f"unknown integrator {integrator!r}; known: {', '.join(INTEGRATORS)}"
+    raise SimulationError(msg)
