@@ -1,0 +1,1 @@
+"""Result files: the HDF5 layout, written atomically, and read back."""

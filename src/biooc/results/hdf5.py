@@ -1,0 +1,186 @@
+"""The HDF5 result layout (a contract later issues extend and never rename).
+
+Every dataset carries a ``unit`` attribute. Files are written to a temporary file in the
+target directory and renamed into place, so a failed write never leaves a half-written file
+and never destroys an earlier result.
+
+Layout
+------
+root attributes  biooc_version, scenario_name, kind ("simulation" | "optimal_control"),
+                 created (ISO 8601), integrator
+scenario         the YAML text as loaded (attributes: resolved YAML, sha256, variant)
+model/           bodies (names), mass (K,) kg, inertia (K, 3) kg m^2, gravity (3,) m/s^2,
+                 reference_point (3,) m, joints (JSON list: name, type, parent, child,
+                 points in m, axes, formulation)
+time             (N+1,) s
+q                (N+1, 12K) director configuration (m for phi, 1 for the directors)
+p                (N+1, 12K) node momenta (N s for phi, kg m^2/s for the directors)
+multipliers      (N+1, m) Lagrange multipliers (N)
+bodies/<b>/com   (N+1, 3) m
+joints/<j>/angle (N+1, r_J) rad; torque (N, r_J) N m where actuated;
+                 reaction_force, reaction_torque (N+1, 3) N, N m on the child, global frame
+diagnostics/     energy_kinetic, energy_potential, energy_total (N+1,) J; angular_momentum
+                 (N+1, 3) kg m^2/s about the reference point; momentum_residual (N, 3)
+                 kg m^2/s; constraint_residual (N+1,) (max |g|, m or 1);
+                 attributes max_constraint_residual, max_momentum_residual, wall_time_s,
+                 steps_per_second
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from biooc import __version__
+from biooc.errors import ResultError
+
+
+def _dataset(group: h5py.Group, name: str, data, unit: str, description: str = "") -> None:
+    ds = group.create_dataset(name, data=np.asarray(data))
+    ds.attrs["unit"] = unit
+    if description:
+        ds.attrs["description"] = description
+
+
+def model_description(chain) -> list[dict[str, Any]]:
+    """The joint list of a chain as plain data."""
+    out = []
+    for j in chain.joints:
+        entry = {
+            "name": j.name, "type": j.kind, "parent": j.parent or "ground", "child": j.child,
+            "point_parent_m": j.point_parent.tolist(), "point_child_m": j.point_child.tolist(),
+            "formulation": j.formulation, "n_dof": j.n_dof,
+        }
+        if j.kind == "revolute":
+            entry["axis"] = j.axis.tolist()
+        if j.kind == "cardan":
+            entry["axes"] = [j.axis_parent.tolist(), j.axis_child.tolist()]
+        out.append(entry)
+    return out
+
+
+def write_simulation(path: str | Path, *, loaded, chain, traj, diag, kind: str = "simulation",
+                     actuated: set[str] | None = None) -> Path:
+    """Write a trajectory and its diagnostics atomically to ``path``.
+
+    Parameters
+    ----------
+    loaded : the LoadedScenario (text, resolved YAML, hash). chain, traj, diag : the model,
+        trajectory and :class:`Diagnostics`. actuated : joint names whose torques are stored.
+
+    Raises
+    ------
+    ResultError
+        If the directory does not exist or the file cannot be written.
+    """
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        msg = f"cannot write {path}: directory {directory} does not exist"
+        raise ResultError(msg)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            _fill(f, loaded, chain, traj, diag, kind, actuated or set())
+        os.replace(tmp, path)
+    except OSError as exc:
+        msg = f"cannot write {path}: {exc.strerror or exc}"
+        raise ResultError(msg) from exc
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def _fill(f: h5py.File, loaded, chain, traj, diag, kind: str, actuated: set[str]) -> None:
+    f.attrs["biooc_version"] = __version__
+    f.attrs["scenario_name"] = loaded.spec.name
+    f.attrs["kind"] = kind
+    f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    f.attrs["integrator"] = traj.integrator
+    sc = f.create_dataset("scenario", data=loaded.text)
+    sc.attrs["unit"] = "text"
+    sc.attrs["resolved"] = loaded.resolved_yaml
+    sc.attrs["sha256"] = loaded.sha256
+    sc.attrs["variant"] = loaded.variant or ""
+    sc.attrs["source"] = str(loaded.path)
+
+    m = f.create_group("model")
+    m.create_dataset("bodies", data=np.array([b.name for b in chain.bodies], dtype="S"))
+    m["bodies"].attrs["unit"] = "name"
+    _dataset(m, "mass", [b.mass for b in chain.bodies], "kg")
+    _dataset(m, "inertia", [b.inertia for b in chain.bodies], "kg m^2",
+             "principal moments J11, J22, J33 about the centre of mass")
+    _dataset(m, "gravity", chain.gravity, "m/s^2")
+    _dataset(m, "reference_point", chain.reference_point, "m")
+    js = m.create_dataset("joints", data=json.dumps(model_description(chain)))
+    js.attrs["unit"] = "JSON"
+
+    _dataset(f, "time", traj.time, "s")
+    _dataset(f, "q", traj.q, "m (phi); 1 (directors)",
+             "per body: centre of mass phi, directors d1, d2, d3 (global frame)")
+    _dataset(f, "p", traj.p, "N s (phi); kg m^2/s (directors)", "node momenta")
+    _dataset(f, "multipliers", traj.lam, "N (translational); N m (rotational)",
+             "Lagrange multipliers of g(q), internal constraints first")
+    bodies = f.create_group("bodies")
+    for b in chain.bodies:
+        _dataset(bodies.create_group(b.name), "com", diag.com[b.name], "m")
+    joints = f.create_group("joints")
+    for j in chain.joints:
+        g = joints.create_group(j.name)
+        g.attrs["type"] = j.kind
+        _dataset(g, "angle", np.asarray(diag.angles[j.name]).reshape(len(traj.time), -1), "rad")
+        if j.name in actuated:
+            unit = "N, N m (force, torque)" if j.kind == "free" else "N m"
+            _dataset(g, "torque", traj.tau[:, chain.dof_slices[j.name]], unit)
+        if j.name in diag.reaction_force:
+            _dataset(g, "reaction_force", diag.reaction_force[j.name], "N",
+                     "force of the parent on the child, global frame")
+            _dataset(g, "reaction_torque", diag.reaction_torque[j.name], "N m",
+                     "constraint couple of the parent on the child, global frame")
+    d = f.create_group("diagnostics")
+    _dataset(d, "energy_kinetic", diag.energy_kinetic, "J")
+    _dataset(d, "energy_potential", diag.energy_potential, "J")
+    _dataset(d, "energy_total", diag.energy_total, "J")
+    _dataset(d, "angular_momentum", diag.angular_momentum, "kg m^2/s", "about reference_point")
+    _dataset(d, "momentum_residual", diag.momentum_residual, "kg m^2/s",
+             "L(n+1) - L(n) - trapezoidal moment impulse of gravity, loads, ground couples")
+    _dataset(d, "constraint_residual", diag.constraint_residual, "m or 1", "max |g(q_n)|")
+    if traj.newton_iterations.size:
+        _dataset(d, "newton_iterations", traj.newton_iterations, "1")
+    d.attrs["max_constraint_residual"] = diag.max_constraint_residual
+    d.attrs["max_momentum_residual"] = diag.max_momentum_residual
+    d.attrs["wall_time_s"] = traj.wall_time_s
+    d.attrs["steps_per_second"] = traj.n_steps / traj.wall_time_s if traj.wall_time_s > 0 else 0.0
+
+
+def read_result(path: str | Path) -> h5py.File:
+    """Open a result file read-only.
+
+    Raises
+    ------
+    ResultError
+        If it is missing or not an HDF5 result of biooc.
+    """
+    path = Path(path)
+    if not path.is_file():
+        msg = f"{path}: no such result file"
+        raise ResultError(msg)
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        msg = f"{path}: not an HDF5 file ({exc})"
+        raise ResultError(msg) from exc
+    if "kind" not in f.attrs:
+        f.close()
+        msg = f"{path}: not a biooc result (root attribute 'kind' missing)"
+        raise ResultError(msg)
+    return f

@@ -1,0 +1,118 @@
+"""Scenario spec -> model and problem objects. The one place that knows every layer."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from biooc.mechanics.bodies import RigidBody
+from biooc.mechanics.chain import Chain
+from biooc.mechanics.joints import CardanJoint, FreeJoint, Joint, RevoluteJoint, SphericalJoint
+from biooc.scenario.schema import JointSpec, ModelSpec, Scenario, SimulationSpec
+
+
+def build_joint(spec: JointSpec, formulation: str) -> Joint:
+    """One joint of the model; ``parent: ground`` becomes ``None``."""
+    parent = None if spec.parent == "ground" else spec.parent
+    common = {
+        "name": spec.name,
+        "parent": parent,
+        "child": spec.child,
+        "point_parent": np.asarray(spec.point_parent, float),
+        "point_child": np.asarray(spec.point_child, float),
+        "formulation": formulation,
+    }
+    if spec.type == "free":
+        return FreeJoint(**common)
+    if spec.type == "spherical":
+        return SphericalJoint(**common)
+    if spec.type == "revolute":
+        return RevoluteJoint(**common, axis=np.asarray(spec.unit_axis, float))
+    n1, n2 = spec.unit_axes
+    return CardanJoint(**common, axis_parent=np.asarray(n1, float), axis_child=np.asarray(n2, float))
+
+
+def build_chain(model: ModelSpec) -> Chain:
+    """The :class:`Chain` of a model section."""
+    bodies = []
+    for b in model.bodies:
+        mass, inertia = b.mass_properties()
+        bodies.append(RigidBody(b.name, float(mass), tuple(float(x) for x in inertia)))
+    joints = [build_joint(j, model.formulation) for j in model.joints]
+    return Chain(
+        bodies, joints, gravity=np.asarray(model.gravity, float),
+        reference_point=np.asarray(model.reference_point, float),
+    )
+
+
+@dataclass(frozen=True)
+class SimulationSetup:
+    """Everything a forward simulation needs, in SI units."""
+
+    chain: Chain
+    q0: np.ndarray
+    nu0: np.ndarray
+    dt: float
+    n_steps: int
+    torque: Callable[[float], np.ndarray]
+    integrator: str
+    options: dict
+
+
+def initial_theta(chain: Chain, sim: SimulationSpec) -> np.ndarray:
+    """Minimal coordinates (rad, m) of the initial configuration."""
+    theta = np.zeros(chain.n_dof)
+    for j in chain.joints:
+        sl = chain.dof_slices[j.name]
+        angles = np.radians(np.asarray(sim.initial.angles_deg.get(j.name, []), float))
+        if isinstance(j, FreeJoint):
+            theta[sl.start : sl.start + 3] = np.asarray(sim.initial.position.get(j.name, (0, 0, 0)))
+            if angles.size:
+                theta[sl.start + 3 : sl.stop] = angles
+        elif angles.size:
+            theta[sl] = angles
+    return theta
+
+
+def build_simulation(spec: Scenario, integrator: str | None = None, dt: float | None = None,
+                     duration: float | None = None) -> SimulationSetup:
+    """Chain, initial state, loads and options of a scenario's ``simulation`` section.
+
+    ``integrator``, ``dt`` and ``duration`` override the scenario's values (CLI options).
+    """
+    from biooc.errors import ScenarioError
+
+    sim = spec.simulation
+    if sim is None:
+        msg = "the scenario has no 'simulation' section"
+        raise ScenarioError(msg, path="simulation")
+    chain = build_chain(spec.model)
+    th = ca.SX.sym("theta", chain.n_dof)
+    q0 = np.asarray(ca.Function("q0", [th], [chain.configuration(th)])(initial_theta(chain, sim)))
+    nu0 = np.zeros(chain.n_dof)
+    for name, values in sim.initial.velocity.items():
+        nu0[chain.dof_slices[name]] = values
+    step = float(dt if dt is not None else sim.dt)
+    total = float(duration if duration is not None else sim.duration)
+    n_steps = round(total / step)
+    if n_steps < 1 or abs(n_steps * step - total) > 1e-9 * total:
+        msg = f"duration {total} s is not a positive integer multiple of dt {step} s"
+        raise ScenarioError(msg, path="simulation.duration")
+    loads = [(chain.dof_slices[ld.joint], ld.torque) for ld in sim.loads]
+
+    def torque(t: float) -> np.ndarray:
+        tau = np.zeros(chain.n_dof)
+        for sl, law in loads:
+            tau[sl] += law.value(t)
+        return tau
+
+    options = {
+        "tol": sim.newton_tol, "max_iter": sim.newton_max_iter, "rtol": sim.rtol, "atol": sim.atol
+    }
+    return SimulationSetup(
+        chain=chain, q0=q0.ravel(), nu0=nu0, dt=step, n_steps=n_steps, torque=torque,
+        integrator=integrator or sim.integrator, options=options,
+    )
