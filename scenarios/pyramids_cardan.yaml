@@ -10,7 +10,9 @@ description: >
   velocity_independent (Figs. 5.6-5.13: no loads, initial angular velocity of pyramid 1 about
   the first cardan axis, 2.5 s), velocity_relative_compensated (Fig. 5.8: the relative
   formulation with the opposite initial rate on the first cardan axis).
-  The apex lies 3/4 of the height (0.225 m) from the centre of mass.
+  The apex lies 3/4 of the height (0.225 m) from the centre of mass. The loads are small
+  enough that the motion is not chaotic over 25 s (with twice these loads round-off grows
+  to 1e-5 m between the two formulations, which are identical in exact arithmetic).
 model:
   gravity: [0, 0, 0]
   formulation: relative
@@ -31,9 +33,9 @@ simulation:
     position: {float: [0, 0, 0]}
   loads:
     - joint: float
-      torque: [0, 0, 0, 0.004, 0.002, 0.006]
+      torque: [0, 0, 0, 0.002, 0.001, 0.003]
     - joint: cardan
-      torque: {amplitude: [0.01, 0.006], frequency_hz: 0.1}
+      torque: {amplitude: [0.003, 0.002], frequency_hz: 0.1}
 variants:
   torque_independent:
     model: {formulation: independent}

@@ -83,8 +83,12 @@ def simulate(
         raise typer.BadParameter(f"must be positive, got {duration}", param_hint="--duration")
     try:
         run_simulation(
-            scenario, output=output, integrator=integrator.value if integrator else None,
-            dt=dt, duration=duration, variant=variant,
+            scenario,
+            output=output,
+            integrator=integrator.value if integrator else None,
+            dt=dt,
+            duration=duration,
+            variant=variant,
         )
     except BioocError as exc:
         _fail(exc)

@@ -13,9 +13,16 @@ from rich.table import Table
 console = Console(stderr=True)
 
 
-def run_simulation(scenario: Path, *, output: Path | None = None, integrator: str | None = None,
-                   dt: float | None = None, duration: float | None = None,
-                   variant: str | None = None, quiet: bool = False) -> Path:
+def run_simulation(
+    scenario: Path,
+    *,
+    output: Path | None = None,
+    integrator: str | None = None,
+    dt: float | None = None,
+    duration: float | None = None,
+    variant: str | None = None,
+    quiet: bool = False,
+) -> Path:
     """Simulate a scenario and write its result file; returns the file's path."""
     from biooc.mechanics.discrete import DiscreteMechanics
     from biooc.mechanics.simulate import diagnose, simulate
@@ -36,20 +43,32 @@ def run_simulation(scenario: Path, *, output: Path | None = None, integrator: st
     dm = DiscreteMechanics(setup.chain)
     with Progress(
         TextColumn(f"[bold]{loaded.spec.name}[/] {setup.integrator}"),
-        BarColumn(), MofNCompleteColumn(), TextColumn("steps"), TimeRemainingColumn(),
-        console=console, transient=True, disable=quiet,
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("steps"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+        disable=quiet,
     ) as bar:
         task = bar.add_task("simulate", total=setup.n_steps)
         kw = dict(setup.options, dm=dm)
         if setup.integrator == "variational":
             kw["progress"] = lambda n: bar.update(task, completed=n)
-        traj = simulate(setup.chain, setup.q0, setup.nu0, setup.dt, setup.n_steps, setup.torque,
-                        integrator=setup.integrator, **kw)
+        traj = simulate(
+            setup.chain,
+            setup.q0,
+            setup.nu0,
+            setup.dt,
+            setup.n_steps,
+            setup.torque,
+            integrator=setup.integrator,
+            **kw,
+        )
         bar.update(task, completed=setup.n_steps)
     diag = diagnose(setup.chain, traj, dm)
     actuated = {ld.joint for ld in loaded.spec.simulation.loads}
-    write_simulation(out, loaded=loaded, chain=setup.chain, traj=traj, diag=diag,
-                     actuated=actuated)
+    write_simulation(out, loaded=loaded, chain=setup.chain, traj=traj, diag=diag, actuated=actuated)
     if not quiet:
         E = diag.energy_total
         console.print(
@@ -67,18 +86,31 @@ def report_results(paths: list[Path]) -> None:
     from biooc.results.hdf5 import read_result
 
     table = Table(title="biooc results")
-    for col in ("file", "scenario", "kind", "integrator", "steps", "max |g|",
-                "max momentum res.", "energy drift (J)", "wall time (s)"):
+    for col in (
+        "file",
+        "scenario",
+        "kind",
+        "integrator",
+        "steps",
+        "max |g|",
+        "max momentum res.",
+        "energy drift (J)",
+        "wall time (s)",
+    ):
         table.add_column(col)
     for path in paths:
         with read_result(path) as f:
             d = f["diagnostics"]
             E = np.asarray(d["energy_total"])
             table.add_row(
-                Path(path).name, str(f.attrs["scenario_name"]), str(f.attrs["kind"]),
-                str(f.attrs.get("integrator", "")), str(len(f["time"]) - 1),
+                Path(path).name,
+                str(f.attrs["scenario_name"]),
+                str(f.attrs["kind"]),
+                str(f.attrs.get("integrator", "")),
+                str(len(f["time"]) - 1),
                 f"{d.attrs['max_constraint_residual']:.2e}",
                 f"{d.attrs['max_momentum_residual']:.2e}",
-                f"{E[-1] - E[0]:+.3e}", f"{d.attrs['wall_time_s']:.2f}",
+                f"{E[-1] - E[0]:+.3e}",
+                f"{d.attrs['wall_time_s']:.2f}",
             )
     Console(width=None if sys.stdout.isatty() else 160).print(table)

@@ -20,10 +20,14 @@ def make_joint(kind: str, parent, child: str, formulation: str):
     if kind == "spherical":
         return SphericalJoint("j", parent, child, pp, pc, formulation=formulation)
     if kind == "revolute":
-        return RevoluteJoint("j", parent, child, pp, pc, formulation=formulation, axis=[1.0, 2.0, 0.5])
+        return RevoluteJoint(
+            "j", parent, child, pp, pc, formulation=formulation, axis=[1.0, 2.0, 0.5]
+        )
     n1 = np.array([1.0, 0.0, 0.0])
     n2 = np.array([0.0, 0.6, 0.8])
-    return CardanJoint("j", parent, child, pp, pc, formulation=formulation, axis_parent=n1, axis_child=n2)
+    return CardanJoint(
+        "j", parent, child, pp, pc, formulation=formulation, axis_parent=n1, axis_child=n2
+    )
 
 
 def make_chain(kind: str, grounded: bool, formulation: str) -> Chain:
@@ -52,8 +56,11 @@ def random_configuration(chain: Chain, rng: np.random.Generator) -> np.ndarray:
     return np.asarray(f(theta)).ravel(), theta
 
 
-@pytest.fixture(params=[(k, g, f) for k in JOINT_TYPES for g in (False, True)
-                        for f in ("relative", "independent")],
-                ids=lambda p: f"{p[0]}-{'ground' if p[1] else 'pair'}-{p[2]}")
+@pytest.fixture(
+    params=[
+        (k, g, f) for k in JOINT_TYPES for g in (False, True) for f in ("relative", "independent")
+    ],
+    ids=lambda p: f"{p[0]}-{'ground' if p[1] else 'pair'}-{p[2]}",
+)
 def chain(request) -> Chain:
     return make_chain(*request.param)

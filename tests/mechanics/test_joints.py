@@ -33,8 +33,9 @@ def test_null_space_annihilates_constraint_jacobian(chain):
 
 def test_reparametrisation_keeps_constraints(chain):
     rng = np.random.default_rng(3)
-    g_next = evaluator(chain, lambda u, q: chain.constraints(chain.reparametrise(u, q)),
-                       chain.n_dof, chain.n_q)
+    g_next = evaluator(
+        chain, lambda u, q: chain.constraints(chain.reparametrise(u, q)), chain.n_dof, chain.n_q
+    )
     for _ in range(N_SAMPLES):
         q, _ = random_configuration(chain, rng)
         for scale in (1e-6, 0.1, 1.5):
@@ -45,8 +46,9 @@ def test_reparametrisation_keeps_constraints(chain):
 def test_null_space_is_derivative_of_reparametrisation(chain):
     """P(q) = dF(u, q)/du at u = 0: the discrete update and the velocity map agree."""
     rng = np.random.default_rng(4)
-    dF = evaluator(chain, lambda u, q: ca.jacobian(chain.reparametrise(u, q), u),
-                   chain.n_dof, chain.n_q)
+    dF = evaluator(
+        chain, lambda u, q: ca.jacobian(chain.reparametrise(u, q), u), chain.n_dof, chain.n_q
+    )
     P = evaluator(chain, chain.null_space, chain.n_q)
     for _ in range(N_SAMPLES):
         q, _ = random_configuration(chain, rng)

@@ -35,7 +35,7 @@ class RigidBody:
             msg = f"body {self.name!r}: mass must be positive, found {self.mass} kg"
             raise ModelError(msg)
         J = np.asarray(self.inertia, dtype=float)
-        if np.any(J <= 0) or np.any(J > J.sum() - J + 1e-15 * J.sum()):
+        if np.any(J <= 0) or np.any(J.sum() - J + 1e-15 * J.sum() < J):
             msg = (
                 f"body {self.name!r}: principal inertia {tuple(J)} kg m^2 must be positive and "
                 "satisfy J_i <= J_j + J_k"

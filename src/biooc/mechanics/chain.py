@@ -37,7 +37,8 @@ def _sort_joints(bodies: Sequence[RigidBody], joints: Sequence[Joint]) -> list[J
                 msg = f"joint {j.name!r}: unknown body {ref!r}; known bodies: {', '.join(names)}"
                 raise ModelError(msg)
         if j.child in by_child:
-            msg = f"body {j.child!r} is the child of two joints: {by_child[j.child].name!r}, {j.name!r}"
+            first = by_child[j.child].name
+            msg = f"body {j.child!r} is the child of two joints: {first!r}, {j.name!r}"
             raise ModelError(msg)
         by_child[j.child] = j
     missing = [n for n in names if n not in by_child]
@@ -48,8 +49,7 @@ def _sort_joints(bodies: Sequence[RigidBody], joints: Sequence[Joint]) -> list[J
     placed: set[str] = set()
     while len(ordered) < len(joints):
         ready = [
-            j for j in joints
-            if j.child not in placed and (j.parent is None or j.parent in placed)
+            j for j in joints if j.child not in placed and (j.parent is None or j.parent in placed)
         ]
         if not ready:
             rest = sorted(set(names) - placed)
@@ -85,7 +85,10 @@ class Chain:
         self.body_index = {b.name: k for k, b in enumerate(self.bodies)}
         self.joint_by_name = {j.name: j for j in self.joints}
         offsets = np.cumsum([0] + [j.n_dof for j in self.joints])
-        self.dof_slices = {j.name: slice(int(a), int(b)) for j, a, b in zip(self.joints, offsets[:-1], offsets[1:])}
+        self.dof_slices = {
+            j.name: slice(int(a), int(b))
+            for j, a, b in zip(self.joints, offsets[:-1], offsets[1:], strict=True)
+        }
         self.n_bodies = len(self.bodies)
         self.n_q = 12 * self.n_bodies
         self.n_dof = int(offsets[-1])

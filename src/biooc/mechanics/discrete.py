@@ -76,17 +76,21 @@ class DiscreteMechanics:
         """P^T(q_0) (p_0 + D1 L_d(q_0, F(u_1, q_0)) + dt/2 B(q_0) tau_0), eq. (A.12)."""
         q_next = self.chain.reparametrise(u_next, q_now)
         P = self.chain.null_space(q_now)
-        r = p_now + self.d1_lagrangian(q_now, q_next, dt) + dt / 2 * self.chain.joint_forces(
-            q_now, tau_now
+        r = (
+            p_now
+            + self.d1_lagrangian(q_now, q_next, dt)
+            + dt / 2 * self.chain.joint_forces(q_now, tau_now)
         )
         return P.T @ r
 
     def final_residual(self, q_prev, q_now, p_now, tau_prev, dt):
         """P^T(q_N) (D2 L_d(q_N-1, q_N) + dt/2 B(q_N) tau_N-1 - p_N), eq. (A.20)."""
         P = self.chain.null_space(q_now)
-        r = self.d2_lagrangian(q_prev, q_now, dt) + dt / 2 * self.chain.joint_forces(
-            q_now, tau_prev
-        ) - p_now
+        r = (
+            self.d2_lagrangian(q_prev, q_now, dt)
+            + dt / 2 * self.chain.joint_forces(q_now, tau_prev)
+            - p_now
+        )
         return P.T @ r
 
     # -- functions ----------------------------------------------------------------------------
@@ -151,10 +155,7 @@ class DiscreteMechanics:
             lam = ca.SX.sym("lam", c.n_constraints)
             G = c.constraint_jacobian(qn)
             gravity_f = ca.vertcat(
-                *[
-                    ca.vertcat(ca.DM(b.mass * c.gravity), ca.DM.zeros(9))
-                    for b in c.bodies
-                ]
+                *[ca.vertcat(ca.DM(b.mass * c.gravity), ca.DM.zeros(9)) for b in c.bodies]
             )
             reac = c.reactions(qn, lam)
             outs = [
@@ -187,8 +188,9 @@ class DiscreteMechanics:
         raise KeyError(msg)
 
 
-def node_multipliers(dm: DiscreteMechanics, q: np.ndarray, tau: np.ndarray, dt: float,
-                     p0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def node_multipliers(
+    dm: DiscreteMechanics, q: np.ndarray, tau: np.ndarray, dt: float, p0: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Lagrange multipliers (N) and node momenta (N s) of a discrete trajectory.
 
     Interior nodes: eq. (5.40), ``lam_n = (G G^T)^-1 G r_n / dt`` with the DEL residual r_n,
@@ -219,8 +221,9 @@ def node_multipliers(dm: DiscreteMechanics, q: np.ndarray, tau: np.ndarray, dt: 
     q_prev = np.vstack([q[:1], q[:-1]])
     q_next = np.vstack([q[1:], q[-1:]])
     terms = dm.function("node_terms").map(n_nodes)
-    d2, d1, fp, fm = (np.asarray(x).T for x in terms(q_prev.T, q.T, q_next.T, tau_prev.T,
-                                                     tau_now.T, dt))
+    d2, d1, fp, fm = (
+        np.asarray(x).T for x in terms(q_prev.T, q.T, q_next.T, tau_prev.T, tau_now.T, dt)
+    )
     lam = np.zeros((n_nodes, m))
     p = np.zeros_like(q)
     for n in range(1, N):

@@ -57,8 +57,11 @@ class MinimalDynamics:
             ["q", "p", "lam"],
         )
         self.theta_of_q = ca.Function(
-            "minimal_coordinates", [chain_q := ca.SX.sym("q", chain.n_q)],
-            [chain.minimal_coordinates(chain_q)], ["q"], ["theta"],
+            "minimal_coordinates",
+            [chain_q := ca.SX.sym("q", chain.n_q)],
+            [chain.minimal_coordinates(chain_q)],
+            ["q"],
+            ["theta"],
         )
         self.jacobian = ca.Function("minimal_jacobian", [th], [J], ["theta"], ["J"])
 
@@ -104,8 +107,14 @@ class MinimalDynamics:
             if method == "radau":
                 kwargs["jac"] = lambda t, x: np.asarray(self.ode_jac(x, torque(t)))
             sol = solve_ivp(
-                f, (times[0], times[-1]), x0, method={"dop853": "DOP853", "radau": "Radau"}[method],
-                t_eval=times, rtol=rtol, atol=atol, **kwargs,
+                f,
+                (times[0], times[-1]),
+                x0,
+                method={"dop853": "DOP853", "radau": "Radau"}[method],
+                t_eval=times,
+                rtol=rtol,
+                atol=atol,
+                **kwargs,
             )
             if not sol.success:
                 msg = f"{method} failed: {sol.message}"

@@ -48,7 +48,9 @@ class Trajectory:
         return len(self.time) - 1
 
 
-def sample_torques(torque: Callable[[float], np.ndarray], times: np.ndarray, n_dof: int) -> np.ndarray:
+def sample_torques(
+    torque: Callable[[float], np.ndarray], times: np.ndarray, n_dof: int
+) -> np.ndarray:
     """tau_n = torque(t_n + dt/2), the midpoint value on each interval, (N, n_dof)."""
     mids = 0.5 * (times[:-1] + times[1:])
     return np.array([np.asarray(torque(t), float).reshape(n_dof) for t in mids]).reshape(-1, n_dof)
@@ -75,8 +77,10 @@ def simulate_variational(
     """Integrate with the symplectic-momentum scheme, Maas (2014) eqs. (4.14), (A.12).
 
     Each step solves ``R(u_n+1) = 0`` by Newton's method on the exact Jacobian, starting from
-    the previous increment. Converged when ``|R|_inf <= tol * max(1, |p-scale|)`` where the
-    scale is the size of the reduced momentum.
+    the previous increment. Converged when ``|R|_inf <= tol * s`` where s is the largest of
+    the momentum ``|M (q_n - q_n-1)| / dt``, the weight impulse and the torque impulse of a
+    step, so the tolerance is relative; or when Newton stalls within 1e3 times the round-off
+    level ``eps |M| |q| / dt`` of the residual (small dt).
 
     Raises
     ------
@@ -95,18 +99,29 @@ def simulate_variational(
     q[0] = q0
     u_guess = np.zeros(chain.n_dof)
     M = chain.mass_matrix
+    gravity_level = chain.total_mass * np.abs(chain.gravity).max()
+    mass_level = np.abs(np.diag(M)).max()
     for n in range(n_steps):
         if n == 0:
+
             def eval_at(x, _n=n):
                 return first(x, q[0], p0, tau[0], dt)
+
             scale = np.abs(p0).max()
+            tau_level = np.abs(tau[0]).max()
         else:
             tau_prev, tau_now = tau[n - 1], tau[n]
 
             def eval_at(x, _n=n, _tp=tau_prev, _tn=tau_now):
                 return step(x, q[_n - 1], q[_n], _tp, _tn, dt)
+
             scale = np.abs(M @ (q[n] - q[n - 1])).max() / dt
-        threshold = tol * max(1.0, scale)
+            tau_level = max(np.abs(tau_prev).max(), np.abs(tau_now).max())
+        # the residual is a momentum (N s): compare it with the momentum and the impulses
+        # of one step, so that the tolerance is relative whatever the units and size
+        threshold = tol * max(scale, dt * gravity_level, dt * tau_level, 1e-300)
+        # round-off level of the residual: the differences q_n+1 - q_n are known to eps |q|
+        floor = np.finfo(float).eps * mass_level * (np.abs(q[n]).max() + 1.0) / dt
         x = u_guess.copy()
         R, J, qn = eval_at(x)
         R = np.asarray(R).ravel()
@@ -121,17 +136,24 @@ def simulate_variational(
                 )
                 raise SimulationError(msg)
             delta = np.linalg.solve(np.asarray(J), -R)
-            # damped Newton: halve the step while the residual grows
-            for _ in range(8):
+            R_try, J_try, q_try = eval_at(x + delta)
+            R_try = np.asarray(R_try).ravel()
+            norm_try = np.abs(R_try).max()
+            # damped Newton far from the solution: halve the step while the residual grows
+            halvings = 0
+            while not norm_try < norm and norm > 1e3 * floor and halvings < 8:
+                delta *= 0.5
                 R_try, J_try, q_try = eval_at(x + delta)
                 R_try = np.asarray(R_try).ravel()
-                if np.abs(R_try).max() < norm or not np.isfinite(norm):
-                    break
-                delta *= 0.5
+                norm_try = np.abs(R_try).max()
+                halvings += 1
             x = x + delta
             R, J, qn = R_try, J_try, q_try
-            norm = np.abs(R).max()
+            stalled = norm_try > 0.5 * norm and norm_try <= 1e3 * floor
+            norm = norm_try
             k += 1
+            if stalled:  # converged to round-off: no further digits to gain
+                break
         q[n + 1] = np.asarray(qn).ravel()
         u[n] = x
         iters[n] = k
@@ -140,8 +162,16 @@ def simulate_variational(
             progress(n + 1)
     lam, p = node_multipliers(dm, q, tau, dt, p0)
     return Trajectory(
-        time=times, q=q, p=p, lam=lam, tau=tau, u=u, integrator="variational", dt=dt,
-        wall_time_s=_time.perf_counter() - start, newton_iterations=iters,
+        time=times,
+        q=q,
+        p=p,
+        lam=lam,
+        tau=tau,
+        u=u,
+        integrator="variational",
+        dt=dt,
+        wall_time_s=_time.perf_counter() - start,
+        newton_iterations=iters,
     )
 
 
@@ -173,8 +203,14 @@ def simulate_minimal(
     tau_nodes = np.array([np.asarray(torque(t), float).reshape(chain.n_dof) for t in times])
     q, p, lam = (np.asarray(a).T for a in md.state_map.map(len(times))(xs.T, tau_nodes.T))
     return Trajectory(
-        time=times, q=q, p=p, lam=lam, tau=sample_torques(torque, times, chain.n_dof),
-        u=np.full((n_steps, chain.n_dof), np.nan), integrator=method, dt=dt,
+        time=times,
+        q=q,
+        p=p,
+        lam=lam,
+        tau=sample_torques(torque, times, chain.n_dof),
+        u=np.full((n_steps, chain.n_dof), np.nan),
+        integrator=method,
+        dt=dt,
         wall_time_s=_time.perf_counter() - start,
     )
 
@@ -221,7 +257,7 @@ def diagnose(chain: Chain, traj: Trajectory, dm: DiscreteMechanics | None = None
     obs = dm.function("observables").map(n_nodes)
     out = obs(traj.q.T, traj.p.T, traj.lam.T)
     names = dm.function("observables").name_out()
-    res = {nm: np.asarray(v).T for nm, v in zip(names, out)}
+    res = {nm: np.asarray(v).T for nm, v in zip(names, out, strict=True)}
     Minv = 1.0 / np.diag(chain.mass_matrix)
     T = np.zeros(n_nodes)
     for n in range(n_nodes):
@@ -254,9 +290,12 @@ def diagnose(chain: Chain, traj: Trajectory, dm: DiscreteMechanics | None = None
     )
 
 
-def simulate(chain: Chain, q0, nu0, dt, n_steps, torque, integrator="variational", **kw) -> Trajectory:
+def simulate(
+    chain: Chain, q0, nu0, dt, n_steps, torque, integrator="variational", **kw
+) -> Trajectory:
     """Dispatch to :func:`simulate_variational` or :func:`simulate_minimal`."""
     if integrator == "variational":
+        kw = {k: v for k, v in kw.items() if k in ("tol", "max_iter", "progress", "dm")}
         return simulate_variational(chain, q0, nu0, dt, n_steps, torque, **kw)
     if integrator in INTEGRATORS:
         kw = {k: v for k, v in kw.items() if k in ("rtol", "atol", "dm")}

@@ -54,9 +54,14 @@ def model_description(chain) -> list[dict[str, Any]]:
     out = []
     for j in chain.joints:
         entry = {
-            "name": j.name, "type": j.kind, "parent": j.parent or "ground", "child": j.child,
-            "point_parent_m": j.point_parent.tolist(), "point_child_m": j.point_child.tolist(),
-            "formulation": j.formulation, "n_dof": j.n_dof,
+            "name": j.name,
+            "type": j.kind,
+            "parent": j.parent or "ground",
+            "child": j.child,
+            "point_parent_m": j.point_parent.tolist(),
+            "point_child_m": j.point_child.tolist(),
+            "formulation": j.formulation,
+            "n_dof": j.n_dof,
         }
         if j.kind == "revolute":
             entry["axis"] = j.axis.tolist()
@@ -66,8 +71,16 @@ def model_description(chain) -> list[dict[str, Any]]:
     return out
 
 
-def write_simulation(path: str | Path, *, loaded, chain, traj, diag, kind: str = "simulation",
-                     actuated: set[str] | None = None) -> Path:
+def write_simulation(
+    path: str | Path,
+    *,
+    loaded,
+    chain,
+    traj,
+    diag,
+    kind: str = "simulation",
+    actuated: set[str] | None = None,
+) -> Path:
     """Write a trajectory and its diagnostics atomically to ``path``.
 
     Parameters
@@ -117,19 +130,34 @@ def _fill(f: h5py.File, loaded, chain, traj, diag, kind: str, actuated: set[str]
     m.create_dataset("bodies", data=np.array([b.name for b in chain.bodies], dtype="S"))
     m["bodies"].attrs["unit"] = "name"
     _dataset(m, "mass", [b.mass for b in chain.bodies], "kg")
-    _dataset(m, "inertia", [b.inertia for b in chain.bodies], "kg m^2",
-             "principal moments J11, J22, J33 about the centre of mass")
+    _dataset(
+        m,
+        "inertia",
+        [b.inertia for b in chain.bodies],
+        "kg m^2",
+        "principal moments J11, J22, J33 about the centre of mass",
+    )
     _dataset(m, "gravity", chain.gravity, "m/s^2")
     _dataset(m, "reference_point", chain.reference_point, "m")
     js = m.create_dataset("joints", data=json.dumps(model_description(chain)))
     js.attrs["unit"] = "JSON"
 
     _dataset(f, "time", traj.time, "s")
-    _dataset(f, "q", traj.q, "m (phi); 1 (directors)",
-             "per body: centre of mass phi, directors d1, d2, d3 (global frame)")
+    _dataset(
+        f,
+        "q",
+        traj.q,
+        "m (phi); 1 (directors)",
+        "per body: centre of mass phi, directors d1, d2, d3 (global frame)",
+    )
     _dataset(f, "p", traj.p, "N s (phi); kg m^2/s (directors)", "node momenta")
-    _dataset(f, "multipliers", traj.lam, "N (translational); N m (rotational)",
-             "Lagrange multipliers of g(q), internal constraints first")
+    _dataset(
+        f,
+        "multipliers",
+        traj.lam,
+        "N (translational); N m (rotational)",
+        "Lagrange multipliers of g(q), internal constraints first",
+    )
     bodies = f.create_group("bodies")
     for b in chain.bodies:
         _dataset(bodies.create_group(b.name), "com", diag.com[b.name], "m")
@@ -142,17 +170,32 @@ def _fill(f: h5py.File, loaded, chain, traj, diag, kind: str, actuated: set[str]
             unit = "N, N m (force, torque)" if j.kind == "free" else "N m"
             _dataset(g, "torque", traj.tau[:, chain.dof_slices[j.name]], unit)
         if j.name in diag.reaction_force:
-            _dataset(g, "reaction_force", diag.reaction_force[j.name], "N",
-                     "force of the parent on the child, global frame")
-            _dataset(g, "reaction_torque", diag.reaction_torque[j.name], "N m",
-                     "constraint couple of the parent on the child, global frame")
+            _dataset(
+                g,
+                "reaction_force",
+                diag.reaction_force[j.name],
+                "N",
+                "force of the parent on the child, global frame",
+            )
+            _dataset(
+                g,
+                "reaction_torque",
+                diag.reaction_torque[j.name],
+                "N m",
+                "constraint couple of the parent on the child, global frame",
+            )
     d = f.create_group("diagnostics")
     _dataset(d, "energy_kinetic", diag.energy_kinetic, "J")
     _dataset(d, "energy_potential", diag.energy_potential, "J")
     _dataset(d, "energy_total", diag.energy_total, "J")
     _dataset(d, "angular_momentum", diag.angular_momentum, "kg m^2/s", "about reference_point")
-    _dataset(d, "momentum_residual", diag.momentum_residual, "kg m^2/s",
-             "L(n+1) - L(n) - trapezoidal moment impulse of gravity, loads, ground couples")
+    _dataset(
+        d,
+        "momentum_residual",
+        diag.momentum_residual,
+        "kg m^2/s",
+        "L(n+1) - L(n) - trapezoidal moment impulse of gravity, loads, ground couples",
+    )
     _dataset(d, "constraint_residual", diag.constraint_residual, "m or 1", "max |g(q_n)|")
     if traj.newton_iterations.size:
         _dataset(d, "newton_iterations", traj.newton_iterations, "1")

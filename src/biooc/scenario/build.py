@@ -32,7 +32,9 @@ def build_joint(spec: JointSpec, formulation: str) -> Joint:
     if spec.type == "revolute":
         return RevoluteJoint(**common, axis=np.asarray(spec.unit_axis, float))
     n1, n2 = spec.unit_axes
-    return CardanJoint(**common, axis_parent=np.asarray(n1, float), axis_child=np.asarray(n2, float))
+    return CardanJoint(
+        **common, axis_parent=np.asarray(n1, float), axis_child=np.asarray(n2, float)
+    )
 
 
 def build_chain(model: ModelSpec) -> Chain:
@@ -43,7 +45,9 @@ def build_chain(model: ModelSpec) -> Chain:
         bodies.append(RigidBody(b.name, float(mass), tuple(float(x) for x in inertia)))
     joints = [build_joint(j, model.formulation) for j in model.joints]
     return Chain(
-        bodies, joints, gravity=np.asarray(model.gravity, float),
+        bodies,
+        joints,
+        gravity=np.asarray(model.gravity, float),
         reference_point=np.asarray(model.reference_point, float),
     )
 
@@ -77,8 +81,12 @@ def initial_theta(chain: Chain, sim: SimulationSpec) -> np.ndarray:
     return theta
 
 
-def build_simulation(spec: Scenario, integrator: str | None = None, dt: float | None = None,
-                     duration: float | None = None) -> SimulationSetup:
+def build_simulation(
+    spec: Scenario,
+    integrator: str | None = None,
+    dt: float | None = None,
+    duration: float | None = None,
+) -> SimulationSetup:
     """Chain, initial state, loads and options of a scenario's ``simulation`` section.
 
     ``integrator``, ``dt`` and ``duration`` override the scenario's values (CLI options).
@@ -110,9 +118,18 @@ def build_simulation(spec: Scenario, integrator: str | None = None, dt: float | 
         return tau
 
     options = {
-        "tol": sim.newton_tol, "max_iter": sim.newton_max_iter, "rtol": sim.rtol, "atol": sim.atol
+        "tol": sim.newton_tol,
+        "max_iter": sim.newton_max_iter,
+        "rtol": sim.rtol,
+        "atol": sim.atol,
     }
     return SimulationSetup(
-        chain=chain, q0=q0.ravel(), nu0=nu0, dt=step, n_steps=n_steps, torque=torque,
-        integrator=integrator or sim.integrator, options=options,
+        chain=chain,
+        q0=q0.ravel(),
+        nu0=nu0,
+        dt=step,
+        n_steps=n_steps,
+        torque=torque,
+        integrator=integrator or sim.integrator,
+        options=options,
     )

@@ -1,0 +1,2 @@
+"""Scenario files: the schema (:mod:`biooc.scenario.schema`) and the YAML loader
+(:mod:`biooc.scenario.load`)."""

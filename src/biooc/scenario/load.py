@@ -1,0 +1,442 @@
+"""Load a scenario file: YAML text -> validated :class:`~biooc.scenario.schema.Scenario`.
+
+Every failure is one :class:`~biooc.errors.ScenarioError` whose message is a single line
+``<file>:<line>:<col>: <field.path>: <message>``. Line and column come from the YAML node
+tree (``yaml.compose``), walked along the pydantic error location.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import types
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, RootModel, Tag, ValidationError
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from biooc.errors import ScenarioError
+from biooc.scenario.schema import Scenario, field_path
+
+__all__ = ["LoadedScenario", "load_scenario", "resolved_yaml"]
+
+Loc = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A validated scenario and where it came from.
+
+    Attributes
+    ----------
+    spec
+        The resolved scenario: the variant merged in, ``variants`` removed,
+        ``applied_variant`` and ``output.file`` filled in.
+    path
+        The file, as given.
+    text
+        The YAML text as read.
+    variant
+        The applied variant, or None.
+    resolved_yaml
+        ``spec`` dumped to YAML with every default filled in; loading it gives ``spec`` again.
+    sha256
+        Hex SHA-256 of ``resolved_yaml`` (UTF-8).
+    available_variants
+        Names of the variants the file defines.
+    """
+
+    spec: Scenario
+    path: Path
+    text: str
+    variant: str | None
+    resolved_yaml: str
+    sha256: str
+    available_variants: tuple[str, ...] = ()
+
+
+def load_scenario(path: str | Path, variant: str | None = None) -> LoadedScenario:
+    """Read, merge and validate a scenario file.
+
+    Parameters
+    ----------
+    path
+        The YAML file.
+    variant
+        Name of an entry of the file's ``variants`` to deep-merge into the document before
+        validation: mappings merge recursively, any other value (lists included) replaces.
+
+    Returns
+    -------
+    LoadedScenario
+
+    Raises
+    ------
+    ScenarioError
+        The file is missing or unreadable, is not valid YAML, its top level is not a mapping,
+        the variant is unknown, or the document does not validate. The message is one line
+        naming file:line:col and, for validation errors, the field path.
+    """
+    path = Path(path)
+    text = _read(path)
+    root, data = _parse(path, text)
+    variants = _variant_nodes(path, root)
+    if variant is not None:
+        root = _apply_variant(path, root, variants, variant)
+        data = _construct(root)
+    try:
+        spec = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise _located_error(path, root, data, exc) from None
+    output = spec.output
+    if output.file is None:
+        output = output.model_copy(update={"file": f"results/{spec.name}.h5"})
+    applied = variant if variant is not None else spec.applied_variant
+    spec = spec.model_copy(update={"variants": {}, "applied_variant": applied, "output": output})
+    resolved = resolved_yaml(spec)
+    return LoadedScenario(
+        spec=spec,
+        path=path,
+        text=text,
+        variant=variant,
+        resolved_yaml=resolved,
+        sha256=hashlib.sha256(resolved.encode("utf-8")).hexdigest(),
+        available_variants=tuple(variants),
+    )
+
+
+def resolved_yaml(spec: Scenario) -> str:
+    """Dump a scenario to YAML with every default filled in and ``variants`` left out.
+
+    Parameters
+    ----------
+    spec
+        The scenario.
+
+    Returns
+    -------
+    str
+        Block-style YAML, lists of numbers in flow style, keys in schema order.
+    """
+    data = spec.model_dump(mode="json", exclude={"variants"})
+    return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)
+
+
+# --------------------------------------------------------------------------- reading
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        msg = "scenario file not found"
+    except IsADirectoryError:
+        msg = "is a directory, expected a scenario file"
+    except UnicodeDecodeError as exc:
+        msg = f"not UTF-8 text ({exc.reason} at byte {exc.start})"
+    except OSError as exc:
+        msg = f"cannot read scenario file: {exc.strerror or exc}"
+    raise ScenarioError(msg, path=str(path))
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _parse(path: Path, text: str) -> tuple[Node, dict[str, Any]]:
+    """Compose the node tree and construct the document from it."""
+    loader = yaml.SafeLoader(text)
+    try:
+        root = loader.get_single_node()
+        if root is not None:
+            _check_duplicate_keys(path, root)
+        data = None if root is None else loader.construct_document(root)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
+        detail = exc.problem or "invalid YAML"
+        if exc.context:
+            detail += f" ({exc.context})"
+        detail = _one_line(detail)
+        raise ScenarioError(f"YAML syntax error: {detail}", path=where) from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"YAML error: {_one_line(str(exc))}", path=str(path)) from None
+    finally:
+        loader.dispose()
+    if root is None:
+        raise ScenarioError("the file is empty; expected a scenario mapping", path=str(path))
+    if not isinstance(data, dict):
+        msg = f"the top level must be a mapping of sections, found {type(data).__name__}"
+        raise ScenarioError(msg, path=_where(path, root))
+    return root, data
+
+
+def _construct(root: Node) -> dict[str, Any]:
+    loader = yaml.SafeLoader("")
+    try:
+        return loader.construct_document(root)
+    finally:
+        loader.dispose()
+
+
+def _where(path: Path, node: Node) -> str:
+    return f"{path}:{node.start_mark.line + 1}:{node.start_mark.column + 1}"
+
+
+def _check_duplicate_keys(path: Path, root: Node) -> None:
+    """PyYAML keeps the last of duplicate keys silently; a scenario treats them as errors."""
+    seen_nodes: set[int] = set()
+    stack: list[Node] = [root]
+    while stack:
+        node = stack.pop()
+        if id(node) in seen_nodes:
+            continue
+        seen_nodes.add(id(node))
+        if isinstance(node, MappingNode):
+            keys: dict[str, Node] = {}
+            for key, value in node.value:
+                if isinstance(key, ScalarNode) and key.value != "<<":
+                    if key.value in keys:
+                        first = keys[key.value].start_mark.line + 1
+                        msg = f"duplicate key {key.value!r} (first on line {first})"
+                        raise ScenarioError(msg, path=_where(path, key))
+                    keys[key.value] = key
+                stack.append(value)
+        elif isinstance(node, SequenceNode):
+            stack.extend(node.value)
+
+
+# --------------------------------------------------------------------------- variants
+
+
+def _entry(node: Node, key: str) -> tuple[Node, Node] | None:
+    """The (key node, value node) pair of ``key`` in a mapping node."""
+    if isinstance(node, MappingNode):
+        for k, v in node.value:
+            if isinstance(k, ScalarNode) and k.value == key:
+                return k, v
+    return None
+
+
+def _variant_nodes(path: Path, root: Node) -> dict[str, Node]:
+    """The variants the file defines: name -> override mapping node."""
+    entry = _entry(root, "variants")
+    if entry is None:
+        return {}
+    value = entry[1]
+    if isinstance(value, ScalarNode) and value.tag.endswith(":null"):
+        return {}
+    if not isinstance(value, MappingNode):
+        msg = "variants: expected a mapping of variant name -> overrides"
+        raise ScenarioError(msg, path=_where(path, value))
+    out: dict[str, Node] = {}
+    for k, v in value.value:
+        if not isinstance(v, MappingNode):
+            msg = f"variants.{k.value}: expected a mapping of overrides"
+            raise ScenarioError(msg, path=_where(path, v))
+        if _entry(v, "variants") is not None:
+            msg = f"variants.{k.value}: a variant cannot override 'variants'"
+            raise ScenarioError(msg, path=_where(path, v))
+        out[k.value] = v
+    return out
+
+
+def _apply_variant(path: Path, root: Node, variants: dict[str, Node], variant: str) -> Node:
+    if variant not in variants:
+        if not variants:
+            msg = f"unknown variant {variant!r}; known variants: none defined"
+        else:
+            msg = f"unknown variant {variant!r}; known variants: {', '.join(sorted(variants))}"
+            close = difflib.get_close_matches(variant, list(variants), n=1)
+            if close:
+                msg += f"; did you mean {close[0]!r}?"
+        raise ScenarioError(msg, path=str(path))
+    assert isinstance(root, MappingNode)  # _parse checked the top level
+    return _merge(root, variants[variant])
+
+
+def _merge(base: Node, override: Node) -> Node:
+    """Deep merge of YAML nodes: mappings merge, anything else is replaced.
+
+    Merging nodes rather than constructed data keeps the override's line numbers for errors.
+    """
+    if not (isinstance(base, MappingNode) and isinstance(override, MappingNode)):
+        return override
+    pairs = list(base.value)
+    index = {k.value: i for i, (k, _) in enumerate(pairs) if isinstance(k, ScalarNode)}
+    for k, v in override.value:
+        i = index.get(k.value) if isinstance(k, ScalarNode) else None
+        if i is None:
+            pairs.append((k, v))
+        else:
+            pairs[i] = (k, _merge(pairs[i][1], v))
+    return MappingNode(base.tag, pairs, base.start_mark, base.end_mark, flow_style=base.flow_style)
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _located_error(path: Path, root: Node, data: Any, exc: ValidationError) -> ScenarioError:
+    """One ScenarioError for the first pydantic error, located in the YAML file."""
+    errors = exc.errors(include_url=False)
+    err = errors[0]
+    ctx = err.get("ctx") or {}
+    raw: Loc = tuple(err["loc"])
+    if err["type"] == "biooc_field":
+        raw = (*raw, *ctx["loc"])
+        message = str(ctx["detail"])
+    else:
+        message = _message(err, raw)
+    loc = _strip_tags(data, raw)
+    if err["type"] == "union_tag_invalid":
+        loc = (*loc, "kind")
+    where = _where(path, _find_node(root, loc))
+    more = len(errors) - 1
+    if more:
+        message += f" (and {more} more error{'s' if more > 1 else ''})"
+    fpath = field_path(loc) or "<top level>"
+    return ScenarioError(_one_line(message), path=f"{where}: {fpath}")
+
+
+def _message(err: Any, raw: Loc) -> str:
+    kind = err["type"]
+    ctx = err.get("ctx") or {}
+    if kind == "extra_forbidden":
+        key = str(raw[-1])
+        known = _known_keys(raw[:-1])
+        if known is None:
+            return f"unknown key {key!r}"
+        msg = f"unknown key {key!r}; allowed keys: {', '.join(known)}"
+        close = difflib.get_close_matches(key, known, n=1)
+        return msg + (f"; did you mean {close[0]!r}?" if close else "")
+    if kind == "missing":
+        return f"missing required key {raw[-1]!r}" if raw else "missing required key"
+    if kind == "union_tag_invalid":
+        tag = str(ctx.get("tag"))
+        expected = [t.strip("'\" ") for t in str(ctx.get("expected_tags", "")).split(",")]
+        msg = f"unknown kind {tag!r}; expected one of: {', '.join(expected)}"
+        close = difflib.get_close_matches(tag, expected, n=1)
+        return msg + (f"; did you mean {close[0]!r}?" if close else "")
+    if kind == "literal_error":
+        found = err.get("input")
+        return f"{err['msg']}, found {found!r}"
+    return str(err["msg"])
+
+
+def _strip_tags(data: Any, loc: Loc) -> Loc:
+    """Drop union tags (``cylinder``, ``table``) that pydantic inserts into a location.
+
+    Walking the validated input alongside: a string that is not a key of the current mapping
+    (and not the last element, which may name a missing key) is a tag.
+    """
+    out: list[str | int] = []
+    current = data
+    for i, part in enumerate(loc):
+        last = i == len(loc) - 1
+        if isinstance(current, dict):
+            if part in current:
+                current = current[part]
+                out.append(part)
+            elif not last and isinstance(part, str):
+                continue
+            else:
+                out.append(part)
+                current = None
+        elif isinstance(current, list | tuple) and isinstance(part, int):
+            current = current[part] if 0 <= part < len(current) else None
+            out.append(part)
+        elif isinstance(part, str) and not last and current is not None:
+            continue  # a tag in front of a scalar member
+        else:
+            out.append(part)
+            current = None
+    return tuple(out)
+
+
+def _find_node(root: Node, loc: Loc) -> Node:
+    """The node at ``loc``, or its nearest existing ancestor.
+
+    When the whole of ``loc`` is found and ends at a mapping entry, the key node is returned:
+    that is where the entry starts.
+    """
+    node = root
+    key: Node | None = None
+    for part in loc:
+        key = None
+        if isinstance(node, MappingNode):
+            entry = _entry(node, str(part))
+            if entry is None:
+                return node
+            key, node = entry
+        elif isinstance(node, SequenceNode) and isinstance(part, int):
+            if not 0 <= part < len(node.value):
+                return node
+            node = node.value[part]
+        else:
+            return node
+    return key if key is not None else node
+
+
+def _unwrap(tp: Any) -> Any:
+    """Strip Annotated and Optional from a type."""
+    while True:
+        origin = typing.get_origin(tp)
+        if origin is typing.Annotated:
+            tp = typing.get_args(tp)[0]
+        elif origin in (typing.Union, types.UnionType):
+            args = [a for a in typing.get_args(tp) if a is not type(None)]
+            if len(args) != 1:
+                return tp
+            tp = args[0]
+        else:
+            return tp
+
+
+def _tag_of(member: Any) -> str | None:
+    if typing.get_origin(member) is typing.Annotated:
+        for meta in typing.get_args(member)[1:]:
+            if isinstance(meta, Tag):
+                return meta.tag
+        member = typing.get_args(member)[0]
+    if isinstance(member, type) and issubclass(member, BaseModel) and "kind" in member.model_fields:
+        default = member.model_fields["kind"].default
+        return default if isinstance(default, str) else None
+    return None
+
+
+def _known_keys(loc: Loc) -> list[str] | None:
+    """Field names of the schema model at ``loc`` (a raw pydantic location), if found."""
+    tp: Any = Scenario
+    for part in loc:
+        tp = _unwrap(tp)
+        origin = typing.get_origin(tp)
+        if isinstance(tp, type) and issubclass(tp, RootModel):
+            tp = tp.model_fields["root"].annotation
+            tp = _unwrap(tp)
+            origin = typing.get_origin(tp)
+        if isinstance(tp, type) and issubclass(tp, BaseModel):
+            field = tp.model_fields.get(str(part))
+            if field is None:
+                return None
+            tp = field.annotation
+        elif origin in (typing.Union, types.UnionType):
+            members = [m for m in typing.get_args(tp) if _tag_of(m) == part]
+            if not members:
+                return None
+            tp = members[0]
+        elif origin in (list, dict, tuple):
+            args = typing.get_args(tp)
+            if origin is tuple:
+                tp = args[part] if isinstance(part, int) and part < len(args) else args[0]
+            else:
+                tp = args[-1]
+        else:
+            return None
+    tp = _unwrap(tp)
+    if isinstance(tp, type) and issubclass(tp, BaseModel):
+        return list(tp.model_fields)
+    return None
