@@ -37,8 +37,8 @@ class RigidBody:
         J = np.asarray(self.inertia, dtype=float)
         if np.any(J <= 0) or np.any(J.sum() - J + 1e-15 * J.sum() < J):
             msg = (
-                f"body {self.name!r}: principal inertia {tuple(J)} kg m^2 must be positive and "
-                "satisfy J_i <= J_j + J_k"
+                f"body {self.name!r}: principal inertia {tuple(float(x) for x in J)} kg m^2 "
+                "must be positive and satisfy J_i <= J_j + J_k"
             )
             raise ModelError(msg)
 
