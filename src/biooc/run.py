@@ -49,7 +49,8 @@ def run_simulation(
         TimeRemainingColumn(),
         console=console,
         transient=True,
-        disable=quiet,
+        # on a pipe or a log file the transient bar would leave a stray empty line
+        disable=quiet or not console.is_terminal,
     ) as bar:
         task = bar.add_task("simulate", total=setup.n_steps)
         kw = dict(setup.options, dm=dm)
@@ -76,13 +77,22 @@ def run_simulation(
             f"{traj.wall_time_s:.2f} s ({traj.n_steps / traj.wall_time_s:.0f} steps/s); "
             f"max |g| {diag.max_constraint_residual:.2e}, max momentum residual "
             f"{diag.max_momentum_residual:.2e} kg m^2/s, energy {E[0]:.6g} -> {E[-1]:.6g} J; "
-            f"wrote {out}"
+            f"wrote {out}",
+            soft_wrap=True,
         )
     return out
 
 
 def report_results(paths: list[Path]) -> None:
-    """Print a table summarising result files."""
+    """Print a table summarising result files.
+
+    Raises
+    ------
+    ResultError
+        If a file is missing, not a biooc result, or lacks a dataset or attribute the table
+        needs.
+    """
+    from biooc.errors import ResultError
     from biooc.results.hdf5 import read_result
 
     table = Table(title="biooc results")
@@ -100,17 +110,22 @@ def report_results(paths: list[Path]) -> None:
         table.add_column(col)
     for path in paths:
         with read_result(path) as f:
-            d = f["diagnostics"]
-            E = np.asarray(d["energy_total"])
-            table.add_row(
-                Path(path).name,
-                str(f.attrs["scenario_name"]),
-                str(f.attrs["kind"]),
-                str(f.attrs.get("integrator", "")),
-                str(len(f["time"]) - 1),
-                f"{d.attrs['max_constraint_residual']:.2e}",
-                f"{d.attrs['max_momentum_residual']:.2e}",
-                f"{E[-1] - E[0]:+.3e}",
-                f"{d.attrs['wall_time_s']:.2f}",
-            )
+            try:
+                d = f["diagnostics"]
+                E = np.asarray(d["energy_total"])
+                row = (
+                    Path(path).name,
+                    str(f.attrs["scenario_name"]),
+                    str(f.attrs["kind"]),
+                    str(f.attrs.get("integrator", "")),
+                    str(len(f["time"]) - 1),
+                    f"{d.attrs['max_constraint_residual']:.2e}",
+                    f"{d.attrs['max_momentum_residual']:.2e}",
+                    f"{E[-1] - E[0]:+.3e}",
+                    f"{d.attrs['wall_time_s']:.2f}",
+                )
+            except KeyError as exc:
+                msg = f"{path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"
+                raise ResultError(msg) from exc
+            table.add_row(*row)
     Console(width=None if sys.stdout.isatty() else 160).print(table)

@@ -17,7 +17,8 @@ q                (N+1, 12K) director configuration (m for phi, 1 for the directo
 p                (N+1, 12K) node momenta (N s for phi, kg m^2/s for the directors)
 multipliers      (N+1, m) Lagrange multipliers (N)
 bodies/<b>/com   (N+1, 3) m
-joints/<j>/angle (N+1, r_J) rad; torque (N, r_J) N m where actuated;
+joints/<j>/angle (N+1, r_J) rad (a free joint: its 3 orientation angles); torque (N, r_J)
+                 N m where actuated;
                  reaction_force, reaction_torque (N+1, 3) N, N m on the child, global frame
 diagnostics/     energy_kinetic, energy_potential, energy_total (N+1,) J; angular_momentum
                  (N+1, 3) kg m^2/s about the reference point; momentum_residual (N, 3)
@@ -101,6 +102,10 @@ def write_simulation(
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     os.close(fd)
     try:
+        # mkstemp creates the file 0600; give the result the mode a plain open() would give
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         with h5py.File(tmp, "w") as f:
             _fill(f, loaded, chain, traj, diag, kind, actuated or set())
         os.replace(tmp, path)

@@ -1,0 +1,1 @@
+"""NLP solvers: Ipopt through CasADi with exact derivatives."""

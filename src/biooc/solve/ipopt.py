@@ -1,0 +1,190 @@
+"""Solve a DMOCC transcription with Ipopt (casadi.nlpsol), exact Hessian, MUMPS.
+
+Non-convergence is a result, not an exception: :class:`SolverResult` carries Ipopt's return
+status and whether it counts as success.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from biooc.transcription.dmocc import Transcription
+
+SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass
+class SolverOptions:
+    """Ipopt settings; ``extra`` passes any further Ipopt option verbatim."""
+
+    tol: float = 1e-8
+    max_iter: int = 3000
+    hessian: str = "exact"  # or "limited-memory"
+    linear_solver: str = "mumps"
+    print_level: int = 0
+    extra: dict = field(default_factory=dict)
+
+    def ipopt_options(self) -> dict:
+        opts = {
+            "tol": self.tol,
+            "max_iter": self.max_iter,
+            "hessian_approximation": self.hessian,
+            "linear_solver": self.linear_solver,
+            "print_level": self.print_level,
+            "sb": "yes",
+            "mu_strategy": "adaptive",
+        }
+        opts.update(self.extra)
+        return opts
+
+
+@dataclass
+class SolverResult:
+    """Outcome of one NLP solve.
+
+    Attributes
+    ----------
+    status : Ipopt's return status. success : status in SUCCESS_STATUSES.
+    x : the final decision vector. objective : its objective value.
+    terms : criterion name -> value at x. constraint_violation : max bound violation of g.
+    iterations, wall_time_s, nlp_function_time_s : from CasADi's stats.
+    options : every Ipopt option used.
+    """
+
+    status: str
+    success: bool
+    x: np.ndarray
+    objective: float
+    terms: dict[str, float]
+    constraint_violation: float
+    block_violations: dict[str, float]
+    iterations: int
+    wall_time_s: float
+    nlp_function_time_s: float
+    options: dict
+    g: np.ndarray
+
+
+class _IterationCallback(ca.Callback):
+    """Reports (iteration, objective, infeasibility) after each Ipopt iteration."""
+
+    def __init__(self, nx: int, ng: int, lbg, ubg, report: Callable[[int, float, float], None]):
+        ca.Callback.__init__(self)
+        self.nx, self.ng = nx, ng
+        self.lbg, self.ubg = np.asarray(lbg), np.asarray(ubg)
+        self.report = report
+        self.iteration = 0
+        self.construct("biooc_iterations", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.dense(1, 1)
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx, 1)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng, 1)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+        f = float(arg[ca.nlpsol_out().index("f")])
+        inf = float(np.max(np.maximum(0, np.maximum(self.lbg - g, g - self.ubg)), initial=0.0))
+        self.report(self.iteration, f, inf)
+        self.iteration += 1
+        return [0]
+
+
+def solve_nlp(
+    tr: Transcription,
+    x0: np.ndarray,
+    options: SolverOptions | None = None,
+    *,
+    objective: ca.SX | None = None,
+    report: Callable[[int, float, float], None] | None = None,
+) -> SolverResult:
+    """Solve the transcription from ``x0``; ``objective`` replaces tr.f (feasibility mode)."""
+    options = options or SolverOptions()
+    f = tr.f if objective is None else objective
+    nlp = {"x": tr.x, "f": f, "g": tr.g}
+    opts: dict = {"ipopt": options.ipopt_options(), "print_time": False}
+    callback = None
+    if report is not None:
+        callback = _IterationCallback(tr.x.shape[0], tr.g.shape[0], tr.lbg, tr.ubg, report)
+        opts["iteration_callback"] = callback
+    solver = ca.nlpsol("dmocc", "ipopt", nlp, opts)
+    start = time.perf_counter()
+    sol = solver(x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+    wall = time.perf_counter() - start
+    stats = solver.stats()
+    x = np.asarray(sol["x"]).ravel()
+    g = np.asarray(sol["g"]).ravel()
+    term_fn = ca.Function("terms", [tr.x], list(tr.terms.values()) or [ca.SX(0)])
+    values = term_fn(x)
+    values = values if isinstance(values, (list, tuple)) else [values]
+    terms = {n: float(v) for n, v in zip(tr.terms, values, strict=False)}
+    nlp_time = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
+    status = str(stats.get("return_status", "unknown"))
+    return SolverResult(
+        status=status,
+        success=status in SUCCESS_STATUSES,
+        x=x,
+        objective=float(sol["f"]),
+        terms=terms,
+        constraint_violation=float(tr.violation(g).max(initial=0.0)),
+        block_violations=tr.block_violations(g),
+        iterations=int(stats.get("iter_count", 0)),
+        wall_time_s=wall,
+        nlp_function_time_s=float(nlp_time),
+        options=options.ipopt_options(),
+        g=g,
+    )
+
+
+@lru_cache(maxsize=1)
+def ipopt_version() -> str:
+    """Ipopt's version and its linear solver's, read from its banner on a tiny problem."""
+    x = ca.SX.sym("x")
+    solver = ca.nlpsol(
+        "version_probe",
+        "ipopt",
+        {"x": x, "f": x**2},
+        {"print_time": False, "ipopt": {"print_level": 5, "max_iter": 1}},
+    )
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        fd = os.dup(1)
+        try:
+            os.dup2(tmp.fileno(), 1)
+            with contextlib.suppress(Exception):
+                solver(x0=1.0)
+        finally:
+            os.dup2(fd, 1)
+            os.close(fd)
+        tmp.seek(0)
+        text = tmp.read().decode(errors="replace")
+    match = re.search(r"Ipopt version ([0-9.]+)(?:, running with linear solver (.+?)\.\s)?", text)
+    if not match:
+        return "unknown"
+    return match.group(1) + (f" ({match.group(2)})" if match.group(2) else "")

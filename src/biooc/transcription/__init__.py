@@ -1,0 +1,1 @@
+"""DMOCC transcription of optimal control problems, Maas (2014) ch. 7."""

@@ -1,0 +1,125 @@
+"""Registry of the objective criteria, Maas (2014) eqs. (7.2)-(7.14).
+
+A criterion is a function ``(tr, **options) -> SX`` of a :class:`~biooc.transcription.dmocc.
+Transcription` (which exposes the symbolic q_n, u_n, controls, dt, body points, kinetic
+energies and joint reactions). New criteria (the muscle criteria) register here with
+:func:`criterion` and plug in without touching the transcription or the solver.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass(frozen=True)
+class CriterionDef:
+    """A registered criterion: its function, whether it needs the lifted multipliers, the
+    options it accepts, its unit and a one-line description."""
+
+    name: str
+    function: Callable
+    needs_multipliers: bool
+    options: tuple[str, ...]
+    unit: str
+    doc: str
+
+
+CRITERIA: dict[str, CriterionDef] = {}
+
+
+def criterion(
+    name: str, *, unit: str, options: tuple[str, ...] = (), needs_multipliers: bool = False
+):
+    """Register a criterion function under ``name``."""
+
+    def wrap(fn):
+        doc = (fn.__doc__ or "").strip().splitlines()[0]
+        CRITERIA[name] = CriterionDef(name, fn, needs_multipliers, options, unit, doc)
+        return fn
+
+    return wrap
+
+
+def _squares(v) -> ca.SX:
+    return ca.sumsqr(v)
+
+
+@criterion("effort", unit="N^2 m^2 s")
+def effort(tr) -> ca.SX:
+    """Minimal control effort 1/2 dt sum |tau_n|^2, eq. (7.2)."""
+    return 0.5 * tr.dt * sum(_squares(tr.controls(n)) for n in range(tr.n_steps))
+
+
+@criterion("torque_change", unit="N^2 m^2 / s")
+def torque_change(tr) -> ca.SX:
+    """Minimal torque change 1/2 dt sum |(tau_n+1 - tau_n)/dt|^2, eq. (7.6)."""
+    return (
+        0.5
+        * tr.dt
+        * sum(
+            _squares((tr.controls(n + 1) - tr.controls(n)) / tr.dt) for n in range(tr.n_steps - 1)
+        )
+    )
+
+
+@criterion("kinetic_energy", unit="J s")
+def kinetic_energy(tr) -> ca.SX:
+    """Minimal kinetic energy 1/2 dt sum (Q p+_n)^T M^-1 (Q p+_n), eq. (7.8)."""
+    return tr.dt * sum(tr.kinetic_energy(n) for n in range(1, tr.n_steps + 1))
+
+
+@criterion(
+    "jerk", unit="m^2/s^5 (body point) or rad^2/s^3 (coordinates)", options=("body", "point")
+)
+def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0)) -> ca.SX:
+    """Minimal jerk of a body point (7.9) or of the generalised coordinates (7.10)."""
+    if body is None:
+        return (
+            0.5
+            * tr.dt
+            * sum(
+                _squares((tr.u(n + 2) - 2 * tr.u(n + 1) + tr.u(n)) / tr.dt**2)
+                for n in range(1, tr.n_steps - 1)
+            )
+        )
+    x = [tr.point(body, point, n) for n in range(tr.n_steps + 1)]
+    return (
+        0.5
+        * tr.dt
+        * sum(
+            _squares((x[n + 3] - 3 * x[n + 2] + 3 * x[n + 1] - x[n]) / tr.dt**3)
+            for n in range(tr.n_steps - 2)
+        )
+    )
+
+
+@criterion("joint_reaction", unit="N^2 s", needs_multipliers=True)
+def joint_reaction(tr) -> ca.SX:
+    """Minimal joint reactions 1/2 dt sum (|F_phi|^2 + |T_theta|^2) over joints, eq. (7.11)."""
+    total = 0
+    for n in range(1, tr.n_steps):
+        for force, couple in tr.reactions(n).values():
+            total += _squares(force) + _squares(couple)
+    return 0.5 * tr.dt * total
+
+
+@criterion("time", unit="s")
+def manoeuvre_time(tr) -> ca.SX:
+    """Minimal manoeuvre time N dt, eq. (7.12)."""
+    return tr.n_steps * tr.dt
+
+
+@criterion("throw_distance", unit="m/s", options=("body", "point", "direction"))
+def throw_distance(
+    tr, body: str = "hand", point=(0.0, 0.0, 0.0), direction=(0.0, 1.0, 1.0)
+) -> ca.SX:
+    """Maximal throw: -r . (x_N - x_N-1)/dt of a body point, eq. (7.14)."""
+    r = np.asarray(direction, float)
+    r = r / np.linalg.norm(r)
+    N = tr.n_steps
+    v = (tr.point(body, point, N) - tr.point(body, point, N - 1)) / tr.dt
+    return -ca.dot(ca.DM(r), v)

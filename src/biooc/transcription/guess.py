@@ -1,0 +1,190 @@
+"""Initial guesses for the DMOCC NLP: a small inverse-kinematics NLP for the end posture and
+interpolation of the minimal coordinates, a forward simulation, or a previous result."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from biooc.errors import BioocError
+from biooc.mechanics.discrete import DiscreteMechanics
+from biooc.mechanics.simulate import simulate_variational
+from biooc.transcription.layout import DecisionLayout
+from biooc.transcription.problem import OptimalControlProblem
+
+
+class GuessError(BioocError):
+    """Raised when no initial guess can be built: the inverse kinematics of a target fails,
+    or a previous result does not fit the problem."""
+
+    exit_code = 3
+
+
+def inverse_kinematics(
+    problem: OptimalControlProblem, theta_start: np.ndarray, *, targets=None, director_bounds=None
+) -> np.ndarray:
+    """Minimal coordinates closest to ``theta_start`` that put the target points in place,
+    inside the joint limits and director bounds (a small Ipopt NLP, exact derivatives)."""
+    chain = problem.chain
+    targets = problem.final_points if targets is None else targets
+    dbounds = (
+        [d for d in problem.director_bounds if d.nodes in ("final", "all")]
+        if director_bounds is None
+        else director_bounds
+    )
+    th = ca.SX.sym("theta", chain.n_dof)
+    q = chain.configuration(th)
+    g, lbg, ubg = [], [], []
+    for t in targets:
+        g.append(chain.body_point(q, t.body, t.point) - ca.DM(t.target))
+        lbg += [0.0] * 3
+        ubg += [0.0] * 3
+    angles = chain.joint_angles(q)
+    for lim in problem.joint_limits:
+        g.append(angles[lim.joint])
+        lbg += list(np.where(np.isnan(lim.lower), -np.inf, lim.lower))
+        ubg += list(np.where(np.isnan(lim.upper), np.inf, lim.upper))
+    for db in dbounds:
+        qb = chain.body_q(q, db.body)
+        d = qb[3 * db.director : 3 * db.director + 3]
+        if db.toward is not None:
+            w = ca.DM(db.toward) - qb[0:3]
+            w = w / ca.norm_2(w)
+        else:
+            w = ca.DM(db.direction)
+        g.append(ca.dot(d, w))
+        lbg.append(db.lower)
+        ubg.append(db.upper)
+    f = ca.sumsqr(th - theta_start)
+    solver = ca.nlpsol(
+        "inverse_kinematics",
+        "ipopt",
+        {"x": th, "f": f, "g": ca.vertcat(*g)},
+        {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-12}},
+    )
+    # start slightly off the reference: atan2-based angles are singular nowhere near it, but
+    # a zero start with symmetric targets can sit on a saddle
+    sol = solver(x0=theta_start + 1e-3, lbg=np.array(lbg), ubg=np.array(ubg))
+    if not solver.stats()["success"]:
+        msg = f"inverse kinematics of the target failed: {solver.stats()['return_status']}"
+        raise GuessError(msg)
+    return np.asarray(sol["x"]).ravel()
+
+
+def increments_from_configurations(problem: OptimalControlProblem, q: np.ndarray) -> np.ndarray:
+    """u_n with F(u_n, q_n-1) = q_n in the least-squares sense (Gauss-Newton), (N, n_dof)."""
+    chain = problem.chain
+    u, qa = ca.SX.sym("u", chain.n_dof), ca.SX.sym("q", chain.n_q)
+    F = chain.reparametrise(u, qa)
+    fn = ca.Function("F", [u, qa], [F, ca.jacobian(F, u)])
+    out = np.zeros((q.shape[0] - 1, chain.n_dof))
+    for n in range(1, q.shape[0]):
+        x = np.zeros(chain.n_dof) if n == 1 else out[n - 2].copy()
+        for _ in range(20):
+            Fv, J = (np.asarray(a) for a in fn(x, q[n - 1]))
+            r = Fv.ravel() - q[n]
+            step = np.linalg.lstsq(J, -r, rcond=None)[0]
+            x += step
+            if np.abs(step).max() < 1e-14:
+                break
+        out[n - 1] = x
+    return out
+
+
+def static_controls(problem: OptimalControlProblem, q: np.ndarray) -> np.ndarray:
+    """Controls that hold each configuration against gravity (least squares), (N, n_c)."""
+    chain = problem.chain
+    if not problem.n_controls:
+        return np.zeros((q.shape[0] - 1, 0))
+    qs = ca.SX.sym("q", chain.n_q)
+    P = chain.null_space(qs)
+    gravity = ca.vertcat(
+        *[ca.vertcat(ca.DM(b.mass * chain.gravity), ca.DM.zeros(9)) for b in chain.bodies]
+    )
+    fn = ca.Function(
+        "statics", [qs], [P.T @ chain.input_matrix(qs) @ problem.control_matrix(), P.T @ gravity]
+    )
+    bounds = problem.control_bounds()
+    out = []
+    for n in range(q.shape[0] - 1):
+        A, b = (np.asarray(a) for a in fn(q[n]))
+        c = np.linalg.lstsq(A, -b.ravel(), rcond=None)[0]
+        out.append(np.clip(c, -bounds, bounds))
+    return np.array(out)
+
+
+def interpolation_guess(
+    problem: OptimalControlProblem,
+    layout: DecisionLayout,
+    theta_start: np.ndarray,
+    theta_end: np.ndarray,
+    dt: float,
+) -> np.ndarray:
+    """Linear interpolation of the minimal coordinates from start to end posture, mapped to
+    configurations, increments and static controls."""
+    chain = problem.chain
+    th = ca.SX.sym("theta", chain.n_dof)
+    conf = ca.Function("configuration", [th], [chain.configuration(th)])
+    N = problem.n_steps
+    s = np.linspace(0.0, 1.0, N + 1)
+    # smooth rest-to-rest profile: zero velocity at both ends
+    s = s - np.sin(2 * np.pi * s) / (2 * np.pi)
+    thetas = theta_start[None, :] + s[:, None] * (theta_end - theta_start)[None, :]
+    q = np.array([np.asarray(conf(t)).ravel() for t in thetas])
+    q[0] = problem.q_init
+    return pack_guess(problem, layout, q, static_controls(problem, q), dt)
+
+
+def pack_guess(
+    problem: OptimalControlProblem,
+    layout: DecisionLayout,
+    q: np.ndarray,
+    controls: np.ndarray,
+    dt: float,
+    lam: np.ndarray | None = None,
+) -> np.ndarray:
+    """The decision vector of configurations (N+1, 12K), controls (N, n_c) and dt."""
+    values = {"q": q, "u": increments_from_configurations(problem, q)}
+    if problem.n_controls:
+        values["c"] = controls
+    if layout.has_multipliers:
+        if lam is None:
+            lam = interior_multipliers(problem, q, controls, dt)
+        values["lam"] = lam
+    x = layout.pack(values)
+    if layout.free_time:
+        x[layout.slice("dt")] = dt
+    return x
+
+
+def interior_multipliers(
+    problem: OptimalControlProblem, q: np.ndarray, controls: np.ndarray, dt: float
+) -> np.ndarray:
+    """Multipliers (5.40) at the interior nodes of a configuration sequence, (N-1, m)."""
+    from biooc.mechanics.discrete import node_multipliers
+
+    dm = DiscreteMechanics(problem.chain)
+    tau = (
+        controls @ problem.control_matrix().T
+        if problem.n_controls
+        else np.zeros((q.shape[0] - 1, problem.chain.n_dof))
+    )
+    p0 = np.zeros(problem.chain.n_q) if problem.p_init is None else problem.p_init
+    lam, _ = node_multipliers(dm, q, tau, dt, p0)
+    return lam[1:-1]
+
+
+def simulation_guess(
+    problem: OptimalControlProblem, layout: DecisionLayout, dt: float
+) -> np.ndarray:
+    """A forward simulation from the initial state with the static controls of the start
+    posture held constant (the arm or finger stays near its start)."""
+    chain = problem.chain
+    q0 = problem.q_init
+    c0 = static_controls(problem, np.vstack([q0, q0]))[0] if problem.n_controls else np.zeros(0)
+    tau0 = problem.control_matrix() @ c0 if problem.n_controls else np.zeros(chain.n_dof)
+    traj = simulate_variational(
+        chain, q0, np.zeros(chain.n_dof), dt, problem.n_steps, lambda t: tau0
+    )
+    controls = np.tile(c0, (problem.n_steps, 1))
+    return pack_guess(problem, layout, traj.q, controls, dt)

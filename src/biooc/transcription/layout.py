@@ -1,0 +1,102 @@
+"""Named slices of the decision vector: one table, one place.
+
+Decision vector of the DMOCC transcription, node-major so that the constraint Jacobian is
+banded (each block couples only neighbouring nodes):
+
+=========  ===============  =====================  =====================================
+block      nodes            size                   meaning (unit)
+=========  ===============  =====================  =====================================
+``q``      0..N             12K                    redundant configuration q_n (m, 1)
+``u``      1..N             n_dof                  increment, q_n = F(u_n, q_n-1) (m, rad)
+``c``      0..N-1           n_controls             controls on [t_n, t_n+1] (N m)
+``lam``    1..N-1 (opt.)    m                      multipliers of the full DEL (N, N m)
+``dt``     (opt.)           1                      free time step (s)
+=========  ===============  =====================  =====================================
+
+Within node n the order is q_n, u_n, c_n, lam_n; ``dt`` comes last.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Block:
+    """One named entry of the layout: its first index and size."""
+
+    name: str
+    node: int
+    start: int
+    size: int
+
+    @property
+    def slice(self) -> slice:
+        return slice(self.start, self.start + self.size)
+
+
+class DecisionLayout:
+    """The layout of the decision vector for N steps."""
+
+    def __init__(
+        self,
+        n_steps: int,
+        n_q: int,
+        n_dof: int,
+        n_controls: int,
+        n_multipliers: int = 0,
+        free_time: bool = False,
+    ) -> None:
+        self.n_steps = n_steps
+        self.blocks: dict[tuple[str, int], Block] = {}
+        start = 0
+        for n in range(n_steps + 1):
+            entries = [("q", n_q)]
+            if n >= 1:
+                entries.append(("u", n_dof))
+            if n <= n_steps - 1 and n_controls:
+                entries.append(("c", n_controls))
+            if n_multipliers and 1 <= n <= n_steps - 1:
+                entries.append(("lam", n_multipliers))
+            for name, size in entries:
+                self.blocks[(name, n)] = Block(name, n, start, size)
+                start += size
+        if free_time:
+            self.blocks[("dt", 0)] = Block("dt", 0, start, 1)
+            start += 1
+        self.size = start
+        self.free_time = free_time
+        self.has_multipliers = bool(n_multipliers)
+
+    def slice(self, name: str, node: int = 0) -> slice:
+        """Slice of block ``name`` at ``node``."""
+        return self.blocks[(name, node)].slice
+
+    def has(self, name: str, node: int = 0) -> bool:
+        return (name, node) in self.blocks
+
+    def nodes(self, name: str) -> list[int]:
+        return sorted(n for (b, n) in self.blocks if b == name)
+
+    def get(self, x, name: str, node: int = 0):
+        """Block ``name`` at ``node`` of a symbolic or numeric decision vector."""
+        return x[self.slice(name, node)]
+
+    def stack(self, x: np.ndarray, name: str) -> np.ndarray:
+        """All nodes of block ``name`` of a numeric vector, (n_nodes, size)."""
+        return np.array([np.asarray(x[self.slice(name, n)]).ravel() for n in self.nodes(name)])
+
+    def symbol(self) -> ca.SX:
+        return ca.SX.sym("x", self.size)
+
+    def pack(self, values: dict[str, np.ndarray], fill: float = 0.0) -> np.ndarray:
+        """A numeric vector from per-block arrays (n_nodes, size) keyed by block name."""
+        x = np.full(self.size, fill)
+        for name, arr in values.items():
+            arr = np.atleast_2d(np.asarray(arr, float))
+            for k, n in enumerate(self.nodes(name)):
+                x[self.slice(name, n)] = arr[k]
+        return x
