@@ -95,6 +95,77 @@ def simulate(
 
 
 @app.command()
+def solve(
+    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file with a problem section.")],
+    output: Annotated[
+        Optional[Path], typer.Option("-o", "--output", help="Result file (.h5).")  # noqa: UP045
+    ] = None,
+    criterion: Annotated[
+        Optional[str],  # noqa: UP045
+        typer.Option("--criterion", help="Optimise this criterion instead of the scenario's."),
+    ] = None,
+    nodes: Annotated[
+        Optional[int],  # noqa: UP045
+        typer.Option("--nodes", help="Number of time steps N (N+1 nodes)."),
+    ] = None,
+    init: Annotated[
+        Optional[Path],  # noqa: UP045
+        typer.Option("--init", help="Start from a previous result file (.h5)."),
+    ] = None,
+    variant: Annotated[
+        Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
+    ] = None,
+) -> None:
+    """Solve a scenario's optimal control problem (DMOCC, Ipopt) and write an HDF5 result.
+
+    Exit code 0 when Ipopt succeeds, 1 when it ends without success (the result is still
+    written, with its status).
+    """
+    from biooc.run import run_solve
+
+    if nodes is not None and nodes < 4:
+        raise typer.BadParameter(f"must be at least 4, got {nodes}", param_hint="--nodes")
+    try:
+        _, motion = run_solve(
+            scenario, output=output, criterion=criterion, nodes=nodes, init=init, variant=variant
+        )
+    except BioocError as exc:
+        _fail(exc)
+    if not motion.result.success:
+        typer.echo(f"error: Ipopt ended with {motion.result.status}", err=True)
+        raise typer.Exit(1)
+
+
+@app.command()
+def compare(
+    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file with a problem section.")],
+    criteria: Annotated[
+        str, typer.Option("--criteria", help="Comma-separated criteria, e.g. effort,jerk.")
+    ],
+    output: Annotated[
+        Optional[Path], typer.Option("-o", "--output", help="Output directory.")  # noqa: UP045
+    ] = None,
+    nodes: Annotated[
+        Optional[int],  # noqa: UP045
+        typer.Option("--nodes", help="Number of time steps N (N+1 nodes)."),
+    ] = None,
+    variant: Annotated[
+        Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
+    ] = None,
+) -> None:
+    """Solve once per criterion; print and save (CSV) every criterion on every result."""
+    from biooc.run import run_compare
+
+    names = [c.strip() for c in criteria.split(",") if c.strip()]
+    if not names:
+        raise typer.BadParameter("give at least one criterion", param_hint="--criteria")
+    try:
+        run_compare(scenario, names, output=output, nodes=nodes, variant=variant)
+    except BioocError as exc:
+        _fail(exc)
+
+
+@app.command()
 def report(
     results: Annotated[list[Path], typer.Argument(help="Result files (.h5).")],
 ) -> None:

@@ -72,7 +72,7 @@ def model_description(chain) -> list[dict[str, Any]]:
     return out
 
 
-def write_simulation(
+def write_result(
     path: str | Path,
     *,
     loaded,
@@ -81,6 +81,7 @@ def write_simulation(
     diag,
     kind: str = "simulation",
     actuated: set[str] | None = None,
+    extra=None,
 ) -> Path:
     """Write a trajectory and its diagnostics atomically to ``path``.
 
@@ -88,6 +89,7 @@ def write_simulation(
     ----------
     loaded : the LoadedScenario (text, resolved YAML, hash). chain, traj, diag : the model,
         trajectory and :class:`Diagnostics`. actuated : joint names whose torques are stored.
+    extra : optional ``callable(h5py.File)`` that adds groups (optimal control: solver).
 
     Raises
     ------
@@ -108,6 +110,8 @@ def write_simulation(
         os.chmod(tmp, 0o666 & ~umask)
         with h5py.File(tmp, "w") as f:
             _fill(f, loaded, chain, traj, diag, kind, actuated or set())
+            if extra is not None:
+                extra(f)
         os.replace(tmp, path)
     except OSError as exc:
         msg = f"cannot write {path}: {exc.strerror or exc}"
@@ -232,3 +236,39 @@ def read_result(path: str | Path) -> h5py.File:
         msg = f"{path}: not a biooc result (root attribute 'kind' missing)"
         raise ResultError(msg)
     return f
+
+
+def optimal_control_writer(motion, provenance: dict):
+    """The ``extra`` callable of :func:`write_result` for an optimal control result:
+    ``controls/tau`` (N, n_c) N m, ``solver`` attributes and ``diagnostics`` additions."""
+
+    def write(f: h5py.File) -> None:
+        problem, res = motion.problem, motion.result
+        c = f.create_group("controls")
+        _dataset(c, "tau", motion.controls, "N m", "controls on each interval, actuated joints")
+        c.attrs["joints"] = json.dumps(
+            {name: [sl.start, sl.stop] for name, sl in problem.control_slices().items()}
+        )
+        _dataset(f, "time_step", motion.trajectory.dt, "s")
+        s = f.create_group("solver")
+        s.attrs["status"] = res.status
+        s.attrs["success"] = bool(res.success)
+        s.attrs["iterations"] = res.iterations
+        s.attrs["wall_time_s"] = res.wall_time_s
+        s.attrs["nlp_function_time_s"] = res.nlp_function_time_s
+        s.attrs["objective"] = res.objective
+        s.attrs["criterion"] = " + ".join(f"{c.weight:g}*{c.name}" for c in problem.criteria)
+        s.attrs["constraint_violation"] = res.constraint_violation
+        s.attrs["constraint_violation_by_block"] = json.dumps(res.block_violations)
+        for name, value in res.terms.items():
+            s.attrs[f"term_{name}"] = value
+        s.attrs["guess"] = motion.guess
+        s.attrs["options"] = json.dumps(res.options, default=str)
+        for key, value in provenance.items():
+            s.attrs[key] = value
+        d = f["diagnostics"]
+        d.attrs["final_point_error"] = motion.final_point_error
+        d.attrs["final_momentum"] = motion.final_momentum
+        d.attrs["constraint_violation_by_block"] = json.dumps(motion.recovered_violations)
+
+    return write

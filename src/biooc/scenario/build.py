@@ -133,3 +133,132 @@ def build_simulation(
         integrator=integrator or sim.integrator,
         options=options,
     )
+
+
+def _theta_from_angles(chain: Chain, angles_deg: dict[str, list[float]]) -> np.ndarray:
+    theta = np.zeros(chain.n_dof)
+    for j in chain.joints:
+        values = np.radians(np.asarray(angles_deg.get(j.name, []), float))
+        if values.size:
+            sl = chain.dof_slices[j.name]
+            if isinstance(j, FreeJoint):
+                theta[sl.start + 3 : sl.stop] = values
+            else:
+                theta[sl] = values
+    return theta
+
+
+def _director_bound(d, nodes: str | None = None):
+    from biooc.transcription.problem import DirectorBound
+
+    direction = None
+    if d.direction is not None:
+        direction = np.asarray(d.direction, float) / np.linalg.norm(d.direction)
+    return DirectorBound(
+        body=d.body,
+        director=d.director,
+        direction=direction,
+        toward=None if d.toward is None else np.asarray(d.toward, float),
+        lower=-np.inf if d.min is None else float(d.min),
+        upper=np.inf if d.max is None else float(d.max),
+        nodes=nodes or d.nodes,
+    )
+
+
+@dataclass
+class ProblemSetup:
+    """An optimal control problem with the start posture it was built from."""
+
+    problem: object  # OptimalControlProblem
+    theta_start: np.ndarray
+    theta_reference: np.ndarray
+
+
+def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
+    """The :class:`OptimalControlProblem` of a scenario's ``problem`` section.
+
+    ``steps`` overrides N (``--nodes``); a fixed duration is kept, a fixed dt is kept.
+    The start posture is ``initial.angles_deg`` or, with ``initial.point``, the posture
+    closest to it that puts the point at its target (inverse kinematics).
+    """
+    from biooc.errors import ScenarioError
+    from biooc.transcription.guess import inverse_kinematics
+    from biooc.transcription.problem import (
+        Circle,
+        Criterion,
+        HalfSpace,
+        JointLimit,
+        OptimalControlProblem,
+        PointTarget,
+    )
+
+    ps = spec.problem
+    if ps is None:
+        msg = "the scenario has no 'problem' section"
+        raise ScenarioError(msg, path="problem")
+    if steps is not None:
+        if steps < 4:
+            msg = f"--nodes must be at least 4, found {steps}"
+            raise ScenarioError(msg, path="problem.steps")
+        ps = ps.model_copy(update={"steps": steps})  # a fixed duration is kept
+    chain = build_chain(spec.model)
+    dt, dt_bounds = ps.time_step()
+
+    def point_target(p):
+        return PointTarget(p.body, np.asarray(p.point, float), np.asarray(p.target, float))
+
+    limits = []
+    for name, lim in ps.joint_limits.items():
+        lo = np.array([np.nan if v is None else np.radians(v) for v in lim.min_deg])
+        hi = np.array([np.nan if v is None else np.radians(v) for v in lim.max_deg])
+        limits.append(JointLimit(name, lo, hi))
+    directors = [_director_bound(d) for d in ps.directors]
+    directors += [_director_bound(d, "final") for d in ps.final.directors]
+    problem = OptimalControlProblem(
+        chain=chain,
+        n_steps=ps.steps,
+        q_init=np.zeros(chain.n_q),
+        dt=dt,
+        dt_bounds=dt_bounds,
+        final_rest=ps.final.rest,
+        actuated={k: (np.inf if v is None else float(v)) for k, v in ps.actuation.items()},
+        final_points=[point_target(p) for p in ps.final.points],
+        joint_limits=limits,
+        circles=[]
+        if ps.circle is None
+        else [
+            Circle(
+                ps.circle.body,
+                np.asarray(ps.circle.point, float),
+                np.asarray(ps.circle.center, float),
+                float(ps.circle.radius),
+                np.asarray(ps.circle.normal, float) / np.linalg.norm(ps.circle.normal),
+            )
+        ],
+        half_spaces=[
+            HalfSpace(
+                h.body,
+                np.asarray(h.point, float),
+                np.asarray(h.normal, float) / np.linalg.norm(h.normal),
+                float(h.offset),
+                h.nodes,
+            )
+            for h in ps.half_spaces
+        ],
+        director_bounds=directors,
+        effort_max=ps.effort_max,
+        criteria=[Criterion(n, w, o) for n, w, o in ps.criterion_list()],
+    )
+    theta_ref = _theta_from_angles(chain, ps.initial.angles_deg)
+    theta_start = theta_ref
+    if ps.initial.point is not None:
+        theta_start = inverse_kinematics(
+            problem,
+            theta_ref,
+            targets=[point_target(ps.initial.point)],
+            director_bounds=[_director_bound(d, "final") for d in ps.initial.directors],
+        )
+    th = ca.SX.sym("theta", chain.n_dof)
+    conf = ca.Function("configuration", [th], [chain.configuration(th)])
+    problem.q_init = np.asarray(conf(theta_start)).ravel()
+    return ProblemSetup(problem=problem, theta_start=theta_start, theta_reference=theta_ref)

@@ -59,7 +59,9 @@ class LoadedScenario:
     available_variants: tuple[str, ...] = ()
 
 
-def load_scenario(path: str | Path, variant: str | None = None) -> LoadedScenario:
+def load_scenario(
+    path: str | Path, variant: str | None = None, criterion: str | None = None
+) -> LoadedScenario:
     """Read, merge and validate a scenario file.
 
     Parameters
@@ -69,6 +71,9 @@ def load_scenario(path: str | Path, variant: str | None = None) -> LoadedScenari
     variant
         Name of an entry of the file's ``variants`` to deep-merge into the document before
         validation: mappings merge recursively, any other value (lists included) replaces.
+    criterion
+        Make this criterion the whole objective (weight and options kept from the file when it
+        lists it) after merging the file's ``criterion_overrides`` entry for it, if any.
 
     Returns
     -------
@@ -88,6 +93,8 @@ def load_scenario(path: str | Path, variant: str | None = None) -> LoadedScenari
     if variant is not None:
         root = _apply_variant(path, root, variants, variant)
         data = _construct(root)
+    if criterion is not None:
+        root, data = _apply_criterion(path, root, criterion)
     try:
         spec = Scenario.model_validate(data)
     except ValidationError as exc:
@@ -257,6 +264,30 @@ def _apply_variant(path: Path, root: Node, variants: dict[str, Node], variant: s
         raise ScenarioError(msg, path=str(path))
     assert isinstance(root, MappingNode)  # _parse checked the top level
     return _merge(root, variants[variant])
+
+
+def _apply_criterion(path: Path, root: Node, criterion: str) -> tuple[Node, dict[str, Any]]:
+    """Merge ``criterion_overrides[criterion]`` and make the criterion the objective."""
+    entry = _entry(root, "criterion_overrides")
+    if entry is not None and isinstance(entry[1], MappingNode):
+        override = _entry(entry[1], criterion)
+        if override is not None:
+            if not isinstance(override[1], MappingNode):
+                msg = f"criterion_overrides.{criterion}: expected a mapping of overrides"
+                raise ScenarioError(msg, path=_where(path, override[1]))
+            root = _merge(root, override[1])
+    data = _construct(root)
+    problem = data.get("problem")
+    if not isinstance(problem, dict):
+        msg = f"criterion {criterion!r} given, but the scenario has no 'problem' section"
+        raise ScenarioError(msg, path=str(path))
+    criteria = problem.get("criteria") or {}
+    problem["criteria"] = (
+        {criterion: criteria.get(criterion, 1.0)}
+        if isinstance(criteria, dict)
+        else {criterion: 1.0}
+    )
+    return root, data
 
 
 def _merge(base: Node, override: Node) -> Node:

@@ -37,6 +37,7 @@ from biooc.scenario._base import (
     unknown_name,
 )
 from biooc.scenario.loads import ConstantLoad, HarmonicLoad, LoadSpec, TableLoad
+from biooc.scenario.problem import ProblemSpec, SolverSpec
 from biooc.scenario.shapes import ConeShape, CuboidShape, CylinderShape, PyramidShape, ShapeSpec
 
 __all__ = [
@@ -406,7 +407,14 @@ class Scenario(Spec):
     )
     model: ModelSpec
     simulation: SimulationSpec | None = None
+    problem: ProblemSpec | None = None
+    solver: SolverSpec = Field(default_factory=SolverSpec)
     output: OutputSpec = Field(default_factory=OutputSpec)
+    criterion_overrides: dict[str, dict[str, Any]] = Field(
+        default_factory=dict,
+        description="Criterion name -> override mapping, deep-merged into the document by the "
+        "loader when that criterion is selected (e.g. torque bounds for joint_reaction).",
+    )
     variants: dict[str, dict[str, Any]] = Field(
         default_factory=dict,
         description="Variant name -> override mapping, deep-merged into the document by the "
@@ -423,6 +431,8 @@ class Scenario(Spec):
 
     @model_validator(mode="after")
     def _check_references(self) -> Scenario:
+        if self.problem is not None:
+            _check_problem_references(self.model, self.problem)
         if self.simulation is None:
             return self
         joints = {j.name: j for j in self.model.joints}
@@ -476,3 +486,59 @@ class Scenario(Spec):
                     )
                     raise field_error((*loc, "torque", *sub), msg)
         return self
+
+
+def _check_problem_references(model: ModelSpec, problem: ProblemSpec) -> None:
+    """Names in the problem section refer to the model's bodies and joints."""
+    from biooc.transcription.criteria import CRITERIA
+
+    joints = {j.name: j for j in model.joints}
+    bodies = [b.name for b in model.bodies]
+    base: tuple[str | int, ...] = ("problem",)
+
+    def body(loc, name):
+        if name not in bodies:
+            raise field_error((*base, *loc), unknown_name("body", "bodies", name, bodies))
+
+    def joint(loc, name):
+        if name not in joints:
+            raise field_error((*base, *loc), unknown_name("joint", "joints", name, list(joints)))
+        return joints[name]
+
+    for name, values in problem.initial.angles_deg.items():
+        j = joint(("initial", "angles_deg", name), name)
+        if len(values) != j.n_angles:
+            msg = f"{j.type} joint {name!r} takes {j.n_angles} angles, found {len(values)}"
+            raise field_error((*base, "initial", "angles_deg", name), msg)
+    if problem.initial.point is not None:
+        body(("initial", "point", "body"), problem.initial.point.body)
+    for key, items in (("initial", problem.initial.directors), ("final", problem.final.directors)):
+        for i, d in enumerate(items):
+            body((key, "directors", i, "body"), d.body)
+    for i, p in enumerate(problem.final.points):
+        body(("final", "points", i, "body"), p.body)
+    for name in problem.actuation:
+        j = joint(("actuation", name), name)
+        if j.type == "free":
+            raise field_error((*base, "actuation", name), "a free joint cannot be actuated here")
+    for name, lim in problem.joint_limits.items():
+        j = joint(("joint_limits", name), name)
+        for key in ("min_deg", "max_deg"):
+            found = len(getattr(lim, key))
+            if found != j.n_angles:
+                msg = f"{j.type} joint {name!r} has {j.n_angles} angles, found {found}"
+                raise field_error((*base, "joint_limits", name, key), msg)
+    if problem.circle is not None:
+        body(("circle", "body"), problem.circle.body)
+    for i, h in enumerate(problem.half_spaces):
+        body(("half_spaces", i, "body"), h.body)
+    for i, d in enumerate(problem.directors):
+        body(("directors", i, "body"), d.body)
+    for key in ("criteria", "criterion_options"):
+        for name, spec in getattr(problem, key).items():
+            if name not in CRITERIA:
+                raise field_error(
+                    (*base, key, name), unknown_name("criterion", "criteria", name, list(CRITERIA))
+                )
+            if not isinstance(spec, float | int) and spec.body is not None:
+                body((key, name, "body"), spec.body)

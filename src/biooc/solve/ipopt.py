@@ -128,19 +128,27 @@ def solve_nlp(
     """Solve the transcription from ``x0``; ``objective`` replaces tr.f (feasibility mode)."""
     options = options or SolverOptions()
     f = tr.f if objective is None else objective
-    nlp = {"x": tr.x, "f": f, "g": tr.g}
-    opts: dict = {"ipopt": options.ipopt_options(), "print_time": False}
+    scale = np.ones(tr.g.shape[0]) if tr.g_scale is None else tr.g_scale
+    nlp = {"x": tr.x, "f": f, "g": tr.g / ca.DM(scale)}
+    ipopt_opts = options.ipopt_options()
+    if "obj_scaling_factor" not in options.extra:
+        # objective of order one at the guess (criteria range from 1e-6 to 1e2 across models)
+        f0 = float(ca.Function("f0", [tr.x], [f])(x0))
+        ipopt_opts["obj_scaling_factor"] = 1.0 / abs(f0) if 1e-12 < abs(f0) < 1e12 else 1.0
+    opts: dict = {"ipopt": ipopt_opts, "print_time": False}
     callback = None
     if report is not None:
-        callback = _IterationCallback(tr.x.shape[0], tr.g.shape[0], tr.lbg, tr.ubg, report)
+        callback = _IterationCallback(
+            tr.x.shape[0], tr.g.shape[0], tr.lbg / scale, tr.ubg / scale, report
+        )
         opts["iteration_callback"] = callback
     solver = ca.nlpsol("dmocc", "ipopt", nlp, opts)
     start = time.perf_counter()
-    sol = solver(x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg, ubg=tr.ubg)
+    sol = solver(x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg / scale, ubg=tr.ubg / scale)
     wall = time.perf_counter() - start
     stats = solver.stats()
     x = np.asarray(sol["x"]).ravel()
-    g = np.asarray(sol["g"]).ravel()
+    g = np.asarray(sol["g"]).ravel() * scale
     term_fn = ca.Function("terms", [tr.x], list(tr.terms.values()) or [ca.SX(0)])
     values = term_fn(x)
     values = values if isinstance(values, (list, tuple)) else [values]
@@ -158,7 +166,7 @@ def solve_nlp(
         iterations=int(stats.get("iter_count", 0)),
         wall_time_s=wall,
         nlp_function_time_s=float(nlp_time),
-        options=options.ipopt_options(),
+        options=ipopt_opts,
         g=g,
     )
 

@@ -76,23 +76,32 @@ def kinetic_energy(tr) -> ca.SX:
     "jerk", unit="m^2/s^5 (body point) or rad^2/s^3 (coordinates)", options=("body", "point")
 )
 def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0)) -> ca.SX:
-    """Minimal jerk of a body point (7.9) or of the generalised coordinates (7.10)."""
+    """Minimal jerk of a body point (7.9) or of the generalised coordinates (7.10).
+
+    A motion that starts (ends) at rest is taken to be at rest before (after) it: the finite
+    differences run over ghost nodes repeating the first and last positions (zero increments
+    for (7.10)). Without them the discrete problem is degenerate: the torques of the first
+    and last interval act as impulses that start and stop a jerk-free motion.
+    """
+    N = tr.n_steps
+    head = 2 if tr.starts_at_rest else 0
+    tail = 2 if tr.problem.final_rest else 0
     if body is None:
+        zero = ca.SX.zeros(tr.chain.n_dof)
+        u = [zero] * head + [tr.u(n) for n in range(1, N + 1)] + [zero] * tail
         return (
             0.5
             * tr.dt
-            * sum(
-                _squares((tr.u(n + 2) - 2 * tr.u(n + 1) + tr.u(n)) / tr.dt**2)
-                for n in range(1, tr.n_steps - 1)
-            )
+            * sum(_squares((u[k + 2] - 2 * u[k + 1] + u[k]) / tr.dt**2) for k in range(len(u) - 2))
         )
-    x = [tr.point(body, point, n) for n in range(tr.n_steps + 1)]
+    x = [tr.point(body, point, n) for n in range(N + 1)]
+    x = [x[0]] * head + x + [x[-1]] * tail
     return (
         0.5
         * tr.dt
         * sum(
-            _squares((x[n + 3] - 3 * x[n + 2] + 3 * x[n + 1] - x[n]) / tr.dt**3)
-            for n in range(tr.n_steps - 2)
+            _squares((x[k + 3] - 3 * x[k + 2] + 3 * x[k + 1] - x[k]) / tr.dt**3)
+            for k in range(len(x) - 3)
         )
     )
 

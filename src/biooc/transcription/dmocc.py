@@ -70,6 +70,7 @@ class Transcription:
     ubx: np.ndarray
     terms: dict[str, ca.SX]
     blocks: list[ConstraintBlock] = field(default_factory=list)
+    g_scale: np.ndarray | None = None
 
     @property
     def n_steps(self) -> int:
@@ -112,6 +113,7 @@ class _Builder:
         self._g: list[ca.SX] = []
         self._lb: list[np.ndarray] = []
         self._ub: list[np.ndarray] = []
+        self._scale: list[np.ndarray] = []
         self.blocks: list[ConstraintBlock] = []
         self._rows = 0
         self._kinetic: dict[int, ca.SX] = {}
@@ -179,6 +181,10 @@ class _Builder:
             return ca.SX.zeros(self.chain.n_dof)
         return self.S @ self.controls(n)
 
+    @property
+    def starts_at_rest(self) -> bool:
+        return self.problem.p_init is None or not np.any(self.problem.p_init)
+
     def lam(self, n: int) -> ca.SX:
         return self.xs[self.layout.slice("lam", n)]
 
@@ -197,10 +203,13 @@ class _Builder:
         return self.chain.reactions(self.q(n), self.lam(n))
 
     # -- constraint assembly ------------------------------------------------------------------
-    def add(self, name: str, expr, lower, upper, node: int | None = None) -> None:
+    def add(
+        self, name: str, expr, lower, upper, node: int | None = None, scale: float = 1.0
+    ) -> None:
         expr = ca.vec(ca.SX(expr))
         size = expr.shape[0]
         self._g.append(expr)
+        self._scale.append(np.full(size, scale))
         self._lb.append(np.broadcast_to(np.asarray(lower, float), (size,)).copy())
         self._ub.append(np.broadcast_to(np.asarray(upper, float), (size,)).copy())
         self.blocks.append(ConstraintBlock(name, self._rows, size, node))
@@ -230,18 +239,19 @@ def transcribe(problem: OptimalControlProblem) -> Transcription:
     b = _Builder(problem, with_lam)
     chain, N, dt = problem.chain, problem.n_steps, b.dt
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
+    ps = momentum_scale(problem)
 
     for n in range(1, N + 1):
         b.add("reparam", b.q(n) - b.f_reparam(b.u(n), b.q(n - 1)), 0, 0, n)
-    b.add("momentum_start", b.f_start(b.q(0), b.q(1), ca.DM(p0), b.tau(0), dt), 0, 0, 0)
+    b.add("momentum_start", b.f_start(b.q(0), b.q(1), ca.DM(p0), b.tau(0), dt), 0, 0, 0, ps)
     for n in range(1, N):
         args = (b.q(n - 1), b.q(n), b.q(n + 1), b.tau(n - 1), b.tau(n), dt)
         if with_lam:
-            b.add("del", b.f_del_full(*args, b.lam(n)), 0, 0, n)
+            b.add("del", b.f_del_full(*args, b.lam(n)), 0, 0, n, ps)
         else:
-            b.add("del", b.f_del(*args), 0, 0, n)
+            b.add("del", b.f_del(*args), 0, 0, n, ps)
     if problem.final_rest:
-        b.add("momentum_end", b.f_end(b.q(N - 1), b.q(N), b.tau(N - 1), dt), 0, 0, N)
+        b.add("momentum_end", b.f_end(b.q(N - 1), b.q(N), b.tau(N - 1), dt), 0, 0, N, ps)
     for fp in problem.final_points:
         b.add("final_point", b.point(fp.body, fp.point, N) - ca.DM(fp.target), 0, 0, N)
     for lim in problem.joint_limits:
@@ -303,7 +313,23 @@ def transcribe(problem: OptimalControlProblem) -> Transcription:
         ubx=ubx,
         terms=terms,
         blocks=b.blocks,
+        g_scale=np.concatenate(b._scale),
     )
+
+
+def momentum_scale(problem: OptimalControlProblem) -> float:
+    """A characteristic momentum (N s) of the problem: total mass times the chain's reach over
+    the duration. The equations of motion are divided by it in the NLP, so that Ipopt sees
+    them of order one for a finger (grams) and an arm (kilograms) alike."""
+    chain = problem.chain
+    reach = sum(
+        np.linalg.norm(j.point_parent) + np.linalg.norm(j.point_child)
+        for j in chain.joints
+        if j.parent is not None
+    )
+    reach += max(np.linalg.norm(j.point_child) for j in chain.joints)
+    dt = problem.dt if problem.dt is not None else float(np.mean(problem.dt_bounds))
+    return float(chain.total_mass * max(reach, 1e-3) / (problem.n_steps * dt))
 
 
 def _variable_bounds(problem: OptimalControlProblem, layout: DecisionLayout):
