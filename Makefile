@@ -13,13 +13,15 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
+	$(BIN)/biooc solve scenarios/reach.yaml -o results/reach.h5
 	$(BIN)/biooc simulate scenarios/pendulum3.yaml -o results/pendulum3.h5
-	$(BIN)/biooc report results/pendulum3.h5
+	$(BIN)/biooc report results/reach.h5 results/pendulum3.h5
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)
+	$(BIN)/python -m biooc.bench --out results/bench.json
 	$(BIN)/python -m pytest -m slow -s
 
 lint: $(STAMP)

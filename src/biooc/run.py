@@ -83,6 +83,14 @@ def run_simulation(
     return out
 
 
+def _solver_cells(f) -> tuple[str, str, str]:
+    """(status, criterion, objective) of an optimal control result, blanks otherwise."""
+    if "solver" not in f:
+        return "", "", ""
+    s = f["solver"].attrs
+    return str(s["status"]), str(s["criterion"]), f"{s['objective']:.6g}"
+
+
 def report_results(paths: list[Path]) -> None:
     """Print a table summarising result files.
 
@@ -106,6 +114,9 @@ def report_results(paths: list[Path]) -> None:
         "max momentum res.",
         "energy drift (J)",
         "wall time (s)",
+        "solver status",
+        "criterion",
+        "objective",
     ):
         table.add_column(col)
     for path in paths:
@@ -123,12 +134,13 @@ def report_results(paths: list[Path]) -> None:
                     f"{d.attrs['max_momentum_residual']:.2e}",
                     f"{E[-1] - E[0]:+.3e}",
                     f"{d.attrs['wall_time_s']:.2f}",
+                    *_solver_cells(f),
                 )
             except KeyError as exc:
                 msg = f"{path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"
                 raise ResultError(msg) from exc
             table.add_row(*row)
-    Console(width=None if sys.stdout.isatty() else 160).print(table)
+    Console(width=None if sys.stdout.isatty() else 220).print(table)
 
 
 def _provenance(loaded, setup) -> dict:

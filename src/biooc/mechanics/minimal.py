@@ -122,3 +122,38 @@ class MinimalDynamics:
             return sol.y.T
         msg = f"unknown minimal-coordinate integrator {method!r}; known: rk4, dop853, radau"
         raise SimulationError(msg)
+
+
+def replay(
+    chain: Chain,
+    q0: np.ndarray,
+    qdot0: np.ndarray,
+    tau: np.ndarray,
+    dt: float,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+) -> np.ndarray:
+    """Configurations (N+1, 12K) of the continuous dynamics under piecewise-constant torques
+    ``tau`` (N, n_dof) held on each interval of length dt: an accurate reference (DOP853 per
+    interval, so no step straddles a torque jump) to check how physical a discrete optimum is.
+    """
+    md = MinimalDynamics(chain)
+    x = md.initial_state(q0, qdot0)
+    states = [x]
+    for n in range(tau.shape[0]):
+        tau_n = tau[n]
+        sol = solve_ivp(
+            lambda t, y, _tau=tau_n: np.asarray(md.ode(y, _tau)).ravel(),
+            (0.0, dt),
+            states[-1],
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+        )
+        if not sol.success:
+            msg = f"replay failed on interval {n}: {sol.message}"
+            raise SimulationError(msg)
+        states.append(sol.y[:, -1])
+    xs = np.array(states)
+    q, _, _ = md.state_map.map(xs.shape[0])(xs.T, np.zeros((chain.n_dof, xs.shape[0])))
+    return np.asarray(q).T

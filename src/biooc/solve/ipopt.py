@@ -43,6 +43,13 @@ class SolverOptions:
             "print_level": self.print_level,
             "sb": "yes",
             "mu_strategy": "adaptive",
+            # the equations of motion are scaled to order one (momentum_scale); hold them
+            # 1000x tighter than the optimality tolerance so that the discrete momentum
+            # balance of every optimum holds to ~1e-10 relative
+            "constr_viol_tol": 1e-3 * self.tol,
+            # inequalities (joint limits, torque bounds) hold exactly, not relaxed by 1e-8,
+            # which would stop the tight constraint tolerance above from being met
+            "bound_relax_factor": 0.0,
         }
         opts.update(self.extra)
         return opts

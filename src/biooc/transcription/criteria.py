@@ -87,7 +87,7 @@ def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0)) -> ca.SX:
     head = 2 if tr.starts_at_rest else 0
     tail = 2 if tr.problem.final_rest else 0
     if body is None:
-        zero = ca.SX.zeros(tr.chain.n_dof)
+        zero = ca.DM.zeros(tr.chain.n_dof)
         u = [zero] * head + [tr.u(n) for n in range(1, N + 1)] + [zero] * tail
         return (
             0.5

@@ -1,0 +1,187 @@
+"""``make bench``: timings, iterations and objectives of the torque-driven scenarios, the
+refinement study of reach, the replay of the reach optimum through accurate continuous
+dynamics, and the forward simulation speed. Prints a table, writes results/bench.json.
+
+Run as ``python -m biooc.bench [--out results/bench.json]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+TORQUE_SCENARIOS = ("reach", "reach_mintime", "finger_grasp", "steering")
+
+
+def _solve(name: str, steps: int | None = None, criterion: str | None = None):
+    from biooc.scenario.build import build_problem
+    from biooc.scenario.load import load_scenario
+    from biooc.solve.driver import solve_problem, solver_options
+
+    start = time.perf_counter()
+    loaded = load_scenario(SCENARIOS / f"{name}.yaml", criterion=criterion)
+    setup = build_problem(loaded.spec, steps=steps)
+    motion = solve_problem(
+        setup,
+        solver_options(loaded.spec),
+        guess=loaded.spec.solver.initial_guess,
+        feasibility_first=loaded.spec.solver.feasibility_first,
+    )
+    return loaded, setup, motion, time.perf_counter() - start
+
+
+def scenario_row(name: str) -> dict:
+    """Benchmark figures of one scenario's default problem."""
+    _, _, motion, total = _solve(name)
+    res, d = motion.result, motion.diagnostics
+    L = max(float(np.abs(d.angular_momentum).max()), 1e-300)
+    return {
+        "scenario": name,
+        "status": res.status,
+        "iterations": res.iterations,
+        "ipopt_wall_time_s": res.wall_time_s,
+        "total_wall_time_s": total,
+        "nlp_function_share": res.nlp_function_time_s / res.wall_time_s if res.wall_time_s else 0,
+        "objective": res.objective,
+        "final_point_error_m": motion.final_point_error,
+        "final_momentum_Ns": motion.final_momentum,
+        "max_constraint_residual": d.max_constraint_residual,
+        "momentum_residual_rel": d.max_momentum_residual / L,
+    }
+
+
+def reach_refinement(steps=(26, 52, 104)) -> list[dict]:
+    """Optimal effort of reach at refined grids, and the replay error of each optimum."""
+    from biooc.mechanics.minimal import replay
+    from biooc.transcription.dmocc import body_point_numeric
+
+    rows = []
+    for n in steps:
+        _, setup, motion, total = _solve("reach", steps=n)
+        problem, traj = setup.problem, motion.trajectory
+        q = replay(problem.chain, problem.q_init, np.zeros(problem.chain.n_q), traj.tau, traj.dt)
+        target = problem.final_points[0]
+        miss = np.linalg.norm(
+            body_point_numeric(problem.chain, q[-1], target.body, target.point) - target.target
+        )
+        drift = max(
+            np.linalg.norm(
+                body_point_numeric(problem.chain, q[k], "hand", np.zeros(3))
+                - body_point_numeric(problem.chain, traj.q[k], "hand", np.zeros(3))
+            )
+            for k in range(len(q))
+        )
+        rows.append(
+            {
+                "steps": n,
+                "status": motion.result.status,
+                "objective": motion.result.objective,
+                "iterations": motion.result.iterations,
+                "total_wall_time_s": total,
+                "replay_final_miss_m": float(miss),
+                "replay_max_hand_deviation_m": float(drift),
+            }
+        )
+    return rows
+
+
+def simulation_speed() -> dict:
+    """Steps per second of the variational integrator on pendulum3 (5 s, dt 1e-2)."""
+    from biooc.mechanics.discrete import DiscreteMechanics
+    from biooc.mechanics.simulate import simulate
+    from biooc.scenario.build import build_simulation
+    from biooc.scenario.load import load_scenario
+
+    setup = build_simulation(load_scenario(SCENARIOS / "pendulum3.yaml").spec)
+    dm = DiscreteMechanics(setup.chain)
+    simulate(setup.chain, setup.q0, setup.nu0, setup.dt, 5, setup.torque, dm=dm)  # warm-up
+    traj = simulate(setup.chain, setup.q0, setup.nu0, setup.dt, setup.n_steps, setup.torque, dm=dm)
+    return {
+        "scenario": "pendulum3",
+        "steps": traj.n_steps,
+        "steps_per_second": traj.n_steps / traj.wall_time_s,
+        "mean_newton_iterations": float(traj.newton_iterations.mean()),
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="results/bench.json")
+    args = parser.parse_args(argv)
+    console = Console(width=160)
+    rows = []
+    for name in TORQUE_SCENARIOS:
+        console.print(f"solving {name} ...")
+        rows.append(scenario_row(name))
+    table = Table(title="torque-driven scenarios")
+    for col in (
+        "scenario",
+        "status",
+        "iterations",
+        "ipopt_wall_time_s",
+        "total_wall_time_s",
+        "nlp_function_share",
+        "objective",
+        "final_point_error_m",
+        "momentum_residual_rel",
+    ):
+        table.add_column(col)
+    for r in rows:
+        table.add_row(
+            *[
+                f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c])
+                for c in table.columns and [c.header for c in table.columns]
+            ]
+        )
+    console.print(table)
+    console.print("reach refinement ...")
+    refinement = reach_refinement()
+    ref_table = Table(title="reach: refinement and replay through continuous dynamics (DOP853)")
+    for col in (
+        "steps",
+        "status",
+        "objective",
+        "iterations",
+        "total_wall_time_s",
+        "replay_final_miss_m",
+        "replay_max_hand_deviation_m",
+    ):
+        ref_table.add_column(col)
+    for r in refinement:
+        ref_table.add_row(
+            *[
+                f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c])
+                for c in [c.header for c in ref_table.columns]
+            ]
+        )
+    console.print(ref_table)
+    objs = [r["objective"] for r in refinement]
+    changes = [abs(b - a) for a, b in zip(objs, objs[1:], strict=False)]
+    console.print(f"effort changes under refinement: {['%.4g' % c for c in changes]}")
+    speed = simulation_speed()
+    console.print(f"variational integrator: {speed['steps_per_second']:.0f} steps/s on pendulum3")
+    out = {
+        "machine": {"python": platform.python_version(), "processor": platform.machine()},
+        "scenarios": rows,
+        "reach_refinement": refinement,
+        "refinement_changes": changes,
+        "simulation": speed,
+    }
+    path = Path(args.out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(out, indent=2))
+    tmp.replace(path)
+    console.print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
