@@ -8,6 +8,7 @@ Run as ``python -m biooc.bench [--out results/bench.json]``.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import platform
 import time
@@ -112,6 +113,15 @@ def simulation_speed() -> dict:
     }
 
 
+def _table(title: str, rows: list[dict], columns: tuple[str, ...]) -> Table:
+    table = Table(title=title)
+    for col in columns:
+        table.add_column(col)
+    for r in rows:
+        table.add_row(*[f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c]) for c in columns])
+    return table
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="results/bench.json")
@@ -121,8 +131,7 @@ def main(argv: list[str] | None = None) -> None:
     for name in TORQUE_SCENARIOS:
         console.print(f"solving {name} ...")
         rows.append(scenario_row(name))
-    table = Table(title="torque-driven scenarios")
-    for col in (
+    scenario_cols = (
         "scenario",
         "status",
         "iterations",
@@ -132,20 +141,11 @@ def main(argv: list[str] | None = None) -> None:
         "objective",
         "final_point_error_m",
         "momentum_residual_rel",
-    ):
-        table.add_column(col)
-    for r in rows:
-        table.add_row(
-            *[
-                f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c])
-                for c in table.columns and [c.header for c in table.columns]
-            ]
-        )
-    console.print(table)
+    )
+    console.print(_table("torque-driven scenarios", rows, scenario_cols))
     console.print("reach refinement ...")
     refinement = reach_refinement()
-    ref_table = Table(title="reach: refinement and replay through continuous dynamics (DOP853)")
-    for col in (
+    refinement_cols = (
         "steps",
         "status",
         "objective",
@@ -153,19 +153,17 @@ def main(argv: list[str] | None = None) -> None:
         "total_wall_time_s",
         "replay_final_miss_m",
         "replay_max_hand_deviation_m",
-    ):
-        ref_table.add_column(col)
-    for r in refinement:
-        ref_table.add_row(
-            *[
-                f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c])
-                for c in [c.header for c in ref_table.columns]
-            ]
+    )
+    console.print(
+        _table(
+            "reach: refinement and replay through continuous dynamics (DOP853)",
+            refinement,
+            refinement_cols,
         )
-    console.print(ref_table)
+    )
     objs = [r["objective"] for r in refinement]
-    changes = [abs(b - a) for a, b in zip(objs, objs[1:], strict=False)]
-    console.print(f"effort changes under refinement: {['%.4g' % c for c in changes]}")
+    changes = [abs(b - a) for a, b in itertools.pairwise(objs)]
+    console.print(f"effort changes under refinement: {[f'{c:.4g}' for c in changes]}")
     speed = simulation_speed()
     console.print(f"variational integrator: {speed['steps_per_second']:.0f} steps/s on pendulum3")
     out = {
