@@ -1,0 +1,160 @@
+"""``biooc solve`` and ``biooc compare`` as a user meets them: a real process, its exit code,
+its one-line errors and the result files it writes (coarse grids)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from biooc.transcription.criteria import CRITERIA
+from tests.cli.test_cli import SCENARIOS, assert_one_line_error, biooc_cli
+
+REACH = SCENARIOS / "reach.yaml"
+FINGER = SCENARIOS / "finger_grasp.yaml"
+NODES = 8
+
+SOLVER_ATTRIBUTES = (
+    "status",
+    "success",
+    "iterations",
+    "wall_time_s",
+    "objective",
+    "criterion",
+    "constraint_violation",
+    "term_effort",
+    "biooc_version",
+    "casadi_version",
+    "ipopt_version",
+    "linear_solver",
+    "options",
+    "scenario_sha256",
+)
+
+
+@pytest.fixture(scope="module")
+def reach_file(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("solve") / "reach.h5"
+    proc = biooc_cli("solve", REACH, "--nodes", NODES, "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "Solve_Succeeded" in proc.stderr
+    return out
+
+
+def test_solve_writes_an_optimal_control_result(reach_file):
+    with h5py.File(reach_file, "r") as f:
+        assert f.attrs["kind"] == "optimal_control"
+        tau = f["controls/tau"]
+        assert tau.shape == (NODES, 7)  # shoulder 3, elbow 2, wrist 2
+        assert tau.attrs["unit"] == "N m"
+        assert f["time"].shape == (NODES + 1,)
+        dt = float(f["time_step"][()])
+        assert dt == pytest.approx(0.52 / NODES, rel=1e-12)  # the fixed duration is kept
+        assert f["time_step"].attrs["unit"] == "s"
+        assert np.allclose(np.diff(f["time"]), dt, rtol=1e-12)
+        bounds = {"shoulder": 50.0, "elbow": 20.0, "wrist": 5.0}
+        slices = json.loads(f["controls"].attrs["joints"])
+        for joint, (a, b) in slices.items():
+            assert np.abs(tau[:, a:b]).max() <= bounds[joint] * (1 + 1e-9)
+            assert np.allclose(f[f"joints/{joint}/torque"], tau[:, a:b], rtol=0, atol=0)
+
+
+def test_solver_group_records_the_outcome_and_provenance(reach_file):
+    with h5py.File(reach_file, "r") as f:
+        s = f["solver"].attrs
+        missing = [k for k in SOLVER_ATTRIBUTES if k not in s]
+        assert not missing
+        assert s["status"] == "Solve_Succeeded"
+        assert bool(s["success"])
+        assert int(s["iterations"]) > 0
+        assert float(s["wall_time_s"]) > 0
+        assert s["criterion"] == "1*effort"
+        assert float(s["term_effort"]) == pytest.approx(float(s["objective"]), rel=1e-12)
+        assert float(s["constraint_violation"]) <= 1e-8
+        assert s["linear_solver"] == "mumps"
+        assert json.loads(s["options"])["tol"] == 1e-8
+        assert len(s["scenario_sha256"]) == 64
+        assert s["scenario_sha256"] == f["scenario"].attrs["sha256"]
+
+
+def test_every_dataset_has_a_unit(reach_file):
+    without = []
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset) and "unit" not in obj.attrs:
+            without.append(name)
+
+    with h5py.File(reach_file, "r") as f:
+        f.visititems(visit)
+    assert not without
+
+
+def test_unknown_criterion_is_one_line_naming_the_known_ones(tmp_path):
+    out = tmp_path / "x.h5"
+    proc = biooc_cli("solve", REACH, "--criterion", "nonsense", "-o", out)
+    line = assert_one_line_error(proc, 2)
+    assert "nonsense" in line
+    for name in CRITERIA:
+        assert name in line
+    assert not out.exists()
+
+
+def test_unreachable_target_fails_without_a_traceback(tmp_path):
+    """A hand target 2 m away: the inverse kinematics of the end posture (the initial guess)
+    is infeasible, a GuessError with exit code 3."""
+    text = REACH.read_text()
+    old = "target: [0.05, 0.40, -0.15]"
+    assert text.count(old) == 1
+    scenario = tmp_path / "far.yaml"
+    scenario.write_text(text.replace(old, "target: [2, 0, 0]"))
+    out = tmp_path / "far.h5"
+    proc = biooc_cli("solve", scenario, "--nodes", NODES, "-o", out)
+    line = assert_one_line_error(proc, 3)
+    assert "inverse kinematics" in line
+    assert not out.exists()
+
+
+def test_compare_writes_one_result_per_criterion_and_a_table(tmp_path):
+    out_dir = tmp_path / "cmp"
+    proc = biooc_cli(
+        "compare", FINGER, "--criteria", "effort,jerk", "--nodes", NODES, "-o", out_dir
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    for crit in ("effort", "jerk"):
+        with h5py.File(out_dir / f"finger_grasp-{crit}.h5", "r") as f:
+            assert f.attrs["kind"] == "optimal_control"
+            assert f["solver"].attrs["criterion"] == f"1*{crit}"
+    with (out_dir / "finger_grasp-compare.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["criterion"] for r in rows] == ["effort", "jerk"]
+    columns = (
+        "criterion",
+        "status",
+        "iterations",
+        "wall_time_s",
+        "objective",
+        "value:effort",
+        "value:jerk",
+        "log_spiral_rms_m",
+    )
+    for row in rows:
+        assert set(columns) <= set(row), sorted(row)
+        assert row["status"] == "Solve_Succeeded"
+        assert int(row["iterations"]) > 0
+        assert float(row["wall_time_s"]) > 0
+        assert float(row["log_spiral_rms_m"]) >= 0
+    by = {r["criterion"]: r for r in rows}
+    # each optimum's own criterion, evaluated afterwards, is its objective ...
+    for crit in ("effort", "jerk"):
+        assert float(by[crit][f"value:{crit}"]) == pytest.approx(
+            float(by[crit]["objective"]), rel=1e-9
+        )
+    # ... and no other optimum does better on it
+    assert float(by["effort"]["value:effort"]) <= float(by["jerk"]["value:effort"])
+    assert float(by["jerk"]["value:jerk"]) <= float(by["effort"]["value:jerk"])

@@ -1,0 +1,187 @@
+"""The DMOCC transcription checked without Ipopt: finite derivatives at the initial guess of
+every shipped optimal control scenario, a forward simulation packed into the decision vector
+satisfies the discrete equations of motion, the banded Jacobian, and a clear error for an
+unknown criterion."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from biooc.errors import BioocError, ScenarioError
+from biooc.mechanics.simulate import diagnose, simulate_variational
+from biooc.scenario.build import build_problem
+from biooc.scenario.load import load_scenario
+from biooc.solve.driver import initial_guess
+from biooc.transcription.criteria import CRITERIA
+from biooc.transcription.dmocc import TranscriptionError, evaluate, transcribe
+from biooc.transcription.problem import Criterion
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+# (scenario, criterion) of every shipped optimal control problem; None: the file's own
+OPTIMAL_CONTROL = [
+    ("reach", None),
+    ("reach_mintime", None),
+    ("finger_grasp", None),
+    ("steering", None),
+    ("steering", "joint_reaction"),
+]
+NODES = 8  # coarse grids: the derivative structure does not depend on N
+
+
+def setup_of(name: str, criterion: str | None = None, nodes: int | None = NODES):
+    loaded = load_scenario(SCENARIOS / f"{name}.yaml", criterion=criterion)
+    return loaded, build_problem(loaded.spec, steps=nodes)
+
+
+def node_of_column(tr) -> np.ndarray:
+    """Node of every decision variable; -1 for the free time step."""
+    out = np.full(tr.layout.size, -2)
+    for (name, node), block in tr.layout.blocks.items():
+        out[block.slice] = -1 if name == "dt" else node
+    assert (out > -2).all()
+    return out
+
+
+@pytest.mark.parametrize(
+    ("name", "criterion"), OPTIMAL_CONTROL, ids=[f"{n}-{c or 'own'}" for n, c in OPTIMAL_CONTROL]
+)
+def test_derivatives_are_finite_at_the_initial_guess(name, criterion):
+    loaded, setup = setup_of(name, criterion)
+    tr = transcribe(setup.problem)
+    x0, _ = initial_guess(setup, tr, loaded.spec.solver.initial_guess)
+    assert np.isfinite(x0).all()
+    lam = type(tr.x).sym("lam_g", tr.g.shape[0])  # SX or MX, as the transcription builds x
+    hess, _ = ca.hessian(tr.f + ca.dot(lam, tr.g), tr.x)
+    fn = ca.Function(
+        "derivatives", [tr.x, lam], [ca.jacobian(tr.g, tr.x), hess], ["x", "lam_g"], ["J", "H"]
+    )
+    lam_value = np.random.default_rng(3).normal(size=tr.g.shape[0])
+    J, H = fn(x0, lam_value)
+    assert np.isfinite(np.asarray(J.nonzeros())).all()
+    assert np.isfinite(np.asarray(H.nonzeros())).all()
+    assert np.isfinite(evaluate(tr, x0)["g"]).all()
+
+
+@pytest.fixture(scope="module")
+def simulated_reach():
+    """The reach arm simulated from its start posture at rest with piecewise-constant torques,
+    and the reach problem without final conditions, with the scenario's dt."""
+    _, setup = setup_of("reach", nodes=None)
+    problem = setup.problem
+    dt = problem.dt
+    N = 10
+    problem = replace(problem, n_steps=N, final_points=[], final_rest=False)
+    # random torques sized to each axis's inertia (the axial rotations of the forearm and the
+    # hand are light): the arm falls and swings by a few degrees per step
+    per_axis = np.array([2.0, 2.0, 0.05, 1.0, 0.01, 0.05, 0.05])  # N m
+    rng = np.random.default_rng(11)
+    controls = rng.uniform(-1.0, 1.0, (N, problem.n_controls)) * per_axis
+    S = problem.control_matrix()
+    traj = simulate_variational(
+        problem.chain,
+        problem.q_init,
+        np.zeros(problem.chain.n_dof),
+        dt,
+        N,
+        lambda t: S @ controls[min(int(t / dt), N - 1)],
+    )
+    assert np.allclose(traj.tau, controls @ S.T, rtol=0, atol=0)
+    return problem, traj, controls
+
+
+def test_scenario_time_step_is_kept(simulated_reach):
+    problem, traj, _ = simulated_reach
+    assert problem.dt == pytest.approx(0.52 / 26, rel=1e-14)
+    assert traj.dt == problem.dt
+
+
+def test_a_simulated_motion_satisfies_the_transcription(simulated_reach):
+    problem, traj, controls = simulated_reach
+    tr = transcribe(problem)
+    x = tr.layout.pack({"q": traj.q, "u": traj.u, "c": controls})
+    g = evaluate(tr, x)["g"]
+    names = {b.name for b in tr.blocks}
+    assert {"reparam", "momentum_start", "del", "joint_limit"} <= names
+    assert "momentum_end" not in names
+    assert "final_point" not in names
+    # the arm really moves, so the check is not satisfied by a trajectory at rest
+    assert np.abs(traj.u).max() > 1e-3
+    for b in tr.blocks:
+        rows = g[b.start : b.start + b.size]
+        if b.name in ("reparam", "momentum_start", "del"):
+            assert np.abs(rows).max() <= 1e-10, (b.name, b.node, np.abs(rows).max())
+
+
+def test_joint_limit_rows_are_the_joint_angles(simulated_reach):
+    problem, traj, controls = simulated_reach
+    tr = transcribe(problem)
+    x = tr.layout.pack({"q": traj.q, "u": traj.u, "c": controls})
+    g = evaluate(tr, x)["g"]
+    angles = diagnose(problem.chain, traj).angles
+    limited = [lim.joint for lim in problem.joint_limits]
+    assert limited == ["elbow", "wrist"]
+    blocks = [b for b in tr.blocks if b.name == "joint_limit"]
+    assert len(blocks) == len(limited) * problem.n_steps
+    # in the order of the transcription: per limited joint, nodes 1..N
+    for k, b in enumerate(blocks):
+        joint, node = limited[k // problem.n_steps], b.node
+        expected = np.asarray(angles[joint]).reshape(problem.n_steps + 1, -1)[node]
+        assert np.allclose(g[b.start : b.start + b.size], expected, rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("name", "criterion"),
+    [("reach", None), ("reach_mintime", None), ("steering", "joint_reaction")],
+    ids=["fixed-dt", "free-dt", "lifted-multipliers"],
+)
+def test_del_rows_couple_neighbouring_nodes_only(name, criterion):
+    _, setup = setup_of(name, criterion, nodes=6)
+    tr = transcribe(setup.problem)
+    sp = ca.jacobian(tr.g, tr.x).sparsity()
+    rows, cols = (np.asarray(a) for a in sp.get_triplet())
+    nodes = node_of_column(tr)
+    del_blocks = [b for b in tr.blocks if b.name == "del"]
+    assert [b.node for b in del_blocks] == list(range(1, tr.n_steps))
+    for b in del_blocks:
+        in_block = (rows >= b.start) & (rows < b.start + b.size)
+        used = set(nodes[cols[in_block]].tolist())
+        allowed = {b.node - 1, b.node, b.node + 1} | ({-1} if tr.layout.free_time else set())
+        assert used <= allowed, (b.node, used)
+        # each of the three configurations really enters
+        assert {b.node - 1, b.node, b.node + 1} <= used
+        if tr.layout.free_time:
+            assert -1 in used
+
+
+def test_unknown_criterion_names_the_known_ones():
+    _, setup = setup_of("reach")
+    problem = replace(setup.problem, criteria=[Criterion("nonsense")])
+    with pytest.raises(TranscriptionError) as info:
+        transcribe(problem)
+    message = str(info.value)
+    assert "'nonsense'" in message
+    assert isinstance(info.value, BioocError)
+    assert info.value.exit_code == 2
+    for name in CRITERIA:
+        assert name in message
+
+
+def test_unknown_criterion_option_is_an_error():
+    _, setup = setup_of("reach")
+    problem = replace(setup.problem, criteria=[Criterion("effort", 1.0, {"body": "hand"})])
+    with pytest.raises(TranscriptionError, match="unknown options"):
+        transcribe(problem)
+
+
+def test_unknown_criterion_in_the_scenario_loader_names_the_known_ones():
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(SCENARIOS / "reach.yaml", criterion="nonsense")
+    message = str(info.value)
+    assert "nonsense" in message
+    for name in CRITERIA:
+        assert name in message
