@@ -152,8 +152,10 @@ def test_numpy_configuration_equals_the_chain_and_the_packed_vector_is_consisten
 
 
 def test_every_registered_criterion_is_exercised():
-    # jerk of the coordinates is the second jerk problem below (terms are keyed by name)
-    assert {c.name for c in ALL_CRITERIA} == set(CRITERIA)
+    # jerk of the coordinates is the second jerk problem below (terms are keyed by name);
+    # the muscle criteria are checked on a muscle-driven model in tests/muscles
+    torque_criteria = {name for name, c in CRITERIA.items() if not c.needs_muscles}
+    assert {c.name for c in ALL_CRITERIA} == torque_criteria
 
 
 def test_effort(evaluated):

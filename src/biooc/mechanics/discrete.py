@@ -189,7 +189,12 @@ class DiscreteMechanics:
 
 
 def node_multipliers(
-    dm: DiscreteMechanics, q: np.ndarray, tau: np.ndarray, dt: float, p0: np.ndarray
+    dm: DiscreteMechanics,
+    q: np.ndarray,
+    tau: np.ndarray,
+    dt: float,
+    p0: np.ndarray,
+    extra: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Lagrange multipliers (N) and node momenta (N s) of a discrete trajectory.
 
@@ -201,6 +206,8 @@ def node_multipliers(
     Parameters
     ----------
     q : (N+1, 12K) configurations. tau : (N, n_dof) controls. dt : s. p0 : (12K,) N s.
+    extra : optional (f_plus, f_minus), each (N+1, 12K) N s: further discrete forces at the
+        nodes, e.g. the muscles' (6.23)-(6.24).
 
     Returns
     -------
@@ -224,6 +231,8 @@ def node_multipliers(
     d2, d1, fp, fm = (
         np.asarray(x).T for x in terms(q_prev.T, q.T, q_next.T, tau_prev.T, tau_now.T, dt)
     )
+    if extra is not None:  # further discrete forces (muscles): f+_(n-1) and f-_n per node
+        fp, fm = fp + extra[0], fm + extra[1]
     lam = np.zeros((n_nodes, m))
     p = np.zeros_like(q)
     for n in range(1, N):

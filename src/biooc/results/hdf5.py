@@ -270,5 +270,28 @@ def optimal_control_writer(motion, provenance: dict):
         d.attrs["final_point_error"] = motion.final_point_error
         d.attrs["final_momentum"] = motion.final_momentum
         d.attrs["constraint_violation_by_block"] = json.dumps(motion.recovered_violations)
+        if motion.muscles:
+            _write_muscles(f, motion.muscles)
 
     return write
+
+
+MUSCLE_UNITS = {
+    "activation": ("1", "activation on each interval"),
+    "force": ("N", "tension on each interval, (6.19)"),
+    "velocity": ("m/s", "(l(q_n+1) - l(q_n)) / dt on each interval"),
+    "fl": ("1", "force-length factor on each interval"),
+    "fv": ("1", "force-velocity factor on each interval"),
+    "length": ("m", "path length at each node"),
+    "direction_origin": ("1", "unit force direction at the origin, each node"),
+    "direction_insertion": ("1", "unit force direction at the insertion, each node"),
+    "path_kind": ("name", "path case at each node (line, line-helix, helix-line, approx)"),
+}
+
+
+def _write_muscles(f: h5py.File, muscles: dict) -> None:
+    group = f.create_group("muscles")
+    for name, values in muscles.items():
+        g = group.create_group(name)
+        for key, (unit, description) in MUSCLE_UNITS.items():
+            _dataset(g, key, values[key], unit, description)

@@ -165,6 +165,40 @@ def _director_bound(d, nodes: str | None = None):
     )
 
 
+def build_muscles(model: ModelSpec) -> list:
+    """The model's muscles as :class:`~biooc.transcription.problem.Muscle` (geometry and Hill
+    parameters); PCSA converted from cm^2 to m^2."""
+    if not model.muscles:
+        return []
+    from biooc.muscles import hill
+    from biooc.muscles.geometry import Attachment, MuscleGeometry
+    from biooc.transcription.problem import Muscle
+
+    out = []
+    for m in model.muscles:
+        geometry = MuscleGeometry(
+            m.name,
+            Attachment(m.origin.body, np.asarray(m.origin.point, float), m.origin.joint),
+            Attachment(m.insertion.body, np.asarray(m.insertion.point, float), m.insertion.joint),
+            m.path,
+        )
+        extra = {}
+        if m.v_max is not None:
+            extra["v_max"] = m.v_max
+        if m.l_min_ratio is not None:
+            extra["l_min_ratio"] = m.l_min_ratio
+        parameters = hill.MuscleParameters(
+            name=m.name,
+            l_opt=m.l_opt,
+            F_max=m.f_max,
+            PCSA=m.pcsa_cm2 * 1e-4,
+            k_p=m.k_p,
+            **extra,
+        )
+        out.append(Muscle(geometry, parameters))
+    return out
+
+
 @dataclass
 class ProblemSetup:
     """An optimal control problem with the start posture it was built from."""
@@ -248,6 +282,8 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
         director_bounds=directors,
         effort_max=ps.effort_max,
         criteria=[Criterion(n, w, o) for n, w, o in ps.criterion_list()],
+        muscles=build_muscles(spec.model),
+        activation_bounds=tuple(ps.activation_bounds),
     )
     theta_ref = _theta_from_angles(chain, ps.initial.angles_deg)
     theta_start = theta_ref

@@ -134,6 +134,9 @@ class ProblemSpec(Spec):
     actuation: dict[str, float | None] = Field(
         description="Actuated joint -> symmetric torque bound (N m; null = unbounded)."
     )
+    activation_bounds: tuple[float, float] = Field(
+        (0.0, 1.0), description="Bounds on every muscle activation (1)."
+    )
     joint_limits: dict[str, JointLimitSpec] = Field(default_factory=dict)
     circle: CircleSpec | None = None
     half_spaces: list[HalfSpaceSpec] = Field(default_factory=list)

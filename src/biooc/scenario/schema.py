@@ -37,6 +37,7 @@ from biooc.scenario._base import (
     unknown_name,
 )
 from biooc.scenario.loads import ConstantLoad, HarmonicLoad, LoadSpec, TableLoad
+from biooc.scenario.muscle import MuscleSpec
 from biooc.scenario.problem import ProblemSpec, SolverSpec
 from biooc.scenario.shapes import ConeShape, CuboidShape, CylinderShape, PyramidShape, ShapeSpec
 
@@ -256,6 +257,33 @@ class ModelSpec(Spec):
     joints: list[JointSpec] = Field(
         default_factory=list, description="Joints, unique names; one per body."
     )
+    muscles: list[MuscleSpec] = Field(
+        default_factory=list, description="Hill-type muscles, unique names."
+    )
+
+    @model_validator(mode="after")
+    def _check_muscles(self) -> ModelSpec:
+        bodies = [b.name for b in self.bodies]
+        joints = {j.name: j for j in self.joints}
+        seen: set[str] = set()
+        for i, m in enumerate(self.muscles):
+            if m.name in seen:
+                raise field_error(("muscles", i, "name"), f"duplicate muscle name {m.name!r}")
+            seen.add(m.name)
+            for end in ("origin", "insertion"):
+                a = getattr(m, end)
+                if a.body not in bodies:
+                    msg = unknown_name("body", "bodies", a.body, bodies)
+                    raise field_error(("muscles", i, end, "body"), msg)
+                if a.joint is not None:
+                    j = joints.get(a.joint)
+                    if j is None or j.type != "cardan" or j.child != a.body:
+                        msg = (
+                            f"frame joint {a.joint!r} must be a cardan joint whose child is "
+                            f"{a.body!r}"
+                        )
+                        raise field_error(("muscles", i, end, "joint"), msg)
+        return self
 
     @model_validator(mode="after")
     def _check_graph(self) -> ModelSpec:

@@ -11,6 +11,7 @@ import numpy as np
 
 from biooc.mechanics.discrete import DiscreteMechanics, node_multipliers
 from biooc.mechanics.simulate import Diagnostics, Trajectory, diagnose
+from biooc.muscles.actuation import muscle_states
 from biooc.solve.ipopt import SolverOptions, SolverResult, solve_nlp
 from biooc.transcription.dmocc import Transcription, transcribe
 from biooc.transcription.guess import (
@@ -37,6 +38,7 @@ class OptimalMotion:
     final_momentum: float  # max |P^T p_N| (N s)
     guess: str
     recovered_violations: dict[str, float]  # every constraint block on the stored trajectory
+    muscles: dict | None = None  # per muscle: activation, force, length, ... (see hdf5)
 
 
 def solver_options(spec) -> SolverOptions:
@@ -131,7 +133,10 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
     )
     dm = DiscreteMechanics(chain)
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
-    lam, p = node_multipliers(dm, q, tau, dt, p0)
+    muscles, extra = None, None
+    if problem.n_muscles:
+        muscles, extra = muscle_states(problem.chain, problem.muscles, q, lay.stack(x, "a"), dt)
+    lam, p = node_multipliers(dm, q, tau, dt, p0, extra=extra)
     traj = Trajectory(
         time=dt * np.arange(N + 1),
         q=q,
@@ -143,7 +148,7 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
         dt=dt,
         wall_time_s=0.0,
     )
-    return traj, controls, dm
+    return traj, controls, dm, muscles
 
 
 def solve_problem(
@@ -167,7 +172,7 @@ def solve_problem(
         origin += ", then a feasibility solve"
     result = solve_nlp(tr, x0, options, report=report)
     result.wall_time_s += total_wall
-    traj, controls, dm = recover(problem, tr, result.x)
+    traj, controls, dm, muscles = recover(problem, tr, result.x)
     traj.wall_time_s = result.wall_time_s
     diag = diagnose(problem.chain, traj, dm)
     errors = [0.0]
@@ -182,6 +187,8 @@ def solve_problem(
     values = {"q": traj.q, "u": traj.u}
     if problem.n_controls:
         values["c"] = controls
+    if problem.n_muscles:
+        values["a"] = tr.layout.stack(result.x, "a")
     if tr.layout.has_multipliers:
         values["lam"] = tr.layout.stack(result.x, "lam")
     x_rec = tr.layout.pack(values)
@@ -199,4 +206,5 @@ def solve_problem(
         final_momentum=float(np.abs(P.T @ traj.p[-1]).max()),
         guess=origin,
         recovered_violations=tr.block_violations(g_rec.ravel()),
+        muscles=muscles,
     )

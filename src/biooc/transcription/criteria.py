@@ -26,19 +26,27 @@ class CriterionDef:
     options: tuple[str, ...]
     unit: str
     doc: str
+    needs_muscles: bool = False
 
 
 CRITERIA: dict[str, CriterionDef] = {}
 
 
 def criterion(
-    name: str, *, unit: str, options: tuple[str, ...] = (), needs_multipliers: bool = False
+    name: str,
+    *,
+    unit: str,
+    options: tuple[str, ...] = (),
+    needs_multipliers: bool = False,
+    needs_muscles: bool = False,
 ):
     """Register a criterion function under ``name``."""
 
     def wrap(fn):
         doc = (fn.__doc__ or "").strip().splitlines()[0]
-        CRITERIA[name] = CriterionDef(name, fn, needs_multipliers, options, unit, doc)
+        CRITERIA[name] = CriterionDef(
+            name, fn, needs_multipliers, options, unit, doc, needs_muscles
+        )
         return fn
 
     return wrap
@@ -132,3 +140,43 @@ def throw_distance(
     N = tr.n_steps
     v = (tr.point(body, point, N) - tr.point(body, point, N - 1)) / tr.dt
     return -ca.dot(ca.DM(r), v)
+
+
+def _pcsa(parameters) -> float:
+    for name in ("pcsa", "PCSA"):
+        if hasattr(parameters, name):
+            return float(getattr(parameters, name))
+    msg = "muscle parameters carry no PCSA"
+    raise AttributeError(msg)
+
+
+@criterion("activation", unit="s", needs_muscles=True)
+def activation(tr) -> ca.SX:
+    """Minimal muscle activations 1/2 dt sum |A_n|^2, the muscle part of eq. (7.3)."""
+    return 0.5 * tr.dt * sum(_squares(tr.activations(n)) for n in range(tr.n_steps))
+
+
+@criterion("activation_change", unit="1/s", needs_muscles=True)
+def activation_change(tr) -> ca.SX:
+    """Minimal activation change 1/2 dt sum |(A_n+1 - A_n)/dt|^2, the muscle part of (7.7)."""
+    return (
+        0.5
+        * tr.dt
+        * sum(
+            _squares((tr.activations(n + 1) - tr.activations(n)) / tr.dt)
+            for n in range(tr.n_steps - 1)
+        )
+    )
+
+
+@criterion("muscle_force", unit="N^2 s", needs_muscles=True)
+def muscle_force(tr) -> ca.SX:
+    """Minimal muscle forces 1/2 dt sum |F_n|^2, the muscle part of eq. (7.4)."""
+    return 0.5 * tr.dt * sum(_squares(tr.muscle_forces(n)) for n in range(tr.n_steps))
+
+
+@criterion("muscle_stress", unit="Pa^2 s", needs_muscles=True)
+def muscle_stress(tr) -> ca.SX:
+    """Minimal muscle stress 1/2 dt sum |F_n,i / PCSA_i|^2, the muscle part of eq. (7.5)."""
+    pcsa = ca.DM([_pcsa(m.parameters) for m in tr.problem.muscles])
+    return 0.5 * tr.dt * sum(_squares(tr.muscle_forces(n) / pcsa) for n in range(tr.n_steps))

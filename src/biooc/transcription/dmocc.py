@@ -106,6 +106,7 @@ class _Builder:
             problem.n_controls,
             chain.n_constraints if with_multipliers else 0,
             problem.free_time,
+            problem.n_muscles,
         )
         self.xs = self.layout.symbol()
         self.dt = self.xs[self.layout.slice("dt")] if problem.free_time else ca.DM(problem.dt)
@@ -126,42 +127,82 @@ class _Builder:
         ta, tb = ca.SX.sym("ta", c.n_dof), ca.SX.sym("tb", c.n_dof)
         u, h, p = ca.SX.sym("u", c.n_dof), ca.SX.sym("h"), ca.SX.sym("p", c.n_q)
         lam = ca.SX.sym("lam", c.n_constraints)
+        fx = ca.SX.sym("fx", c.n_q)  # further discrete forces at the node (muscles), N s
         self.f_reparam = ca.Function("reparam", [u, qa], [c.reparametrise(u, qa)])
         self.f_del = ca.Function(
             "reduced_del",
-            [qa, qb, qc, ta, tb, h],
-            [c.null_space(qb).T @ dm.del_residual(qa, qb, qc, ta, tb, h)],
+            [qa, qb, qc, ta, tb, h, fx],
+            [c.null_space(qb).T @ (dm.del_residual(qa, qb, qc, ta, tb, h) + fx)],
         )
         self.f_del_full = ca.Function(
             "full_del",
-            [qa, qb, qc, ta, tb, h, lam],
-            [dm.del_residual(qa, qb, qc, ta, tb, h) - h * c.constraint_jacobian(qb).T @ lam],
+            [qa, qb, qc, ta, tb, h, lam, fx],
+            [dm.del_residual(qa, qb, qc, ta, tb, h) + fx - h * c.constraint_jacobian(qb).T @ lam],
         )
         self.f_start = ca.Function(
             "momentum_start",
-            [qa, qb, p, ta, h],
+            [qa, qb, p, ta, h, fx],
             [
                 c.null_space(qa).T
-                @ (p + dm.d1_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qa, ta))
+                @ (p + dm.d1_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qa, ta) + fx)
             ],
         )
         self.f_end = ca.Function(
             "momentum_end",
-            [qa, qb, ta, h],
-            [c.null_space(qb).T @ (dm.d2_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qb, ta))],
+            [qa, qb, ta, h, fx],
+            [
+                c.null_space(qb).T
+                @ (dm.d2_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qb, ta) + fx)
+            ],
         )
         # kinetic energy of the projected momentum (7.8): with p = D2 Ld + f+, the hidden-
         # constraint projection gives T = 1/2 (P^T p)^T (P^T M P)^-1 (P^T p)
         P = c.null_space(qb)
-        pp = P.T @ (dm.d2_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qb, ta))
+        pp = P.T @ (dm.d2_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qb, ta) + fx)
         PMP = P.T @ ca.DM(c.mass_matrix) @ P
         self.f_kinetic = ca.Function(
-            "kinetic_energy", [qa, qb, ta, h], [0.5 * ca.dot(pp, ca.solve(PMP, pp))]
+            "kinetic_energy", [qa, qb, ta, h, fx], [0.5 * ca.dot(pp, ca.solve(PMP, pp))]
         )
+        self._build_muscle_functions()
         angles = c.joint_angles(qa)
         self.f_angles = {
             j.name: ca.Function(f"angles_{j.name}", [qa], [angles[j.name]]) for j in c.joints
         }
+
+    def _build_muscle_functions(self) -> None:
+        """Muscle lengths, the map W = -(dl/dq)^T of tensions to redundant forces, and the
+        Hill force of an interval, F_n = F(a_n, l(q_n), (l(q_n+1) - l(q_n))/dt), (6.19)."""
+        if not self.problem.muscles:
+            return
+        from biooc.muscles.actuation import MuscleSet
+
+        self.muscle_set = MuscleSet(self.chain, self.problem.muscles)
+        self.f_W = self.muscle_set.force_map
+        self._muscle_forces: dict[int, ca.SX] = {}
+
+    def activations(self, n: int) -> ca.SX:
+        return self.xs[self.layout.slice("a", n)]
+
+    def muscle_forces(self, n: int) -> ca.SX:
+        """Muscle tensions (N) on interval n, zero outside 0..N-1."""
+        if not self.problem.n_muscles or n < 0 or n >= self.n_steps:
+            return ca.SX.zeros(self.problem.n_muscles)
+        if n not in self._muscle_forces:
+            self._muscle_forces[n] = self.muscle_set.forces(
+                self.activations(n), self.q(n), self.q(n + 1), self.dt
+            )[0]
+        return self._muscle_forces[n]
+
+    def muscle_impulse(self, n: int, before: bool = True, after: bool = True) -> ca.SX:
+        """Discrete muscle forces at node n: dt/2 W(q_n) (F_n-1 + F_n), (6.23)-(6.24)."""
+        if not self.problem.n_muscles:
+            return ca.SX.zeros(self.chain.n_q)
+        total = ca.SX.zeros(self.problem.n_muscles)
+        if before:
+            total += self.muscle_forces(n - 1)
+        if after:
+            total += self.muscle_forces(n)
+        return self.dt / 2 * (self.f_W(self.q(n)) @ total)
 
     # -- symbolic accessors (criteria context) ------------------------------------------------
     def q(self, n: int) -> ca.SX:
@@ -193,7 +234,13 @@ class _Builder:
 
     def kinetic_energy(self, n: int) -> ca.SX:
         if n not in self._kinetic:
-            self._kinetic[n] = self.f_kinetic(self.q(n - 1), self.q(n), self.tau(n - 1), self.dt)
+            self._kinetic[n] = self.f_kinetic(
+                self.q(n - 1),
+                self.q(n),
+                self.tau(n - 1),
+                self.dt,
+                self.muscle_impulse(n, after=False),
+            )
         return self._kinetic[n]
 
     def reactions(self, n: int) -> dict[str, tuple[ca.SX, ca.SX]]:
@@ -232,6 +279,9 @@ def transcribe(problem: OptimalControlProblem) -> Transcription:
             allowed = ", ".join(CRITERIA[crit.name].options) or "none"
             msg = f"criterion {crit.name!r}: unknown options {sorted(unknown)}; allowed: {allowed}"
             raise TranscriptionError(msg)
+        if CRITERIA[crit.name].needs_muscles and not problem.n_muscles:
+            msg = f"criterion {crit.name!r} needs muscles, but the model has none"
+            raise TranscriptionError(msg)
     if problem.n_steps < 4:
         msg = f"at least 4 steps are needed, found {problem.n_steps}"
         raise TranscriptionError(msg)
@@ -243,15 +293,29 @@ def transcribe(problem: OptimalControlProblem) -> Transcription:
 
     for n in range(1, N + 1):
         b.add("reparam", b.q(n) - b.f_reparam(b.u(n), b.q(n - 1)), 0, 0, n)
-    b.add("momentum_start", b.f_start(b.q(0), b.q(1), ca.DM(p0), b.tau(0), dt), 0, 0, 0, ps)
+    b.add(
+        "momentum_start",
+        b.f_start(b.q(0), b.q(1), ca.DM(p0), b.tau(0), dt, b.muscle_impulse(0, before=False)),
+        0,
+        0,
+        0,
+        ps,
+    )
     for n in range(1, N):
         args = (b.q(n - 1), b.q(n), b.q(n + 1), b.tau(n - 1), b.tau(n), dt)
         if with_lam:
-            b.add("del", b.f_del_full(*args, b.lam(n)), 0, 0, n, ps)
+            b.add("del", b.f_del_full(*args, b.lam(n), b.muscle_impulse(n)), 0, 0, n, ps)
         else:
-            b.add("del", b.f_del(*args), 0, 0, n, ps)
+            b.add("del", b.f_del(*args, b.muscle_impulse(n)), 0, 0, n, ps)
     if problem.final_rest:
-        b.add("momentum_end", b.f_end(b.q(N - 1), b.q(N), b.tau(N - 1), dt), 0, 0, N, ps)
+        b.add(
+            "momentum_end",
+            b.f_end(b.q(N - 1), b.q(N), b.tau(N - 1), dt, b.muscle_impulse(N, after=False)),
+            0,
+            0,
+            N,
+            ps,
+        )
     for fp in problem.final_points:
         b.add("final_point", b.point(fp.body, fp.point, N) - ca.DM(fp.target), 0, 0, N)
     for lim in problem.joint_limits:
@@ -341,6 +405,9 @@ def _variable_bounds(problem: OptimalControlProblem, layout: DecisionLayout):
     for n in layout.nodes("c"):
         sl = layout.slice("c", n)
         lbx[sl], ubx[sl] = -bounds, bounds
+    for n in layout.nodes("a"):
+        sl = layout.slice("a", n)
+        lbx[sl], ubx[sl] = problem.activation_bounds
     if problem.free_time:
         sl = layout.slice("dt")
         lbx[sl], ubx[sl] = problem.dt_bounds

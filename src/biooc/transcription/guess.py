@@ -147,6 +147,9 @@ def pack_guess(
     values = {"q": q, "u": increments_from_configurations(problem, q)}
     if problem.n_controls:
         values["c"] = controls
+    if problem.n_muscles:
+        lo, hi = problem.activation_bounds
+        values["a"] = np.full((problem.n_steps, problem.n_muscles), min(max(0.1, lo), hi))
     if layout.has_multipliers:
         if lam is None:
             lam = interior_multipliers(problem, q, controls, dt)
@@ -170,7 +173,14 @@ def interior_multipliers(
         else np.zeros((q.shape[0] - 1, problem.chain.n_dof))
     )
     p0 = np.zeros(problem.chain.n_q) if problem.p_init is None else problem.p_init
-    lam, _ = node_multipliers(dm, q, tau, dt, p0)
+    extra = None
+    if problem.n_muscles:
+        from biooc.muscles.actuation import muscle_states
+
+        lo, hi = problem.activation_bounds
+        act = np.full((q.shape[0] - 1, problem.n_muscles), min(max(0.1, lo), hi))
+        extra = muscle_states(problem.chain, problem.muscles, q, act, dt)[1]
+    lam, _ = node_multipliers(dm, q, tau, dt, p0, extra=extra)
     return lam[1:-1]
 
 

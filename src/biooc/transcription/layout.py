@@ -9,11 +9,12 @@ block      nodes            size                   meaning (unit)
 ``q``      0..N             12K                    redundant configuration q_n (m, 1)
 ``u``      1..N             n_dof                  increment, q_n = F(u_n, q_n-1) (m, rad)
 ``c``      0..N-1           n_controls             controls on [t_n, t_n+1] (N m)
+``a``      0..N-1           n_muscles              muscle activations on [t_n, t_n+1] (1)
 ``lam``    1..N-1 (opt.)    m                      multipliers of the full DEL (N, N m)
 ``dt``     (opt.)           1                      free time step (s)
 =========  ===============  =====================  =====================================
 
-Within node n the order is q_n, u_n, c_n, lam_n; ``dt`` comes last.
+Within node n the order is q_n, u_n, c_n, a_n, lam_n; ``dt`` comes last.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ class DecisionLayout:
         n_controls: int,
         n_multipliers: int = 0,
         free_time: bool = False,
+        n_muscles: int = 0,
     ) -> None:
         self.n_steps = n_steps
         self.blocks: dict[tuple[str, int], Block] = {}
@@ -59,6 +61,8 @@ class DecisionLayout:
                 entries.append(("u", n_dof))
             if n <= n_steps - 1 and n_controls:
                 entries.append(("c", n_controls))
+            if n <= n_steps - 1 and n_muscles:
+                entries.append(("a", n_muscles))
             if n_multipliers and 1 <= n <= n_steps - 1:
                 entries.append(("lam", n_multipliers))
             for name, size in entries:

@@ -70,6 +70,19 @@ class DirectorBound:
 
 
 @dataclass(frozen=True)
+class Muscle:
+    """A muscle acting on the chain: its geometry (:class:`biooc.muscles.geometry.
+    MuscleGeometry`) and Hill parameters (:class:`biooc.muscles.hill.MuscleParameters`)."""
+
+    geometry: object
+    parameters: object
+
+    @property
+    def name(self) -> str:
+        return self.geometry.name
+
+
+@dataclass(frozen=True)
 class Criterion:
     """A term of the objective: registry name, weight and its options."""
 
@@ -108,6 +121,12 @@ class OptimalControlProblem:
     director_bounds: list[DirectorBound] = field(default_factory=list)
     effort_max: float | None = None
     criteria: list[Criterion] = field(default_factory=list)
+    muscles: list[Muscle] = field(default_factory=list)
+    activation_bounds: tuple[float, float] = (0.0, 1.0)
+
+    @property
+    def n_muscles(self) -> int:
+        return len(self.muscles)
 
     @property
     def free_time(self) -> bool:

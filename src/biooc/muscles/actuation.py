@@ -1,0 +1,98 @@
+"""A set of muscles on a chain as named CasADi functions, shared by the transcription and the
+post-processing: lengths, the tension-to-force map W = -(dl/dq)^T, the Hill force of an
+interval (6.19) with its factors, and the force directions at origin and insertion."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from biooc.mechanics.chain import Chain
+from biooc.muscles.geometry import length_jacobian
+
+
+class MuscleSet:
+    """Functions of the muscles ``muscles`` (each with ``geometry`` and ``parameters``)."""
+
+    def __init__(self, chain: Chain, muscles: list) -> None:
+        from biooc.muscles import hill
+
+        self.chain, self.muscles = chain, muscles
+        n = len(muscles)
+        qa, qb = ca.SX.sym("q_now", chain.n_q), ca.SX.sym("q_next", chain.n_q)
+        h, act = ca.SX.sym("dt"), ca.SX.sym("act", n)
+        geoms = [m.geometry for m in muscles]
+        lengths = ca.vertcat(*[g.length(chain, qa) for g in geoms])
+        self.lengths = ca.Function("muscle_lengths", [qa], [lengths], ["q"], ["length"])
+        self.force_map = ca.Function(
+            "muscle_force_map", [qa], [-length_jacobian(chain, geoms, qa).T], ["q"], ["W"]
+        )
+        l0, l1 = self.lengths(qa), self.lengths(qb)
+        v = (l1 - l0) / h
+        forces, fl, fv = [], [], []
+        for k, m in enumerate(muscles):
+            p = m.parameters
+            forces.append(hill.muscle_force(act[k], l0[k], v[k], p))
+            fl.append(hill.force_length(l0[k], p.l_opt, p.l_opt * p.l_min_ratio))
+            fv.append(hill.force_velocity(v[k], p.v_max, p.gamma, p.B1, p.B2, p.B3))
+        self.forces = ca.Function(
+            "muscle_forces",
+            [act, qa, qb, h],
+            [ca.vertcat(*forces), v, ca.vertcat(*fl), ca.vertcat(*fv)],
+            ["act", "q_now", "q_next", "dt"],
+            ["force", "velocity", "fl", "fv"],
+        )
+        dirs = [g.directions(chain, qa) for g in geoms]
+        self.directions = ca.Function(
+            "muscle_directions",
+            [qa],
+            [ca.horzcat(*[d[0] for d in dirs]).T, ca.horzcat(*[d[1] for d in dirs]).T],
+            ["q"],
+            ["origin", "insertion"],
+        )
+
+    @property
+    def names(self) -> list[str]:
+        return [m.geometry.name for m in self.muscles]
+
+
+def muscle_states(chain: Chain, muscles: list, q: np.ndarray, act: np.ndarray, dt: float):
+    """Muscle quantities of a trajectory and their discrete forces (6.23)-(6.24).
+
+    Returns
+    -------
+    states : name -> dict of arrays (activation, force, velocity, fl, fv per interval;
+        length, direction_origin, direction_insertion, path_kind per node).
+    extra : (f_plus, f_minus), each (N+1, 12K) N s, for :func:`node_multipliers`.
+    """
+    ms = MuscleSet(chain, muscles)
+    N = q.shape[0] - 1
+    F = np.zeros((N, len(muscles)))
+    v, fl, fv = np.zeros_like(F), np.zeros_like(F), np.zeros_like(F)
+    for n in range(N):
+        out = ms.forces(act[n], q[n], q[n + 1], dt)
+        F[n], v[n], fl[n], fv[n] = (np.asarray(o).ravel() for o in out)
+    lengths = np.array([np.asarray(ms.lengths(qn)).ravel() for qn in q])
+    W = [np.asarray(ms.force_map(qn)) for qn in q]
+    f_plus = np.zeros_like(q)
+    f_minus = np.zeros_like(q)
+    for n in range(N + 1):
+        if n >= 1:
+            f_plus[n] = dt / 2 * W[n] @ F[n - 1]
+        if n < N:
+            f_minus[n] = dt / 2 * W[n] @ F[n]
+    dirs = [[np.asarray(d) for d in ms.directions(qn)] for qn in q]
+    states = {}
+    for k, m in enumerate(muscles):
+        states[m.name] = {
+            "activation": act[:, k],
+            "force": F[:, k],
+            "velocity": v[:, k],
+            "fl": fl[:, k],
+            "fv": fv[:, k],
+            "length": lengths[:, k],
+            "direction_origin": np.array([d[0][k] for d in dirs]),
+            "direction_insertion": np.array([d[1][k] for d in dirs]),
+            "path_kind": np.array([m.geometry.path] * (N + 1), dtype="S"),
+        }
+    return states, (f_plus, f_minus)
