@@ -166,6 +166,26 @@ def compare(
 
 
 @app.command()
+def muscles(
+    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file with model.muscles.")],
+    output: Annotated[
+        Optional[Path], typer.Option("-o", "--output", help="Plot file (.png).")  # noqa: UP045
+    ] = None,
+    variant: Annotated[
+        Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
+    ] = None,
+) -> None:
+    """Moment arms and lengths of the muscles over the elbow's range, checked against Murray
+    et al. (1995); flags jumps (paths flipping sides); plots them."""
+    from biooc.run import run_muscles
+
+    try:
+        run_muscles(scenario, output=output, variant=variant)
+    except BioocError as exc:
+        _fail(exc)
+
+
+@app.command()
 def report(
     results: Annotated[list[Path], typer.Argument(help="Result files (.h5).")],
 ) -> None:

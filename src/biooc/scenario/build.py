@@ -284,6 +284,7 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
         criteria=[Criterion(n, w, o) for n, w, o in ps.criterion_list()],
         muscles=build_muscles(spec.model),
         activation_bounds=tuple(ps.activation_bounds),
+        max_increment=None if ps.max_increment_deg is None else np.radians(ps.max_increment_deg),
     )
     theta_ref = _theta_from_angles(chain, ps.initial.angles_deg)
     theta_start = theta_ref

@@ -137,6 +137,12 @@ class ProblemSpec(Spec):
     activation_bounds: tuple[float, float] = Field(
         (0.0, 1.0), description="Bounds on every muscle activation (1)."
     )
+    max_increment_deg: Positive | None = Field(
+        None,
+        description="Bound on every rotational increment u of one step (deg): keeps the "
+        "motion resolved by the time grid, so that an optimiser cannot gain energy from the "
+        "discretisation error of huge steps.",
+    )
     joint_limits: dict[str, JointLimitSpec] = Field(default_factory=dict)
     circle: CircleSpec | None = None
     half_spaces: list[HalfSpaceSpec] = Field(default_factory=list)

@@ -87,6 +87,9 @@ class BodySpec(Spec):
         description="Explicit principal inertia (J11, J22, J33) about the centre of mass, "
         "in kg m^2 (instead of shape).",
     )
+    payload: float = Field(
+        0.0, ge=0, description="A point mass at the centre of mass (a held weight, ball), kg."
+    )
 
     @model_validator(mode="after")
     def _check_mass_source(self) -> BodySpec:
@@ -128,9 +131,12 @@ class BodySpec(Spec):
             (J11, J22, J33) about d1, d2, d3 at the centre of mass, in kg m^2.
         """
         if self.shape is not None:
-            return self.shape.mass_properties(self.density)
-        assert self.mass is not None and self.inertia is not None  # by the validator
-        return self.mass, self.inertia
+            mass, inertia = self.shape.mass_properties(self.density)
+        else:
+            assert self.mass is not None and self.inertia is not None  # by the validator
+            mass, inertia = self.mass, self.inertia
+        # a payload at the centre of mass adds mass but no inertia about it
+        return mass + self.payload, inertia
 
 
 _N_DOF = {"free": 6, "spherical": 3, "revolute": 1, "cardan": 2}

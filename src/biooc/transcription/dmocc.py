@@ -405,6 +405,15 @@ def _variable_bounds(problem: OptimalControlProblem, layout: DecisionLayout):
     for n in layout.nodes("c"):
         sl = layout.slice("c", n)
         lbx[sl], ubx[sl] = -bounds, bounds
+    if problem.max_increment is not None:
+        rotational = np.ones(problem.chain.n_dof, bool)
+        for j in problem.chain.joints:
+            if j.kind == "free":  # its first three increments are translations
+                sl = problem.chain.dof_slices[j.name]
+                rotational[sl.start : sl.start + 3] = False
+        for n in layout.nodes("u"):
+            idx = np.arange(layout.slice("u", n).start, layout.slice("u", n).stop)[rotational]
+            lbx[idx], ubx[idx] = -problem.max_increment, problem.max_increment
     for n in layout.nodes("a"):
         sl = layout.slice("a", n)
         lbx[sl], ubx[sl] = problem.activation_bounds

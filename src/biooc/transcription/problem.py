@@ -123,6 +123,7 @@ class OptimalControlProblem:
     criteria: list[Criterion] = field(default_factory=list)
     muscles: list[Muscle] = field(default_factory=list)
     activation_bounds: tuple[float, float] = (0.0, 1.0)
+    max_increment: float | None = None  # rad per step on rotational increments
 
     @property
     def n_muscles(self) -> int:
