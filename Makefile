@@ -13,9 +13,9 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
+	$(BIN)/biooc solve scenarios/shotput.yaml -o results/shotput.h5
 	$(BIN)/biooc solve scenarios/reach.yaml -o results/reach.h5
-	$(BIN)/biooc simulate scenarios/pendulum3.yaml -o results/pendulum3.h5
-	$(BIN)/biooc report results/reach.h5 results/pendulum3.h5
+	$(BIN)/biooc report results/shotput.h5 results/reach.h5
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -20,15 +20,18 @@ from rich.table import Table
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 TORQUE_SCENARIOS = ("reach", "reach_mintime", "finger_grasp", "steering")
+MUSCLE_SCENARIOS = ("arm_lift", "weight_lift", "shelf", "throw", "shotput")
 
 
-def _solve(name: str, steps: int | None = None, criterion: str | None = None):
+def _solve(
+    name: str, steps: int | None = None, criterion: str | None = None, variant: str | None = None
+):
     from biooc.scenario.build import build_problem
     from biooc.scenario.load import load_scenario
     from biooc.solve.driver import solve_problem, solver_options
 
     start = time.perf_counter()
-    loaded = load_scenario(SCENARIOS / f"{name}.yaml", criterion=criterion)
+    loaded = load_scenario(SCENARIOS / f"{name}.yaml", criterion=criterion, variant=variant)
     setup = build_problem(loaded.spec, steps=steps)
     motion = solve_problem(
         setup,
@@ -39,13 +42,13 @@ def _solve(name: str, steps: int | None = None, criterion: str | None = None):
     return loaded, setup, motion, time.perf_counter() - start
 
 
-def scenario_row(name: str) -> dict:
+def scenario_row(name: str, variant: str | None = None) -> dict:
     """Benchmark figures of one scenario's default problem."""
-    _, _, motion, total = _solve(name)
+    _, _, motion, total = _solve(name, variant=variant)
     res, d = motion.result, motion.diagnostics
     L = max(float(np.abs(d.angular_momentum).max()), 1e-300)
-    return {
-        "scenario": name,
+    row = {
+        "scenario": name + (f" ({variant})" if variant else ""),
         "status": res.status,
         "iterations": res.iterations,
         "ipopt_wall_time_s": res.wall_time_s,
@@ -57,6 +60,14 @@ def scenario_row(name: str) -> dict:
         "max_constraint_residual": d.max_constraint_residual,
         "momentum_residual_rel": d.max_momentum_residual / L,
     }
+    if motion.muscles:
+        acts = np.concatenate([m["activation"] for m in motion.muscles.values()])
+        forces = np.concatenate([m["force"] for m in motion.muscles.values()])
+        row["activation_range"] = [float(acts.min()), float(acts.max())]
+        row["min_muscle_force_N"] = float(forces.min())
+    if res.terms.get("throw_distance") is not None:
+        row["final_hand_speed_along_throw_m_s"] = -res.terms["throw_distance"]
+    return row
 
 
 def reach_refinement(steps=(26, 52, 104)) -> list[dict]:
@@ -164,11 +175,27 @@ def main(argv: list[str] | None = None) -> None:
     objs = [r["objective"] for r in refinement]
     changes = [abs(b - a) for a, b in itertools.pairwise(objs)]
     console.print(f"effort changes under refinement: {[f'{c:.4g}' for c in changes]}")
+    console.print("muscle-driven scenarios ...")
+    muscle_rows = [scenario_row(n) for n in MUSCLE_SCENARIOS]
+    muscle_rows += [scenario_row("weight_lift", v) for v in ("mass_5", "mass_10")]
+    console.print(_table("muscle-driven scenarios", muscle_rows, scenario_cols))
+    for r in muscle_rows:
+        if "final_hand_speed_along_throw_m_s" in r:
+            console.print(
+                f"{r['scenario']}: final hand speed along the throw direction "
+                f"{r['final_hand_speed_along_throw_m_s']:.2f} m/s"
+            )
+    from biooc.muscles.paths_bench import bench_cylinder_wrap
+
+    wrap = bench_cylinder_wrap(n=200)
+    console.print(f"cylinder_wrap: {wrap}")
     speed = simulation_speed()
     console.print(f"variational integrator: {speed['steps_per_second']:.0f} steps/s on pendulum3")
     out = {
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
         "scenarios": rows,
+        "muscle_scenarios": muscle_rows,
+        "cylinder_wrap": wrap,
         "reach_refinement": refinement,
         "refinement_changes": changes,
         "simulation": speed,

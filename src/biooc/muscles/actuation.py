@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 
 from biooc.mechanics.chain import Chain
-from biooc.muscles.geometry import length_jacobian
+from biooc.muscles.geometry import PATH_CASES, length_jacobian
 
 
 class MuscleSet:
@@ -41,6 +41,13 @@ class MuscleSet:
             [ca.vertcat(*forces), v, ca.vertcat(*fl), ca.vertcat(*fv)],
             ["act", "q_now", "q_next", "dt"],
             ["force", "velocity", "fl", "fv"],
+        )
+        self.cases = ca.Function(
+            "muscle_path_cases",
+            [qa],
+            [ca.vertcat(*[g.case(chain, qa) for g in geoms])],
+            ["q"],
+            ["case"],
         )
         dirs = [g.directions(chain, qa) for g in geoms]
         self.directions = ca.Function(
@@ -82,6 +89,7 @@ def muscle_states(chain: Chain, muscles: list, q: np.ndarray, act: np.ndarray, d
         if n < N:
             f_minus[n] = dt / 2 * W[n] @ F[n]
     dirs = [[np.asarray(d) for d in ms.directions(qn)] for qn in q]
+    cases = [np.asarray(ms.cases(qn)).ravel() for qn in q]
     states = {}
     for k, m in enumerate(muscles):
         states[m.name] = {
@@ -93,6 +101,6 @@ def muscle_states(chain: Chain, muscles: list, q: np.ndarray, act: np.ndarray, d
             "length": lengths[:, k],
             "direction_origin": np.array([d[0][k] for d in dirs]),
             "direction_insertion": np.array([d[1][k] for d in dirs]),
-            "path_kind": np.array([m.geometry.path] * (N + 1), dtype="S"),
+            "path_kind": np.array([PATH_CASES[round(c[k])] for c in cases], dtype="S"),
         }
     return states, (f_plus, f_minus)

@@ -19,6 +19,7 @@ from biooc.mechanics.chain import Chain
 from biooc.mechanics.joints import CardanJoint
 
 PATH_KINDS = ("line", "wrap", "smooth")
+PATH_CASES = ("line", "line-helix", "helix-line", "approx")
 
 
 @dataclass(frozen=True)
@@ -47,28 +48,86 @@ class Attachment:
 
 
 @dataclass(frozen=True)
+class BodyCylinder:
+    """The wrapping cylinder of a body: its long axis is director ``axis`` (1-3) through the
+    centre of mass; radius and half length in m."""
+
+    body: str
+    axis: int
+    radius: float
+    half_length: float
+
+    def at(self, chain: Chain, q: ca.SX):
+        from biooc.muscles.paths import Cylinder
+
+        qb = chain.body_q(q, self.body)
+        return Cylinder(
+            qb[0:3], qb[3 * self.axis : 3 * self.axis + 3], self.radius, self.half_length
+        )
+
+
+@dataclass(frozen=True)
+class WrapSurfaces:
+    """The smooth bodies a wrapping path goes around (Maas (2014) 6.2.2): the origin's and
+    the insertion's cylinders and the sphere at the joint between them (radius m)."""
+
+    origin_cylinder: BodyCylinder
+    insertion_cylinder: BodyCylinder
+    joint: str
+    sphere_radius: float
+
+    def at(self, chain: Chain, q: ca.SX):
+        from biooc.muscles.paths import Sphere
+
+        joint = chain.joint_by_name[self.joint]
+        centre = chain.body_point(q, joint.parent, joint.point_parent)
+        return (
+            self.origin_cylinder.at(chain, q),
+            self.insertion_cylinder.at(chain, q),
+            Sphere(centre, self.sphere_radius),
+        )
+
+
+@dataclass(frozen=True)
 class MuscleGeometry:
-    """Origin, insertion and path kind of a muscle."""
+    """Origin, insertion and path of a muscle: ``line`` (straight), ``wrap`` (Table 6.2 around
+    the bodies in ``wrap``) or ``smooth`` (the same with every case switch blended, C1)."""
 
     name: str
     origin: Attachment
     insertion: Attachment
     path: str = "line"
+    wrap: WrapSurfaces | None = None
+
+    def _path(self, chain: Chain, q: ca.SX):
+        """(length, direction at origin, direction at insertion, case index)."""
+        xo, xi = self.origin.position(chain, q), self.insertion.position(chain, q)
+        if self.path == "line":
+            d = xi - xo
+            n = ca.sqrt(ca.dot(d, d))
+            return n, d / n, -d / n, ca.SX(0)
+        from biooc.muscles.paths import elbow_path_sx
+
+        if self.wrap is None:
+            msg = f"muscle {self.name!r}: path {self.path!r} needs wrapping surfaces"
+            raise ValueError(msg)
+        cyl1, cyl2, sphere = self.wrap.at(chain, q)
+        if self.path == "smooth":
+            return elbow_path_sx(xo, xi, cyl1, cyl2, sphere, smooth=True)
+        return elbow_path_sx(xo, xi, cyl1, cyl2, sphere)
 
     def length(self, chain: Chain, q: ca.SX) -> ca.SX:
         """Path length l(q) (m)."""
-        if self.path != "line":
-            msg = f"muscle {self.name!r}: path {self.path!r} is not available yet"
-            raise NotImplementedError(msg)
-        d = self.insertion.position(chain, q) - self.origin.position(chain, q)
-        return ca.sqrt(ca.dot(d, d))
+        return self._path(chain, q)[0]
 
     def directions(self, chain: Chain, q: ca.SX) -> tuple[ca.SX, ca.SX]:
-        """Unit force directions at the origin and at the insertion (pulling along the path)."""
-        xo, xi = self.origin.position(chain, q), self.insertion.position(chain, q)
-        d = xi - xo
-        n = ca.sqrt(ca.dot(d, d))
-        return d / n, -d / n
+        """Force directions at the origin and at the insertion (pulling along the path)."""
+        _, d1, d2, _ = self._path(chain, q)
+        return d1, d2
+
+    def case(self, chain: Chain, q: ca.SX) -> ca.SX:
+        """Index of the path case (0 line, 1 line-helix, 2 helix-line, 3 approx)."""
+        return self._path(chain, q)[3]
 
 
 def length_jacobian(chain: Chain, muscles: list[MuscleGeometry], q: ca.SX) -> ca.SX:

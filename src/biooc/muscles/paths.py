@@ -38,7 +38,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import casadi as ca
@@ -52,6 +51,9 @@ CONTACT_TOL = 1e-9
 
 SURFACE_RTOL = 1e-9
 """Relative tolerance on the distance of an insertion point from its cylinder's axis."""
+
+PENALTY_SLOPE = 50.0
+"""Smooth elbow path: penalty length (m) per metre of penetration depth beyond the blend scale."""
 
 PATH_CASES = ("line", "line-helix", "helix-line", "approx")
 """Case names; ``elbow_path_sx`` returns the index into this tuple as ``path_kind``."""
@@ -418,8 +420,9 @@ def _norm(v):
     return ca.if_else(vv > _TINY, ca.sqrt(_safe(vv > _TINY, vv)), 0.0)
 
 
-def _wrap_sx(p1, p2, c, a, r, smooth=False, eps=BLEND_SCALE):
-    """Symbolic twin of :func:`_wrap`: (length, d1, d2, tangent_point, wraps, degenerate)."""
+def _wrap_sides_sx(p1, p2, c, a, r):
+    """Both wrap sides of :func:`_wrap_sx`, each (length, d1, d2, tangent_point), the near
+    one falling back to the line where it does not wrap, and (line, rho2, wraps, degenerate)."""
     a = a / ca.sqrt(ca.dot(a, a))
     v1, v2 = p1 - c, p2 - c
     w1 = v1 - ca.dot(v1, a) * a
@@ -456,19 +459,27 @@ def _wrap_sx(p1, p2, c, a, r, smooth=False, eps=BLEND_SCALE):
 
     wraps = ca.logic_and(outside, dphi > 0)
     sigma = ca.if_else(y >= 0, 1.0, -1.0)
-    wl, wd1, wd2, wt = side(sigma, ca.fmax(dphi, 0.0))
-    length = ca.if_else(wraps, wl, dist)
-    d1 = ca.if_else(wraps, wd1, line_dir)
-    d2 = ca.if_else(wraps, wd2, -line_dir)
-    tangent = ca.if_else(wraps, wt, p2s)
+    line = (dist, line_dir, -line_dir, p2s)
+    near = [
+        ca.if_else(wraps, v, lv)
+        for v, lv in zip(side(sigma, ca.fmax(dphi, 0.0)), line, strict=True)
+    ]
+    far = side(-sigma, 2 * ca.pi - ang - beta)
+    return near, far, line, (rho2, r * dphi), wraps, deg
+
+
+def _wrap_sx(p1, p2, c, a, r, smooth=False, eps=BLEND_SCALE):
+    """Symbolic twin of :func:`_wrap`: (length, d1, d2, tangent_point, wraps, degenerate)."""
+    near, far, line, _, wraps, deg = _wrap_sides_sx(p1, p2, c, a, r)
+    length, d1, d2, tangent = near
     if smooth:
-        fl, fd1, fd2, _ = side(-sigma, 2 * ca.pi - ang - beta)
+        fl, fd1, fd2, _ = far
         e = ca.exp(-(fl - length) / eps)
         wn, wf = 1 / (1 + e), e / (1 + e)
         smooth_length = length - eps * ca.log1p(e)
-        length = ca.if_else(deg, dist, smooth_length)
-        d1 = ca.if_else(deg, line_dir, wn * d1 + wf * fd1)
-        d2 = ca.if_else(deg, -line_dir, wn * d2 + wf * fd2)
+        length = ca.if_else(deg, line[0], smooth_length)
+        d1 = ca.if_else(deg, line[1], wn * d1 + wf * fd1)
+        d2 = ca.if_else(deg, line[2], wn * d2 + wf * fd2)
     return length, d1, d2, tangent, wraps, deg
 
 
@@ -551,7 +562,86 @@ def _axis_segment_sx(cyl: Cylinder):
     return c - h, c + h
 
 
-def elbow_path_sx(p1, p2, cyl1: Cylinder, cyl2: Cylinder, sphere: Sphere):
+def _ramp_sx(x):
+    """C2 ramp: 0 for x <= 0, x^3 - x^4 / 2 on [0, 1], x - 1/2 beyond."""
+    xc = _clamp01_sx(x)
+    return ca.if_else(x >= 1, x - 0.5, xc**3 - xc**4 / 2)
+
+
+def _smoothstep_sx(x):
+    """C2 step: 0 for x <= 0, 1 for x >= 1."""
+    xc = _clamp01_sx(x)
+    return xc**3 * (10 - 15 * xc + 6 * xc**2)
+
+
+def _elbow_smooth_sx(p1, p2, cyl1: Cylinder, cyl2: Cylinder, sphere: Sphere, eps):
+    """Smooth mode of :func:`elbow_path_sx` (see its Notes)."""
+    ax1, ax2 = _axis_segment_sx(cyl1), _axis_segment_sx(cyl2)
+    cj, rj = _ca(sphere.center), _ca(sphere.radius)
+    r1, r2 = _ca(cyl1.radius), _ca(cyl2.radius)
+
+    def penalty(x, y, own1: bool, own2: bool):
+        pens = [rj - _point_segment_distance_sx(cj, x, y)]
+        if own1:
+            pens.append(r1 - _segment_distance_sx(x, y, *ax1))
+        if own2:
+            pens.append(r2 - _segment_distance_sx(x, y, *ax2))
+        return sum(PENALTY_SLOPE * eps * _ramp_sx(pen / eps) for pen in pens)
+
+    d = p2 - p1
+    n = _norm(d)
+    u = d / _safe(n > 0, n)
+    # (length, d1, d2, penalty, gate, case index)
+    cands = [(n, u, -u, penalty(p1, p2, True, True), 1.0, 0)]
+    for cyl, r, case in ((cyl2, r2, 1), (cyl1, r1, 2)):
+        x, y = (p1, p2) if case == 1 else (p2, p1)
+        near, far, _, (rho2, arc), _, _ = _wrap_sides_sx(x, y, _ca(cyl.center), _ca(cyl.axis), r)
+        # off where the origin is inside the cylinder, and for the near side where it is
+        # the line (already a candidate)
+        outside = _smoothstep_sx((rho2 - r * r) / (2 * r * eps))
+        for (length, dx, dy, tangent), gate in (
+            (near, outside * _smoothstep_sx(arc / eps)),
+            (far, outside),
+        ):
+            pen = (
+                penalty(p1, tangent, True, False)
+                if case == 1
+                else penalty(tangent, p2, False, True)
+            )
+            d1, d2 = (dx, dy) if case == 1 else (dy, dx)
+            cands.append((length, d1, d2, pen, gate, case))
+    # costs of the candidates switched off replaced by the line's, so no exp overflows
+    costs = [ca.if_else(c[4] > 0, c[0] + c[3], cands[0][0] + cands[0][3]) for c in cands]
+    m = costs[0]
+    for cost in costs[1:]:
+        m = ca.fmin(m, cost)
+    omega = [c[4] * ca.exp(-(cost - m) / eps) for c, cost in zip(cands, costs, strict=True)]
+    total = sum(omega)
+    w = [o / total for o in omega]
+    # softmin of the penalised costs minus the weighted penalty: the weighted mean length
+    # minus eps times the entropy of the weights
+    length = m - eps * ca.log(total) - sum(wk * c[3] for wk, c in zip(w, cands, strict=True))
+    d1 = sum(wk * c[1] for wk, c in zip(w, cands, strict=True))
+    d2 = sum(wk * c[2] for wk, c in zip(w, cands, strict=True))
+    touch = PENALTY_SLOPE * eps * _ramp_sx(CONTACT_TOL / eps)
+    kind, best, intersects = cands[0][5], w[0], cands[0][3] > touch
+    for wk, c in zip(w[1:], cands[1:], strict=True):
+        better = wk > best
+        kind = ca.if_else(better, c[5], kind)
+        intersects = ca.if_else(better, c[3] > touch, intersects)
+        best = ca.fmax(best, wk)
+    return length, d1, d2, ca.if_else(intersects, 3, kind)
+
+
+def elbow_path_sx(
+    p1,
+    p2,
+    cyl1: Cylinder,
+    cyl2: Cylinder,
+    sphere: Sphere,
+    smooth: bool = False,
+    blend_scale: float = BLEND_SCALE,
+):
     """Symbolic :func:`elbow_path`, Maas (2014) Table 6.2, with ``casadi.if_else`` on its cases.
 
     Parameters
@@ -562,22 +652,57 @@ def elbow_path_sx(p1, p2, cyl1: Cylinder, cyl2: Cylinder, sphere: Sphere):
         Fields numbers or CasADi expressions.
     sphere : Sphere
         Joint sphere.
+    smooth : bool
+        Replace the case logic by a soft minimum over penalised candidates (see Notes): the
+        length becomes C1 in p1, p2 and the body data everywhere, across every case switch.
+    blend_scale : float
+        Length scale ``eps`` (m) of the soft minimum and of the penalty ramp (smooth mode).
 
     Returns
     -------
     length : casadi expression
         Path length (m).
     direction_p1, direction_p2 : casadi expression, shape (3, 1)
-        Unit tangents at the end points, pointing along the path.
+        Unit tangents at the end points, pointing along the path; in smooth mode their
+        blend with the soft-minimum weights (norm below 1 where candidates mix).
     path_kind : casadi expression
-        Index into :data:`PATH_CASES` (0 line, 1 line-helix, 2 helix-line, 3 approx).
+        Index into :data:`PATH_CASES` (0 line, 1 line-helix, 2 helix-line, 3 approx); in
+        smooth mode the case of the candidate with the largest weight, 3 if it intersects.
 
     Notes
     -----
-    Penetration depths (closed-form segment-to-segment distances with clamped parameters,
-    Table 6.1) enter only the switch conditions, so the derivatives are those of the chosen
-    case; the length jumps where the case changes between non-adjacent candidates.
+    Exact mode: penetration depths (closed-form segment-to-segment distances with clamped
+    parameters, Table 6.1) enter only the switch conditions, so the derivatives are those of
+    the chosen case; the length jumps where the case changes between non-adjacent candidates.
+
+    Smooth mode: five candidates ``k``, the line and both sides (near, far) of the line-helix
+    on ``cyl2`` and of the helix-line on ``cyl1``, each with the length ``L_k`` of its exact
+    geometry, a penalty ``P_k`` and a gate ``g_k``. ``P_k`` sums, over the bodies its straight
+    part is tested against in exact mode (own cylinders with their full radius),
+    ``K eps ramp(pen / eps)`` with ``pen`` the penetration depth, ``K`` =
+    :data:`PENALTY_SLOPE` and ``ramp`` C2, zero for ``pen <= 0``, ``pen / eps - 1/2`` beyond
+    ``eps``. ``g_k`` is a C2 step from 0 to 1, as the wrap's origin leaves its infinite
+    cylinder (over ``eps``) and, for the near sides, as the helix grows to ``eps`` (before,
+    the near side is the line). With the weights
+    ``w_k = g_k exp(-(L_k + P_k) / eps) / sum_j g_j exp(-(L_j + P_j) / eps)``::
+
+        length = softmin_eps(L_k + P_k) - sum_k w_k P_k = sum_k w_k L_k - eps H(w)
+
+    (``H`` the entropy of the weights, at most ``ln 5``), so the length lies between
+    ``min L_k - eps ln 5`` and ``max L_k`` even where every candidate intersects. Where the
+    exact case is clearly valid (every shorter candidate penetrates by more than about
+    ``eps / 2 + (dL + 20 eps) / K``, ``dL`` its length advantage, and the wrap's origin is
+    more than ``eps`` outside its cylinder), ``|length - exact| <= eps ln 5`` (1.61 mm for
+    ``eps`` = 1 mm; ``eps ln 2`` is reached at a wrap's side switch). The length is C1
+    everywhere; C2 except at the line/wrap transitions (as in the exact wrap) and where an
+    intersecting straight part's closest point to a body moves between an end and the
+    interior. Its second derivative reaches about ``K^2 / (4 eps)`` in the narrow zones
+    (about ``20 eps / K`` wide in penetration depth) where the exact length jumps. The
+    directions are ``sum_k w_k d_k``: minus the gradient of the length where the weighted
+    candidates do not intersect.
     """
+    if smooth:
+        return _elbow_smooth_sx(_ca(p1), _ca(p2), cyl1, cyl2, sphere, blend_scale)
     p1, p2 = _ca(p1), _ca(p2)
     ax1, ax2 = _axis_segment_sx(cyl1), _axis_segment_sx(cyl2)
     cj, rj = _ca(sphere.center), _ca(sphere.radius)
@@ -613,161 +738,12 @@ def elbow_path_sx(p1, p2, cyl1: Cylinder, cyl2: Cylinder, sphere: Sphere):
     return out[0], out[1], out[2], kind
 
 
-# --------------------------------------------------------------------------- reference (6.25)
+def __getattr__(name: str):
+    # reference_path moved to biooc.muscles.reference; imported lazily (that module imports
+    # this one) so ``from biooc.muscles.paths import reference_path`` keeps working.
+    if name == "reference_path":
+        from biooc.muscles.reference import reference_path
 
-
-def _element_fractions(n_nodes: int) -> np.ndarray:
-    """Element lengths as fractions of the path length: cosine spacing, fine at both ends so
-    the first and last elements resolve the end tangents, coarse in the middle."""
-    t = (1 - np.cos(np.pi * np.arange(n_nodes + 2) / (n_nodes + 1))) / 2
-    return np.diff(t)
-
-
-def _obstacle_params(obstacles) -> tuple[tuple[str, ...], np.ndarray]:
-    kinds, values = [], []
-    for k, ob in enumerate(obstacles):
-        if isinstance(ob, Cylinder):
-            a = _vec3(ob.axis, f"obstacles[{k}].axis")
-            kinds.append("cylinder")
-            values += [_vec3(ob.center, f"obstacles[{k}].center"), a / np.linalg.norm(a)]
-            values.append([float(ob.radius), float(ob.half_length)])
-        elif isinstance(ob, Sphere):
-            kinds.append("sphere")
-            values += [_vec3(ob.center, f"obstacles[{k}].center"), [float(ob.radius)]]
-        else:
-            msg = f"obstacles[{k}] must be a Cylinder or a Sphere, got {type(ob).__name__}"
-            raise TypeError(msg)
-    return tuple(kinds), np.concatenate([np.ravel(v) for v in values])
-
-
-def _closest_axis_point(x, c, a, half_length):
-    """Table 6.1: the axis point nearest to x with the axis parameter clamped to the body."""
-    lam = ca.fmin(ca.fmax(ca.dot(x - c, a), -half_length), half_length)
-    return c + lam * a
-
-
-@lru_cache(maxsize=16)
-def _reference_solver(n_nodes: int, kinds: tuple[str, ...]):
-    """One Ipopt solver per (n_nodes, obstacle kinds); end points and obstacle data are
-    parameters, so a single build serves every configuration."""
-    X = ca.SX.sym("nodes", 3, n_nodes)
-    p1, p2 = ca.SX.sym("p1", 3), ca.SX.sym("p2", 3)
-    par = [p1, p2]
-    P = ca.horzcat(p1, X, p2)
-    w = _element_fractions(n_nodes)
-    d0 = p2 - p1
-    # Discrete path energy sum(le_i^2 / w_i): minimal for the shortest path with element
-    # lengths le_i = w_i l, smooth and with a regular Hessian, unlike sum(le_i).
-    f = 0
-    for i in range(n_nodes + 1):
-        e = P[:, i + 1] - P[:, i]
-        f += ca.dot(e, e) / w[i]
-    f = f / ca.dot(d0, d0)
-    g = []
-    for kind in kinds:
-        if kind == "cylinder":
-            c, a, rl = ca.SX.sym("c", 3), ca.SX.sym("a", 3), ca.SX.sym("rl", 2)
-            par += [c, a, rl]
-            r = rl[0]
-            for i in range(n_nodes):
-                q = X[:, i] - _closest_axis_point(X[:, i], c, a, rl[1])
-                g.append(ca.dot(q, q) / r**2 - 1)
-        else:
-            c, r = ca.SX.sym("c", 3), ca.SX.sym("r")
-            par += [c, r]
-            for i in range(n_nodes):
-                q = X[:, i] - c
-                g.append(ca.dot(q, q) / r**2 - 1)
-    nlp = {"x": ca.vec(X), "p": ca.vertcat(*par), "f": f, "g": ca.vertcat(*g)}
-    opts = {
-        "print_time": False,
-        "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-10, "max_iter": 500, "mu_init": 1e-5},
-    }
-    return ca.nlpsol("reference_path", "ipopt", nlp, opts)
-
-
-def _initial_nodes(p1, p2, obstacles, n_nodes: int) -> np.ndarray:
-    """The straight line, its nodes inside an obstacle pushed out (to 1.001 r) radially, away
-    from the line's closest approach to the axis or centre so all go round the same side."""
-    t = np.cumsum(_element_fractions(n_nodes))[:-1]
-    nodes = p1 + t[:, None] * (p2 - p1)
-    u = (p2 - p1) / np.linalg.norm(p2 - p1)
-    for ob in obstacles:
-        r = 1.001 * float(ob.radius)
-        if isinstance(ob, Cylinder):
-            c, a = _vec3(ob.center, "center"), _vec3(ob.axis, "axis")
-            a = a / np.linalg.norm(a)
-            lam = np.clip((nodes - c) @ a, -ob.half_length, ob.half_length)
-            base = c + lam[:, None] * a
-            fallback = np.cross(a, u) if np.linalg.norm(np.cross(a, u)) > 1e-9 else _perp(a)
-        else:
-            a = None
-            base = np.broadcast_to(_vec3(ob.center, "center"), nodes.shape)
-            fallback = _perp(u)
-        q = nodes - base
-        dist = np.linalg.norm(q, axis=1)
-        inside = dist < r
-        q = q - np.outer(q @ u, u)
-        if a is not None:
-            q = q - np.outer(q @ a, a) * (np.abs(lam) < ob.half_length)[:, None]
-        q[np.linalg.norm(q, axis=1) < 1e-9 * r] = fallback
-        q = q / np.linalg.norm(q, axis=1)[:, None]
-        nodes[inside] = base[inside] + r * q[inside]
-    return nodes
-
-
-def _perp(u: np.ndarray) -> np.ndarray:
-    v = np.cross(u, np.eye(3)[np.argmin(np.abs(u))])
-    return v / np.linalg.norm(v)
-
-
-def reference_path(p1, p2, obstacles, n_nodes: int = 30) -> WrapResult:
-    """Shortest polyline from p1 to p2 outside the obstacles by Ipopt, Maas (2014) (6.25).
-
-    Parameters
-    ----------
-    p1, p2 : array_like, shape (3,)
-        End points (m).
-    obstacles : sequence of Cylinder and Sphere
-        Bodies the nodes must stay out of: distance from each cylinder's clamped axis segment
-        (Table 6.1) at least its radius, distance from each sphere's centre at least its
-        radius.
-    n_nodes : int
-        Number of free nodes; the polyline has ``n_nodes + 1`` elements.
-
-    Returns
-    -------
-    WrapResult
-        Case ``"optimised"``: polyline length, the directions of the first and last element,
-        the nodes, and whether Ipopt converged (non-convergence is a result, not an error).
-
-    Notes
-    -----
-    Instead of ``sum(le_i)`` with bounds ``lemin < le_i < lemax`` the objective is the
-    discrete path energy ``sum(le_i^2 / w_i)`` with cosine-spaced weights ``w_i``: its
-    minimiser is the shortest path with element lengths ``le_i = w_i l``, which fixes the
-    node distribution the bounds of (6.25) only constrain, removes the zero-curvature
-    directions of the length along the path and makes the end elements short. Exact
-    derivatives; the solver is built once per ``(n_nodes, obstacle kinds)`` and reused. Nodes
-    on the surface cut the cylinders between them, so the length converges from below at
-    second order in the element angle.
-    """
-    p1, p2 = _vec3(p1, "p1"), _vec3(p2, "p2")
-    if not np.linalg.norm(p2 - p1) > 0:
-        zero = np.zeros(3)
-        return WrapResult(0.0, zero, zero, "optimised", nodes=np.vstack([p1, p2]))
-    kinds, data = _obstacle_params(obstacles)
-    solver = _reference_solver(int(n_nodes), kinds)
-    x0 = _initial_nodes(p1, p2, obstacles, n_nodes)
-    sol = solver(x0=x0.ravel(), p=np.concatenate([p1, p2, data]), lbg=0.0, ubg=np.inf)
-    nodes = np.vstack([p1, np.asarray(sol["x"]).reshape(n_nodes, 3), p2])
-    seg = np.diff(nodes, axis=0)
-    le = np.linalg.norm(seg, axis=1)
-    return WrapResult(
-        float(le.sum()),
-        seg[0] / le[0],
-        -seg[-1] / le[-1],
-        "optimised",
-        nodes=nodes,
-        converged=bool(solver.stats()["success"]),
-    )
+        return reference_path
+    msg = f"module {__name__!r} has no attribute {name!r}"
+    raise AttributeError(msg)

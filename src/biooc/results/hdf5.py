@@ -25,6 +25,10 @@ diagnostics/     energy_kinetic, energy_potential, energy_total (N+1,) J; angula
                  kg m^2/s; constraint_residual (N+1,) (max |g|, m or 1);
                  attributes max_constraint_residual, max_momentum_residual, wall_time_s,
                  steps_per_second
+optimal control adds controls/tau (N, n_c) N m, time_step s, a solver group (status,
+                 iterations, objective, terms, provenance) and, with muscles,
+                 muscles/<m>/activation, force, velocity, fl, fv (N,), length (N+1,),
+                 direction_origin, direction_insertion (N+1, 3), path_kind (N+1,)
 """
 
 from __future__ import annotations

@@ -165,6 +165,29 @@ def _director_bound(d, nodes: str | None = None):
     )
 
 
+def _wrap_surfaces(model: ModelSpec, muscle, index: int):
+    """The cylinders of the origin's and insertion's bodies and the sphere at their joint."""
+    from biooc.errors import ScenarioError
+    from biooc.muscles.geometry import BodyCylinder, WrapSurfaces
+
+    def cylinder(end: str) -> BodyCylinder:
+        body = model.body(getattr(muscle, end).body)
+        shape = body.shape
+        if shape is None or shape.kind != "cylinder":
+            msg = f"a wrapping path needs a cylinder body, {body.name!r} is not one"
+            raise ScenarioError(msg, path=f"model.muscles[{index}].{end}.body")
+        return BodyCylinder(
+            body.name, int(shape.axis), float(shape.radius), float(shape.length) / 2
+        )
+
+    c1, c2 = cylinder("origin"), cylinder("insertion")
+    joint = next((j for j in model.joints if j.parent == c1.body and j.child == c2.body), None)
+    if joint is None:
+        msg = f"no joint connects {c1.body!r} to {c2.body!r} for the wrapping sphere"
+        raise ScenarioError(msg, path=f"model.muscles[{index}].path")
+    return WrapSurfaces(c1, c2, joint.name, float(muscle.sphere_radius))
+
+
 def build_muscles(model: ModelSpec) -> list:
     """The model's muscles as :class:`~biooc.transcription.problem.Muscle` (geometry and Hill
     parameters); PCSA converted from cm^2 to m^2."""
@@ -175,12 +198,15 @@ def build_muscles(model: ModelSpec) -> list:
     from biooc.transcription.problem import Muscle
 
     out = []
-    for m in model.muscles:
+    for i, m in enumerate(model.muscles):
+        if model.muscle_path is not None:
+            m = m.model_copy(update={"path": model.muscle_path})
         geometry = MuscleGeometry(
             m.name,
             Attachment(m.origin.body, np.asarray(m.origin.point, float), m.origin.joint),
             Attachment(m.insertion.body, np.asarray(m.insertion.point, float), m.insertion.joint),
             m.path,
+            None if m.path == "line" else _wrap_surfaces(model, m, i),
         )
         extra = {}
         if m.v_max is not None:

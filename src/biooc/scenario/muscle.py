@@ -32,4 +32,7 @@ class MuscleSpec(Spec):
     v_max: float | None = Field(None, lt=0, description="m/s; default -10 l_opt per second.")
     l_min_ratio: float | None = Field(None, gt=0, lt=1, description="l_min / l_opt.")
     k_p: float = Field(0.0, ge=0, description="Parallel elasticity, N/m.")
+    sphere_radius: Positive = Field(
+        0.03, description="Radius of the joint sphere a wrapping path avoids, m."
+    )
     source: str = Field("", description="Where the attachment points come from.")

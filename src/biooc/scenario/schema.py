@@ -266,6 +266,9 @@ class ModelSpec(Spec):
     muscles: list[MuscleSpec] = Field(
         default_factory=list, description="Hill-type muscles, unique names."
     )
+    muscle_path: Literal["line", "wrap", "smooth"] | None = Field(
+        None, description="Path mode of every muscle, overriding each muscle's `path`."
+    )
 
     @model_validator(mode="after")
     def _check_muscles(self) -> ModelSpec:

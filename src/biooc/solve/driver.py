@@ -166,7 +166,7 @@ def solve_problem(
     x0, origin = initial_guess(setup, tr, guess, init_file)
     total_wall = 0.0
     if feasibility_first:
-        feasible = solve_nlp(tr, x0, options, objective=ca.SX(0), report=report)
+        feasible = solve_nlp(tr, x0, options, objective=0 * tr.f, report=report)
         total_wall += feasible.wall_time_s
         x0 = feasible.x
         origin += ", then a feasibility solve"

@@ -156,7 +156,7 @@ def solve_nlp(
     stats = solver.stats()
     x = np.asarray(sol["x"]).ravel()
     g = np.asarray(sol["g"]).ravel() * scale
-    term_fn = ca.Function("terms", [tr.x], list(tr.terms.values()) or [ca.SX(0)])
+    term_fn = ca.Function("terms", [tr.x], list(tr.terms.values()) or [0 * tr.f])
     values = term_fn(x)
     values = values if isinstance(values, (list, tuple)) else [values]
     terms = {n: float(v) for n, v in zip(tr.terms, values, strict=False)}

@@ -94,7 +94,9 @@ class Transcription:
 class _Builder:
     """Symbolic accessors shared by the constraints and the criteria (the criteria context)."""
 
-    def __init__(self, problem: OptimalControlProblem, with_multipliers: bool) -> None:
+    def __init__(
+        self, problem: OptimalControlProblem, with_multipliers: bool, symbolic: str = "SX"
+    ) -> None:
         self.problem = problem
         self.chain = chain = problem.chain
         self.dm = DiscreteMechanics(chain)
@@ -108,7 +110,10 @@ class _Builder:
             problem.free_time,
             problem.n_muscles,
         )
-        self.xs = self.layout.symbol()
+        # SX inlines every node function into one expression graph (fastest to evaluate);
+        # MX keeps them as calls, so a large node function (wrapping muscle paths) is
+        # differentiated once instead of once per node
+        self.xs = (ca.MX if symbolic == "MX" else ca.SX).sym("x", self.layout.size)
         self.dt = self.xs[self.layout.slice("dt")] if problem.free_time else ca.DM(problem.dt)
         self.S = ca.DM(problem.control_matrix())
         self._g: list[ca.SX] = []
@@ -168,6 +173,20 @@ class _Builder:
         self.f_angles = {
             j.name: ca.Function(f"angles_{j.name}", [qa], [angles[j.name]]) for j in c.joints
         }
+        rho = ca.SX.sym("rho", 3)
+        self.f_point = {
+            body.name: ca.Function(
+                f"point_{body.name}", [qa, rho], [c.body_point(qa, body.name, rho)]
+            )
+            for body in c.bodies
+        }
+        reac = c.reactions(qa, lam)
+        self._reaction_names = list(reac)
+        self.f_reactions = ca.Function(
+            "reactions",
+            [qa, lam],
+            [ca.vertcat(*[ca.vertcat(*reac[k]) for k in reac]) if reac else ca.SX.zeros(0)],
+        )
 
     def _build_muscle_functions(self) -> None:
         """Muscle lengths, the map W = -(dl/dq)^T of tensions to redundant forces, and the
@@ -186,7 +205,7 @@ class _Builder:
     def muscle_forces(self, n: int) -> ca.SX:
         """Muscle tensions (N) on interval n, zero outside 0..N-1."""
         if not self.problem.n_muscles or n < 0 or n >= self.n_steps:
-            return ca.SX.zeros(self.problem.n_muscles)
+            return ca.DM.zeros(self.problem.n_muscles)
         if n not in self._muscle_forces:
             self._muscle_forces[n] = self.muscle_set.forces(
                 self.activations(n), self.q(n), self.q(n + 1), self.dt
@@ -196,8 +215,8 @@ class _Builder:
     def muscle_impulse(self, n: int, before: bool = True, after: bool = True) -> ca.SX:
         """Discrete muscle forces at node n: dt/2 W(q_n) (F_n-1 + F_n), (6.23)-(6.24)."""
         if not self.problem.n_muscles:
-            return ca.SX.zeros(self.chain.n_q)
-        total = ca.SX.zeros(self.problem.n_muscles)
+            return ca.DM.zeros(self.chain.n_q)
+        total = ca.DM.zeros(self.problem.n_muscles)
         if before:
             total += self.muscle_forces(n - 1)
         if after:
@@ -213,13 +232,13 @@ class _Builder:
 
     def controls(self, n: int) -> ca.SX:
         if not self.problem.n_controls:
-            return ca.SX.zeros(0)
+            return ca.DM.zeros(0)
         return self.xs[self.layout.slice("c", n)]
 
     def tau(self, n: int) -> ca.SX:
         """Chain torque vector on interval n (zero outside 0..N-1)."""
         if n < 0 or n >= self.n_steps or not self.problem.n_controls:
-            return ca.SX.zeros(self.chain.n_dof)
+            return ca.DM.zeros(self.chain.n_dof)
         return self.S @ self.controls(n)
 
     @property
@@ -230,7 +249,7 @@ class _Builder:
         return self.xs[self.layout.slice("lam", n)]
 
     def point(self, body: str, rho, n: int) -> ca.SX:
-        return self.chain.body_point(self.q(n), body, np.asarray(rho, float))
+        return self.f_point[body](self.q(n), ca.DM(np.asarray(rho, float)))
 
     def kinetic_energy(self, n: int) -> ca.SX:
         if n not in self._kinetic:
@@ -247,13 +266,17 @@ class _Builder:
         if not self.layout.has_multipliers:
             msg = "joint reactions need the lifted multipliers (criterion joint_reaction)"
             raise TranscriptionError(msg)
-        return self.chain.reactions(self.q(n), self.lam(n))
+        flat = self.f_reactions(self.q(n), self.lam(n))
+        return {
+            name: (flat[6 * k : 6 * k + 3], flat[6 * k + 3 : 6 * k + 6])
+            for k, name in enumerate(self._reaction_names)
+        }
 
     # -- constraint assembly ------------------------------------------------------------------
     def add(
         self, name: str, expr, lower, upper, node: int | None = None, scale: float = 1.0
     ) -> None:
-        expr = ca.vec(ca.SX(expr))
+        expr = ca.vec(expr if isinstance(expr, ca.SX | ca.MX) else ca.DM(expr))
         size = expr.shape[0]
         self._g.append(expr)
         self._scale.append(np.full(size, scale))
@@ -267,8 +290,12 @@ class _Builder:
         return {"all": list(range(1, N + 1)), "final": [N], "interior": list(range(1, N))}[which]
 
 
-def transcribe(problem: OptimalControlProblem) -> Transcription:
-    """Build the NLP of ``problem``; see the module docstring for the constraint table."""
+def transcribe(problem: OptimalControlProblem, symbolic: str | None = None) -> Transcription:
+    """Build the NLP of ``problem``; see the module docstring for the constraint table.
+
+    ``symbolic`` is "SX" (default) or "MX" (default when a muscle path wraps: its large node
+    functions stay calls instead of being inlined at every node).
+    """
     for crit in problem.criteria:
         if crit.name not in CRITERIA:
             known = ", ".join(sorted(CRITERIA))
@@ -286,7 +313,9 @@ def transcribe(problem: OptimalControlProblem) -> Transcription:
         msg = f"at least 4 steps are needed, found {problem.n_steps}"
         raise TranscriptionError(msg)
     with_lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria)
-    b = _Builder(problem, with_lam)
+    if symbolic is None:
+        symbolic = "MX" if any(m.geometry.path != "line" for m in problem.muscles) else "SX"
+    b = _Builder(problem, with_lam, symbolic)
     chain, N, dt = problem.chain, problem.n_steps, b.dt
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
     ps = momentum_scale(problem)
@@ -346,7 +375,8 @@ def transcribe(problem: OptimalControlProblem) -> Transcription:
             )
     for db in problem.director_bounds:
         for n in b.nodes(db.nodes):
-            qb = chain.body_q(b.q(n), db.body)
+            k = chain.body_index[db.body]
+            qb = b.q(n)[12 * k : 12 * k + 12]
             d = qb[3 * db.director : 3 * db.director + 3]
             if db.toward is not None:
                 w = ca.DM(db.toward) - qb[0:3]
@@ -358,7 +388,7 @@ def transcribe(problem: OptimalControlProblem) -> Transcription:
         b.add("effort_max", CRITERIA["effort"].function(b), -np.inf, problem.effort_max)
 
     terms = {}
-    f = ca.SX(0)
+    f = 0
     for crit in problem.criteria:
         value = CRITERIA[crit.name].function(b, **crit.options)
         terms[crit.name] = value
