@@ -77,5 +77,7 @@ problem:
 solver:
   tol: 1.0e-8
 criterion_overrides:
+  # (7.7): the change of the activations together with the change of the joint torques
+  activation_change: {problem: {criteria: {torque_change: 1.0, activation_change: 100.0}}}
   joint_reaction: {problem: {dt: 0.03, dt_range: null}}
   jerk: {problem: {dt: 0.03, dt_range: null}}

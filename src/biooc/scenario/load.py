@@ -267,16 +267,30 @@ def _apply_variant(path: Path, root: Node, variants: dict[str, Node], variant: s
 
 
 def _apply_criterion(path: Path, root: Node, criterion: str) -> tuple[Node, dict[str, Any]]:
-    """Merge ``criterion_overrides[criterion]`` and make the criterion the objective."""
+    """Merge ``criterion_overrides[criterion]`` and make the criterion the objective, unless
+    the override sets ``problem.criteria`` itself (a weighted combination, e.g. (7.7))."""
     entry = _entry(root, "criterion_overrides")
+    sets_objective = False
     if entry is not None and isinstance(entry[1], MappingNode):
         override = _entry(entry[1], criterion)
         if override is not None:
             if not isinstance(override[1], MappingNode):
                 msg = f"criterion_overrides.{criterion}: expected a mapping of overrides"
                 raise ScenarioError(msg, path=_where(path, override[1]))
+            problem_override = _entry(override[1], "problem")
+            sets_objective = problem_override is not None and (
+                _entry(problem_override[1], "criteria") is not None
+            )
+            if sets_objective:  # replace the objective, do not merge it with the file's
+                base_problem = _entry(root, "problem")
+                if base_problem is not None and isinstance(base_problem[1], MappingNode):
+                    base_problem[1].value = [
+                        kv for kv in base_problem[1].value if kv[0].value != "criteria"
+                    ]
             root = _merge(root, override[1])
     data = _construct(root)
+    if sets_objective:
+        return root, data
     problem = data.get("problem")
     if not isinstance(problem, dict):
         msg = f"criterion {criterion!r} given, but the scenario has no 'problem' section"
