@@ -376,14 +376,7 @@ def transcribe(problem: OptimalControlProblem, symbolic: str | None = None) -> T
     for db in problem.director_bounds:
         for n in b.nodes(db.nodes):
             k = chain.body_index[db.body]
-            qb = b.q(n)[12 * k : 12 * k + 12]
-            d = qb[3 * db.director : 3 * db.director + 3]
-            if db.toward is not None:
-                w = ca.DM(db.toward) - qb[0:3]
-                w = w / ca.norm_2(w)
-            else:
-                w = ca.DM(db.direction)
-            b.add("director", ca.dot(d, w), db.lower, db.upper, n)
+            b.add("director", db.value(b.q(n)[12 * k : 12 * k + 12]), db.lower, db.upper, n)
     if problem.effort_max is not None:
         b.add("effort_max", CRITERIA["effort"].function(b), -np.inf, problem.effort_max)
 

@@ -45,14 +45,7 @@ def inverse_kinematics(
         lbg += list(np.where(np.isnan(lim.lower), -np.inf, lim.lower))
         ubg += list(np.where(np.isnan(lim.upper), np.inf, lim.upper))
     for db in dbounds:
-        qb = chain.body_q(q, db.body)
-        d = qb[3 * db.director : 3 * db.director + 3]
-        if db.toward is not None:
-            w = ca.DM(db.toward) - qb[0:3]
-            w = w / ca.norm_2(w)
-        else:
-            w = ca.DM(db.direction)
-        g.append(ca.dot(d, w))
+        g.append(db.value(chain.body_q(q, db.body)))
         lbg.append(db.lower)
         ubg.append(db.upper)
     f = ca.sumsqr(th - theta_start)

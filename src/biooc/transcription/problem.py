@@ -68,6 +68,18 @@ class DirectorBound:
     upper: float
     nodes: str
 
+    def value(self, q_body):
+        """``d_I . w`` of a body's 12 coordinates (CasADi)."""
+        import casadi as ca
+
+        d = q_body[3 * self.director : 3 * self.director + 3]
+        if self.toward is not None:
+            w = ca.DM(self.toward) - q_body[0:3]
+            w = w / ca.norm_2(w)
+        else:
+            w = ca.DM(self.direction)
+        return ca.dot(d, w)
+
 
 @dataclass(frozen=True)
 class Muscle:
