@@ -110,9 +110,11 @@ def warm_reach(reach_result):
 def test_warm_start_from_a_previous_result_returns_to_the_optimum(warm_reach):
     previous, motion = warm_reach
     assert motion.result.success
-    assert motion.guess.startswith("result ")
-    assert motion.result.iterations <= previous.result.iterations / 3
+    # the same NLP: its stored primal and dual point warm-starts Ipopt at the optimum
+    assert motion.guess.startswith("warm start from ")
+    assert motion.result.iterations <= 5
     assert motion.result.objective == pytest.approx(previous.result.objective, rel=1e-6)
+    assert previous.result.iterations > 5
 
 
 def test_feasibility_first():
@@ -131,3 +133,12 @@ def test_non_convergence_is_a_result():
     assert motion.result.success is False
     assert motion.result.iterations == 3
     assert np.isfinite(motion.result.objective)
+
+
+def test_a_result_on_another_grid_is_resampled_as_guess(reach_result):
+    path, _ = reach_result
+    nodes = COARSE["reach"][0] + 4
+    _, _, motion = solve("reach", nodes, init_file=path)
+    assert motion.result.success
+    assert motion.guess.startswith("result ")
+    assert motion.trajectory.n_steps == nodes

@@ -267,6 +267,22 @@ def optimal_control_writer(motion, provenance: dict):
         for name, value in res.terms.items():
             s.attrs[f"term_{name}"] = value
         s.attrs["guess"] = motion.guess
+        _dataset(
+            s,
+            "x",
+            res.x,
+            "mixed (see the layout in transcription/layout.py)",
+            "the NLP decision vector, for an exact warm start (--init)",
+        )
+        if res.lam_x is not None:
+            _dataset(s, "lam_x", res.lam_x, "1 (NLP multipliers)", "Ipopt's bound multipliers")
+            _dataset(
+                s,
+                "lam_g",
+                res.lam_g,
+                "1 (NLP multipliers)",
+                "Ipopt's multipliers of the scaled constraints",
+            )
         s.attrs["options"] = json.dumps(res.options, default=str)
         for key, value in provenance.items():
             s.attrs[key] = value

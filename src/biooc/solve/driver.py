@@ -70,6 +70,20 @@ def initial_guess(setup, tr: Transcription, kind: str, init_file: Path | None = 
     )
 
 
+def warm_start_from_result(tr: Transcription, path: Path):
+    """(x, (lam_x, lam_g)) stored by a previous solve of the same NLP, or None when the file
+    has none or its sizes differ (then :func:`guess_from_result` resamples it)."""
+    from biooc.results.hdf5 import read_result
+
+    with read_result(path) as f:
+        if "solver/x" not in f or "solver/lam_g" not in f:
+            return None
+        x, lam_x, lam_g = (np.asarray(f[f"solver/{k}"]) for k in ("x", "lam_x", "lam_g"))
+    if x.size != tr.layout.size or lam_g.size != tr.g.shape[0]:
+        return None
+    return x, (lam_x, lam_g)
+
+
 def guess_from_result(problem: OptimalControlProblem, tr: Transcription, path: Path):
     """A previous result as the initial guess (resampled in time when N differs)."""
     from biooc.results.hdf5 import read_result
@@ -163,14 +177,20 @@ def solve_problem(
     """Transcribe, guess, (optionally find a feasible point first) and solve."""
     problem = setup.problem
     tr = transcribe(problem)
-    x0, origin = initial_guess(setup, tr, guess, init_file)
+    warm = warm_start_from_result(tr, init_file) if init_file is not None else None
+    duals = None
+    if warm is not None:
+        x0, duals = warm
+        origin = f"warm start from {init_file} (primal and dual)"
+    else:
+        x0, origin = initial_guess(setup, tr, guess, init_file)
     total_wall = 0.0
     if feasibility_first:
         feasible = solve_nlp(tr, x0, options, objective=0 * tr.f, report=report)
         total_wall += feasible.wall_time_s
         x0 = feasible.x
         origin += ", then a feasibility solve"
-    result = solve_nlp(tr, x0, options, report=report)
+    result = solve_nlp(tr, x0, options, report=report, duals=None if feasibility_first else duals)
     result.wall_time_s += total_wall
     traj, controls, dm, muscles = recover(problem, tr, result.x)
     traj.wall_time_s = result.wall_time_s

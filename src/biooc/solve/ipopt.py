@@ -80,6 +80,8 @@ class SolverResult:
     nlp_function_time_s: float
     options: dict
     g: np.ndarray
+    lam_x: np.ndarray | None = None  # Ipopt's bound multipliers at x
+    lam_g: np.ndarray | None = None  # Ipopt's constraint multipliers (scaled g)
 
 
 class _IterationCallback(ca.Callback):
@@ -131,8 +133,10 @@ def solve_nlp(
     *,
     objective: ca.SX | None = None,
     report: Callable[[int, float, float], None] | None = None,
+    duals: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> SolverResult:
-    """Solve the transcription from ``x0``; ``objective`` replaces tr.f (feasibility mode)."""
+    """Solve the transcription from ``x0``; ``objective`` replaces tr.f (feasibility mode);
+    ``duals`` = (lam_x, lam_g) of a previous solve of the same NLP warm-starts Ipopt."""
     options = options or SolverOptions()
     f = tr.f if objective is None else objective
     scale = np.ones(tr.g.shape[0]) if tr.g_scale is None else tr.g_scale
@@ -142,6 +146,16 @@ def solve_nlp(
         # objective of order one at the guess (criteria range from 1e-6 to 1e2 across models)
         f0 = float(ca.Function("f0", [tr.x], [f])(x0))
         ipopt_opts["obj_scaling_factor"] = 1.0 / abs(f0) if 1e-12 < abs(f0) < 1e12 else 1.0
+    if duals is not None:
+        ipopt_opts.update(
+            {
+                "warm_start_init_point": "yes",
+                "mu_init": 1e-9,
+                "warm_start_bound_push": 1e-12,
+                "warm_start_mult_bound_push": 1e-12,
+                "warm_start_slack_bound_push": 1e-12,
+            }
+        )
     opts: dict = {"ipopt": ipopt_opts, "print_time": False}
     callback = None
     if report is not None:
@@ -151,7 +165,12 @@ def solve_nlp(
         opts["iteration_callback"] = callback
     solver = ca.nlpsol("dmocc", "ipopt", nlp, opts)
     start = time.perf_counter()
-    sol = solver(x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg / scale, ubg=tr.ubg / scale)
+    start_args = {}
+    if duals is not None:
+        start_args = {"lam_x0": duals[0], "lam_g0": duals[1]}
+    sol = solver(
+        x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg / scale, ubg=tr.ubg / scale, **start_args
+    )
     wall = time.perf_counter() - start
     stats = solver.stats()
     x = np.asarray(sol["x"]).ravel()
@@ -175,6 +194,8 @@ def solve_nlp(
         nlp_function_time_s=float(nlp_time),
         options=ipopt_opts,
         g=g,
+        lam_x=np.asarray(sol["lam_x"]).ravel(),
+        lam_g=np.asarray(sol["lam_g"]).ravel(),
     )
 
 
