@@ -106,7 +106,7 @@ class MuscleGeometry:
             d = xi - xo
             n = ca.sqrt(ca.dot(d, d))
             return n, d / n, -d / n, ca.SX(0)
-        from biooc.muscles.paths import elbow_path_sx
+        from biooc.muscles.elbow import elbow_path_sx
 
         if self.wrap is None:
             msg = f"muscle {self.name!r}: path {self.path!r} needs wrapping surfaces"

@@ -1,0 +1,196 @@
+"""Shared pieces of the muscle examples of :mod:`biooc.muscles.examples`: constants, the
+result :class:`MuscleRun`, the energy check (6.13)-(6.16), the Newton step solver of the
+variational integrator and the ODE integrator dispatch (rk4, dop853, radau).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from biooc.errors import SimulationError
+
+GRAVITY = 9.81
+"""m/s^2."""
+
+INTEGRATORS = ("variational", "rk4", "dop853", "radau")
+
+NEWTON_TOL = 1e-14
+"""Newton's tolerance on the scaled step residual: the momentum residual relative to the
+step's momentum or weight impulse, the CC residual in units of 1 mm."""
+NEWTON_ACCEPT = 1e-9
+"""A step whose scaled residual stays above this after Newton is an error. Newton aims at
+NEWTON_TOL; near rest (momentum ~ the weight impulse dt m g) the round-off of
+``M (q_n+1 - q_n) / dt`` alone is ~1e-10 of the scale at dt = 1e-4, so a stall there is
+accepted."""
+
+
+@dataclass
+class MuscleRun:
+    """Time series of a muscle example.
+
+    Attributes
+    ----------
+    integrator : name. dt : s. time : (N+1,) s.
+    coordinates : (N+1, n) q (m) in E1; the configuration (12 per body) in E2.
+    muscle_length : (N+1,) l_m, m. cc_length : (N+1,) dl_CC, m. force : (N+1,) F_m, N.
+    activation : (N+1,) A (-).
+    energy : (N+1,) total energy, J. work : (N,) muscle work of each step, J (common
+    quadrature). echec : (N,) J, eq. (6.14). eerr : (N,) %, eq. (6.16) (NaN where W = 0).
+    echec_state : (N,) J, energy error against the work integrated as a state (ODE runs only,
+    else NaN). angular_momentum : (N+1, 3) kg m^2/s about the shoulder (E2). lchec : (N, 3)
+    N m s, eq. (6.18) (E2). wall_time_s : s.
+    """
+
+    integrator: str
+    dt: float
+    time: np.ndarray
+    coordinates: np.ndarray
+    muscle_length: np.ndarray
+    cc_length: np.ndarray
+    force: np.ndarray
+    activation: np.ndarray
+    energy: np.ndarray
+    work: np.ndarray
+    echec: np.ndarray
+    eerr: np.ndarray
+    echec_state: np.ndarray
+    wall_time_s: float
+    angular_momentum: np.ndarray | None = None
+    lchec: np.ndarray | None = None
+
+
+def _energy_check(energy, force, muscle_length, work_state=None):
+    F_bar = 0.5 * (force[:-1] + force[1:])
+    work = F_bar * (muscle_length[:-1] - muscle_length[1:])
+    echec = np.diff(energy) - work
+    eerr = np.full_like(work, np.nan)
+    np.divide(100 * echec, work, out=eerr, where=work != 0)
+    if work_state is None:
+        state = np.full_like(work, np.nan)
+    else:
+        state = np.diff(energy) - np.diff(work_state)
+    return work, echec, eerr, state
+
+
+def _step_solver(name: str, z, params: list, names: list, R, outputs: dict) -> ca.Function:
+    """A named Function ``(z_guess, *params, scale) -> (z, residual, *outputs)`` that solves
+    ``R(z, params) = 0`` by CasADi's Newton rootfinder (exact Jacobian) in one call.
+
+    The residual is divided componentwise by ``scale``; Newton stops at a scaled residual of
+    :data:`NEWTON_TOL` or when the step falls to round-off. ``residual`` is the scaled
+    residual at the returned z, for the caller to check.
+    """
+    scale = ca.SX.sym("scale", R.shape[0])
+    par = ca.vertcat(*params, scale)
+    G = ca.Function(f"{name}_residual", [z, par], [R / scale], ["z", "par"], ["residual"])
+    rf = ca.rootfinder(
+        f"{name}_newton",
+        "newton",
+        G,
+        {"abstol": NEWTON_TOL, "abstolStep": 1e-17, "max_iter": 40, "error_on_fail": False},
+    )
+    z0 = ca.MX.sym("z_guess", z.shape[0])
+    par_mx = [ca.MX.sym(n, *p.shape) for n, p in zip(names, params, strict=True)]
+    scale_mx = ca.MX.sym("scale", R.shape[0])
+    par_all = ca.vertcat(*par_mx, scale_mx)
+    z_sol = rf(z0, par_all)
+    post = ca.Function(
+        f"{name}_outputs",
+        [z, par],
+        [G(z, par), *outputs.values()],
+        ["z", "par"],
+        ["residual", *outputs.keys()],
+    )
+    outs = post(z_sol, par_all)
+    return ca.Function(
+        name,
+        [z0, *par_mx, scale_mx],
+        [z_sol, *outs],
+        ["z_guess", *names, "scale"],
+        ["z", "residual", *outputs.keys()],
+    )
+
+
+class _PackedStep:
+    """One-vector form of a step solver for the time loop: ``(z_guess, par) -> all outputs
+    stacked``, which saves the per-argument conversion cost of a CasADi call."""
+
+    def __init__(self, fn: ca.Function) -> None:
+        zg = ca.MX.sym("z_guess", fn.sparsity_in(0))
+        sizes = [fn.numel_in(i) for i in range(1, fn.n_in())]
+        par = ca.MX.sym("par", sum(sizes))
+        pieces = ca.vertsplit(par, np.cumsum([0, *sizes]).tolist())
+        outs = fn(zg, *pieces)
+        self.fn = ca.Function(f"{fn.name()}_packed", [zg, par], [ca.vertcat(*outs)])
+        ends = np.cumsum([fn.numel_out(i) for i in range(fn.n_out())])
+        self.slices = [slice(a, b) for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+
+    def __call__(self, z_guess, *params) -> list[np.ndarray]:
+        par = np.concatenate([np.ravel(x) for x in params])
+        out = np.asarray(self.fn(z_guess, par)).ravel()
+        return [out[s] for s in self.slices]
+
+
+def _check_step(residual, n: int, t: float) -> None:
+    norm = float(np.max(np.abs(np.asarray(residual))))
+    if not norm <= NEWTON_ACCEPT:
+        msg = (
+            f"Newton did not converge at step {n} (t = {t:.6g} s): scaled residual "
+            f"{norm:.3e} > {NEWTON_ACCEPT:.1e}; try a smaller dt"
+        )
+        raise SimulationError(msg)
+
+
+def _integrate_ode(method, f, jac, y0, times, act_of_t, rtol, atol):
+    """States (N+1, n) at ``times`` of ``y' = f(y, act(t))`` (f, jac: CasADi Functions)."""
+
+    def rhs(t, y):
+        return np.asarray(f(y, act_of_t(t))).ravel()
+
+    if method == "rk4":
+        y, a, h = ca.MX.sym("y", len(y0)), ca.MX.sym("act", 3), ca.MX.sym("h")
+        k1 = f(y, a[0])
+        k2 = f(y + h / 2 * k1, a[1])
+        k3 = f(y + h / 2 * k2, a[1])
+        k4 = f(y + h * k3, a[2])
+        step = ca.Function(
+            "rk4_step",
+            [y, a, h],
+            [y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)],
+            ["y", "act", "h"],
+            ["y_next"],
+        )
+        hs = np.diff(times)
+        a_node, a_mid = act_of_t(times), act_of_t(times[:-1] + hs / 2)
+        ys = np.zeros((len(times), len(y0)))
+        ys[0] = y0
+        for k in range(len(times) - 1):
+            ys[k + 1] = np.asarray(step(ys[k], [a_node[k], a_mid[k], a_node[k + 1]], hs[k])).ravel()
+            if not np.all(np.isfinite(ys[k + 1])):
+                msg = f"rk4 diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
+                raise SimulationError(msg)
+        return ys
+    if method in ("dop853", "radau"):
+        kw = {}
+        if method == "radau":
+            kw["jac"] = lambda t, y: np.asarray(jac(y, act_of_t(t)))
+        sol = solve_ivp(
+            rhs,
+            (times[0], times[-1]),
+            y0,
+            method={"dop853": "DOP853", "radau": "Radau"}[method],
+            t_eval=times,
+            rtol=rtol,
+            atol=atol,
+            **kw,
+        )
+        if not sol.success:
+            msg = f"{method} failed: {sol.message}"
+            raise SimulationError(msg)
+        return sol.y.T
+    msg = f"unknown integrator {method!r}; known: {', '.join(INTEGRATORS)}"
+    raise SimulationError(msg)
