@@ -57,7 +57,8 @@ def test_finger_grasp_compare_effort_least_spiral_like(tmp_path):
         output=tmp_path,
         quiet=True,
     )
-    rows = list(csv.DictReader(path.open()))
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
     for r in rows:
         print(f"\n{r['criterion']}: {r['status']}, spiral RMS {float(r['log_spiral_rms_m']):.4f} m")
         assert r["success"] == "True"
@@ -73,7 +74,9 @@ def test_steering_compare_hand_on_wheel(tmp_path):
     import csv
     import json
 
-    for r in csv.DictReader(path.open()):
+    with path.open() as fh:
+        rows = list(csv.DictReader(fh))
+    for r in rows:
         assert r["success"] == "True", r
         with read_result(r["file"]) as f:
             blocks = json.loads(f["diagnostics"].attrs["constraint_violation_by_block"])
