@@ -25,7 +25,7 @@ def run_simulation(
 ) -> Path:
     """Simulate a scenario and write its result file; returns the file's path."""
     from biooc.mechanics.discrete import DiscreteMechanics
-    from biooc.mechanics.simulate import diagnose, simulate
+    from biooc.mechanics.simulate import diagnose
     from biooc.results.hdf5 import write_result
     from biooc.scenario.build import build_simulation
     from biooc.scenario.load import load_scenario
@@ -53,19 +53,7 @@ def run_simulation(
         disable=quiet or not console.is_terminal,
     ) as bar:
         task = bar.add_task("simulate", total=setup.n_steps)
-        kw = dict(setup.options, dm=dm)
-        if setup.integrator == "variational":
-            kw["progress"] = lambda n: bar.update(task, completed=n)
-        traj = simulate(
-            setup.chain,
-            setup.q0,
-            setup.nu0,
-            setup.dt,
-            setup.n_steps,
-            setup.torque,
-            integrator=setup.integrator,
-            **kw,
-        )
+        traj = setup.run(dm=dm, progress=lambda n: bar.update(task, completed=n))
         bar.update(task, completed=setup.n_steps)
     diag = diagnose(setup.chain, traj, dm)
     actuated = {ld.joint for ld in loaded.spec.simulation.loads}

@@ -19,19 +19,7 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 def run(name: str, variant: str | None = None, **overrides):
     setup = build_simulation(load_scenario(SCENARIOS / name, variant=variant).spec, **overrides)
     dm = DiscreteMechanics(setup.chain)
-    traj = simulate(
-        setup.chain,
-        setup.q0,
-        setup.nu0,
-        setup.dt,
-        setup.n_steps,
-        setup.torque,
-        integrator=setup.integrator,
-        dm=dm,
-        **{k: setup.options[k] for k in ("tol", "max_iter")}
-        if setup.integrator == "variational"
-        else {k: setup.options[k] for k in ("rtol", "atol")},
-    )
+    traj = setup.run(dm=dm)
     return setup, traj, diagnose(setup.chain, traj, dm)
 
 

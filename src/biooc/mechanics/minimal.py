@@ -19,6 +19,34 @@ from biooc.errors import SimulationError
 from biooc.mechanics.chain import Chain
 
 
+def integrate_adaptive(
+    rhs, jac, method: str, times: np.ndarray, x0: np.ndarray, rtol: float, atol: float
+) -> np.ndarray:
+    """States (N+1, n) at ``times`` by scipy's DOP853 or Radau (``jac(t, x)``, exact, is
+    used by Radau only).
+
+    Raises
+    ------
+    SimulationError
+        If the integrator fails.
+    """
+    kwargs = {"jac": jac} if method == "radau" else {}
+    sol = solve_ivp(
+        rhs,
+        (times[0], times[-1]),
+        x0,
+        method={"dop853": "DOP853", "radau": "Radau"}[method],
+        t_eval=times,
+        rtol=rtol,
+        atol=atol,
+        **kwargs,
+    )
+    if not sol.success:
+        msg = f"{method} failed: {sol.message}"
+        raise SimulationError(msg)
+    return sol.y.T
+
+
 class MinimalDynamics:
     """Equations of motion of a chain in its minimal coordinates theta."""
 
@@ -103,23 +131,15 @@ class MinimalDynamics:
                     raise SimulationError(msg)
             return xs
         if method in ("dop853", "radau"):
-            kwargs = {}
-            if method == "radau":
-                kwargs["jac"] = lambda t, x: np.asarray(self.ode_jac(x, torque(t)))
-            sol = solve_ivp(
+            return integrate_adaptive(
                 f,
-                (times[0], times[-1]),
+                lambda t, x: np.asarray(self.ode_jac(x, torque(t))),
+                method,
+                times,
                 x0,
-                method={"dop853": "DOP853", "radau": "Radau"}[method],
-                t_eval=times,
-                rtol=rtol,
-                atol=atol,
-                **kwargs,
+                rtol,
+                atol,
             )
-            if not sol.success:
-                msg = f"{method} failed: {sol.message}"
-                raise SimulationError(msg)
-            return sol.y.T
         msg = f"unknown minimal-coordinate integrator {method!r}; known: rk4, dop853, radau"
         raise SimulationError(msg)
 

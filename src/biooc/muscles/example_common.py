@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from biooc.errors import SimulationError
+from biooc.mechanics.minimal import integrate_adaptive
 
 GRAVITY = 9.81
 """m/s^2."""
@@ -175,22 +175,8 @@ def _integrate_ode(method, f, jac, y0, times, act_of_t, rtol, atol):
                 raise SimulationError(msg)
         return ys
     if method in ("dop853", "radau"):
-        kw = {}
-        if method == "radau":
-            kw["jac"] = lambda t, y: np.asarray(jac(y, act_of_t(t)))
-        sol = solve_ivp(
-            rhs,
-            (times[0], times[-1]),
-            y0,
-            method={"dop853": "DOP853", "radau": "Radau"}[method],
-            t_eval=times,
-            rtol=rtol,
-            atol=atol,
-            **kw,
+        return integrate_adaptive(
+            rhs, lambda t, y: np.asarray(jac(y, act_of_t(t))), method, times, y0, rtol, atol
         )
-        if not sol.success:
-            msg = f"{method} failed: {sol.message}"
-            raise SimulationError(msg)
-        return sol.y.T
     msg = f"unknown integrator {method!r}; known: {', '.join(INTEGRATORS)}"
     raise SimulationError(msg)

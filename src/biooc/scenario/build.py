@@ -65,6 +65,23 @@ class SimulationSetup:
     integrator: str
     options: dict
 
+    def run(self, dm=None, progress=None):
+        """Simulate this setup with its integrator and options; returns the Trajectory."""
+        from biooc.mechanics.simulate import simulate
+
+        return simulate(
+            self.chain,
+            self.q0,
+            self.nu0,
+            self.dt,
+            self.n_steps,
+            self.torque,
+            integrator=self.integrator,
+            dm=dm,
+            progress=progress,
+            **self.options,
+        )
+
 
 def initial_theta(chain: Chain, sim: SimulationSpec) -> np.ndarray:
     """Minimal coordinates (rad, m) of the initial configuration."""
