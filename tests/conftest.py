@@ -1,0 +1,42 @@
+"""Fixtures shared across the test folders: one result file per shipped scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+# Time steps per solve: coarse enough to keep the suite fast, fine enough that every scenario
+# stays feasible (shotput's 20 degree per-step bound needs its 15 steps).
+_TEST_STEPS = {"shotput": 15, "throw": 15}
+_DEFAULT_STEPS = 10
+
+
+def shipped_scenarios() -> list[Path]:
+    """Every scenario file that ships in scenarios/."""
+    return sorted(SCENARIOS.glob("*.yaml"))
+
+
+@pytest.fixture(scope="session")
+def shipped_results(tmp_path_factory) -> dict[str, Path]:
+    """Solve (or, without a problem section, simulate) every shipped scenario once per session.
+
+    Returns a mapping of scenario file stem to its result file. Solves use a coarse mesh
+    (``_TEST_STEPS``); simulations run for 0.5 s.
+    """
+    from biooc.run import run_simulation, run_solve
+    from biooc.scenario.load import load_scenario
+
+    out_dir = tmp_path_factory.mktemp("shipped")
+    results = {}
+    for scenario in shipped_scenarios():
+        out = out_dir / f"{scenario.stem}.h5"
+        if load_scenario(scenario).spec.problem is None:
+            run_simulation(scenario, output=out, duration=0.5, quiet=True)
+        else:
+            steps = _TEST_STEPS.get(scenario.stem, _DEFAULT_STEPS)
+            run_solve(scenario, output=out, nodes=steps, quiet=True)
+        results[scenario.stem] = out
+    return results
