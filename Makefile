@@ -22,6 +22,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m biooc.bench --out results/bench.json
+	$(BIN)/python -m biooc.sweep.bench --out results/sweep_bench.json
 	$(BIN)/python -m pytest -m slow -s
 
 lint: $(STAMP)

@@ -24,7 +24,12 @@ MUSCLE_SCENARIOS = ("arm_lift", "weight_lift", "shelf", "throw", "shotput")
 
 
 def _solve(
-    name: str, steps: int | None = None, criterion: str | None = None, variant: str | None = None
+    name: str,
+    steps: int | None = None,
+    criterion: str | None = None,
+    variant: str | None = None,
+    muscle_path: str | None = None,
+    solver: dict | None = None,
 ):
     from biooc.scenario.build import build_problem
     from biooc.scenario.load import load_scenario
@@ -32,6 +37,10 @@ def _solve(
 
     start = time.perf_counter()
     loaded = load_scenario(SCENARIOS / f"{name}.yaml", criterion=criterion, variant=variant)
+    if muscle_path is not None:
+        loaded.spec.model.muscle_path = muscle_path
+    if solver:
+        loaded.spec.solver = loaded.spec.solver.model_copy(update=solver)
     setup = build_problem(loaded.spec, steps=steps)
     motion = solve_problem(
         setup,
@@ -68,6 +77,60 @@ def scenario_row(name: str, variant: str | None = None) -> dict:
     if res.terms.get("throw_distance") is not None:
         row["final_hand_speed_along_throw_m_s"] = -res.terms["throw_distance"]
     return row
+
+
+def path_modes(
+    scenarios: tuple[str, ...] = ("shelf", "throw"),
+    modes: tuple[str, ...] = ("line", "wrap", "smooth"),
+    max_cpu_time_s: float = 180.0,
+) -> list[dict]:
+    """The muscle path modes side by side on the same problems: success, iterations, wall time,
+    objective. ``wrap`` and ``smooth`` use Ipopt's limited-memory Hessian: the exact Hessian
+    needs third derivatives of the wrapping path, which CasADi builds in about a minute and
+    7 GB for 8 steps of shelf (measured), so it is out of reach here; each such solve is capped
+    at ``max_cpu_time_s``."""
+    rows = []
+    for name in scenarios:
+        for mode in modes:
+            solver = None
+            if mode != "line":
+                solver = {"hessian": "limited-memory", "options": {"max_cpu_time": max_cpu_time_s}}
+            _, _, motion, total = _solve(name, muscle_path=mode, solver=solver)
+            res = motion.result
+            rows.append(
+                {
+                    "scenario": name,
+                    "path": mode,
+                    "hessian": "exact" if solver is None else "limited-memory",
+                    "status": res.status,
+                    "success": res.success,
+                    "iterations": res.iterations,
+                    "total_wall_time_s": total,
+                    "objective": res.objective,
+                }
+            )
+    return rows
+
+
+def report_speed(n_results: int = 10) -> dict:
+    """Wall time of ``biooc report`` for ``n_results`` results of the shipped scenarios (each
+    solved, or simulated, at its own settings into a temporary directory first)."""
+    import tempfile
+
+    from biooc.report.bench import bench_report
+    from biooc.run import run_simulation, run_solve
+    from biooc.scenario.load import load_scenario
+
+    with tempfile.TemporaryDirectory(prefix="biooc-bench-") as tmp:
+        files = []
+        for scenario in sorted(SCENARIOS.glob("*.yaml"))[:n_results]:
+            out = Path(tmp) / f"{scenario.stem}.h5"
+            if load_scenario(scenario).spec.problem is None:
+                run_simulation(scenario, output=out, quiet=True)
+            else:
+                run_solve(scenario, output=out, quiet=True)
+            files.append(out)
+        return {"scenarios": [f.stem for f in files], **bench_report(files)}
 
 
 def reach_refinement(steps=(26, 52, 104)) -> list[dict]:
@@ -185,10 +248,17 @@ def main(argv: list[str] | None = None) -> None:
                 f"{r['scenario']}: final hand speed along the throw direction "
                 f"{r['final_hand_speed_along_throw_m_s']:.2f} m/s"
             )
+    console.print("muscle path modes (shelf, throw) ...")
+    modes = path_modes()
+    mode_cols = ("scenario", "path", "hessian", "status", "iterations", "total_wall_time_s")
+    console.print(_table("muscle path modes side by side", modes, (*mode_cols, "objective")))
     from biooc.muscles.paths_bench import bench_cylinder_wrap
 
     wrap = bench_cylinder_wrap(n=200)
     console.print(f"cylinder_wrap: {wrap}")
+    console.print("report of 10 results ...")
+    report = report_speed(10)
+    console.print(f"biooc report: {report}")
     speed = simulation_speed()
     console.print(f"variational integrator: {speed['steps_per_second']:.0f} steps/s on pendulum3")
     out = {
@@ -196,6 +266,8 @@ def main(argv: list[str] | None = None) -> None:
         "scenarios": rows,
         "muscle_scenarios": muscle_rows,
         "cylinder_wrap": wrap,
+        "path_modes": modes,
+        "report": report,
         "reach_refinement": refinement,
         "refinement_changes": changes,
         "simulation": speed,

@@ -1,6 +1,7 @@
 """The ``biooc`` command line. Each command parses, calls one library function and maps the
-outcome to an exit code: 0 success, 1 failure, 2 bad input (scenario), 3 simulation failed,
-4 result file problem. ``--debug`` shows tracebacks."""
+outcome to an exit code: 0 success, 1 the computation did not succeed (Ipopt did not
+converge, Newton failed, ``check`` found a problem), 2 bad input or usage (scenario, options,
+result files), 130 interrupted. ``--debug`` shows tracebacks."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from typing import Annotated, Optional
 import typer
 
 from biooc import __version__
-from biooc.errors import BioocError
+from biooc.errors import BioocError, InterruptError
 
 app = typer.Typer(
     name="biooc",
@@ -49,11 +50,15 @@ def _main(
     _state["debug"] = debug
 
 
+EXIT_CODES = (0, 1, 2, 130)
+"""The documented exit codes: success, not converged/failed, bad input or usage, interrupted."""
+
+
 def _fail(exc: BioocError) -> None:
     if _state["debug"]:
         raise exc
     typer.echo(f"error: {exc}", err=True)
-    raise typer.Exit(exc.exit_code)
+    raise typer.Exit(exc.exit_code if exc.exit_code in EXIT_CODES else 2)
 
 
 @app.command()
@@ -115,24 +120,45 @@ def solve(
     variant: Annotated[
         Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
     ] = None,
+    keep_partial: Annotated[
+        bool,
+        typer.Option(
+            "--keep-partial",
+            help="On Ctrl-C, write the last iterate to NAME.partial.h5 (solver/success false, "
+            "status 'interrupted').",
+        ),
+    ] = False,
 ) -> None:
     """Solve a scenario's optimal control problem (DMOCC, Ipopt) and write an HDF5 result.
 
     Exit code 0 when Ipopt succeeds, 1 when it ends without success (the result is still
-    written, with its status).
+    written, with solver/success = false), 2 on bad input, 130 when interrupted (Ctrl-C stops
+    Ipopt at its next iteration; nothing is written unless --keep-partial).
     """
     from biooc.run import run_solve
+    from biooc.scenario.limits import MAX_STEPS
 
-    if nodes is not None and nodes < 4:
-        raise typer.BadParameter(f"must be at least 4, got {nodes}", param_hint="--nodes")
+    if nodes is not None and not 4 <= nodes <= MAX_STEPS:
+        msg = f"must be between 4 and {MAX_STEPS}, got {nodes}"
+        raise typer.BadParameter(msg, param_hint="--nodes")
     try:
-        _, motion = run_solve(
-            scenario, output=output, criterion=criterion, nodes=nodes, init=init, variant=variant
+        out, motion = run_solve(
+            scenario,
+            output=output,
+            criterion=criterion,
+            nodes=nodes,
+            init=init,
+            variant=variant,
+            keep_partial=keep_partial,
         )
     except BioocError as exc:
         _fail(exc)
     if not motion.result.success:
-        typer.echo(f"error: Ipopt ended with {motion.result.status}", err=True)
+        typer.echo(
+            f"warning: Ipopt did not converge ({motion.result.status}); {out} was written "
+            "with solver/success = false",
+            err=True,
+        )
         raise typer.Exit(1)
 
 
@@ -152,17 +178,84 @@ def compare(
     variant: Annotated[
         Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
     ] = None,
+    workers: Annotated[
+        Optional[int],  # noqa: UP045
+        typer.Option("--workers", help="Local worker processes (default: one per core)."),
+    ] = None,
+    scheduler: Annotated[
+        Optional[str],  # noqa: UP045
+        typer.Option("--scheduler", help="Run on a Dask cluster: tcp://HOST:PORT."),
+    ] = None,
 ) -> None:
-    """Solve once per criterion; print and save (CSV) every criterion on every result."""
+    """Solve once per criterion (in parallel); print and save (CSV) every criterion on every
+    result."""
     from biooc.run import run_compare
 
     names = [c.strip() for c in criteria.split(",") if c.strip()]
     if not names:
         raise typer.BadParameter("give at least one criterion", param_hint="--criteria")
+    _check_workers(workers, scheduler)
     try:
-        run_compare(scenario, names, output=output, nodes=nodes, variant=variant)
+        run_compare(
+            scenario,
+            names,
+            output=output,
+            nodes=nodes,
+            variant=variant,
+            workers=workers,
+            scheduler=scheduler,
+        )
     except BioocError as exc:
         _fail(exc)
+
+
+def _check_workers(workers: int | None, scheduler: str | None) -> None:
+    if workers is not None and workers < 1:
+        raise typer.BadParameter(f"must be at least 1, got {workers}", param_hint="--workers")
+    if workers is not None and scheduler:
+        msg = "give --workers (local processes) or --scheduler (a Dask cluster), not both"
+        raise typer.BadParameter(msg, param_hint="--workers")
+
+
+@app.command()
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(help="Sweep YAML file.")],
+    output: Annotated[
+        Optional[Path],  # noqa: UP045
+        typer.Option("-o", "--output", help="Output directory (default: the file's output)."),
+    ] = None,
+    workers: Annotated[
+        Optional[int],  # noqa: UP045
+        typer.Option("--workers", help="Local worker processes (default: one per core)."),
+    ] = None,
+    scheduler: Annotated[
+        Optional[str],  # noqa: UP045
+        typer.Option("--scheduler", help="Run on a Dask cluster: tcp://HOST:PORT."),
+    ] = None,
+) -> None:
+    """Run a sweep: every combination of scenarios, criteria, N, parameter values and seeds
+    is one solve. Writes DIR/tasks/<task>.h5, the best result per cell in DIR/best/, and
+    DIR/summary.csv (and .parquet with pyarrow). A rerun skips tasks with a valid result.
+
+    Exit code 0 when every task succeeds, 1 when a task failed or did not converge (the
+    summary says which and why), 2 on a bad sweep file or options, 130 when interrupted
+    (the summary of the finished tasks is written).
+    """
+    from biooc.sweep.runner import run_sweep
+
+    _check_workers(workers, scheduler)
+    try:
+        report = run_sweep(sweep_file, output=output, workers=workers, scheduler=scheduler)
+    except BioocError as exc:
+        _fail(exc)
+    if not report.all_succeeded:
+        n = len(report.tasks)
+        typer.echo(
+            f"warning: {report.n_failed} of {n} tasks failed or did not converge; see "
+            f"{report.summary_files[0]}",
+            err=True,
+        )
+        raise typer.Exit(1)
 
 
 @app.command()
@@ -188,20 +281,85 @@ def muscles(
 @app.command()
 def report(
     results: Annotated[list[Path], typer.Argument(help="Result files (.h5).")],
+    output: Annotated[
+        Optional[Path],  # noqa: UP045
+        typer.Option("-o", "--output", help="Site directory (default: report/ by the first file)."),
+    ] = None,
 ) -> None:
-    """Summarise result files: scenario, integrator, residuals, energy behaviour."""
+    """Summarise result files and build a static report site (index, one page per result with
+    figures and a 3D view, a comparison page per scenario); works offline from file://."""
     from biooc.run import report_results
 
     try:
-        report_results(results)
+        report_results(results, output=output)
     except BioocError as exc:
         _fail(exc)
 
 
+class ExportFormat(str, Enum):
+    csv = "csv"
+    sto = "sto"
+
+
+@app.command()
+def export(
+    result: Annotated[Path, typer.Argument(help="Result file (.h5).")],
+    fmt: Annotated[ExportFormat, typer.Option("--format", help="csv or sto (OpenSim Storage).")],
+    output: Annotated[
+        Optional[Path],  # noqa: UP045
+        typer.Option("-o", "--output", help="Output file (default: FILE with .csv or .sto)."),
+    ] = None,
+) -> None:
+    """Export joint angles, torques, activations and muscle forces as CSV or OpenSim .sto."""
+    from biooc.run import run_export
+
+    try:
+        run_export(result, fmt.value, output=output)
+    except BioocError as exc:
+        _fail(exc)
+
+
+@app.command()
+def check(
+    results: Annotated[list[Path], typer.Argument(help="Result files (.h5).")],
+    replay: Annotated[
+        bool,
+        typer.Option(
+            "--replay",
+            help="Also re-simulate the stored controls (continuous dynamics, DOP853 rtol "
+            "1e-10; variational integrator at a 10x finer step) and report the deviation.",
+        ),
+    ] = False,
+) -> None:
+    """Recompute the constraint residual, the discrete momentum balance and the bounds of
+    result files from their q, controls and model, and compare with the stored diagnostics.
+
+    Exit code 0 when every file is sound, 1 when a problem is found (one line per problem),
+    2 when a file cannot be read.
+    """
+    from biooc.results.checks import run_check
+
+    try:
+        sound = run_check(results, replay=replay)
+    except BioocError as exc:
+        _fail(exc)
+    if not sound:
+        raise typer.Exit(1)
+
+
+def _interrupt(signum, frame) -> None:
+    raise InterruptError("interrupted (SIGINT)")
+
+
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point. Ctrl-C raises :class:`~biooc.errors.InterruptError` (exit
+    130) rather than click's ``Aborted!`` (exit 1); ``biooc solve`` replaces this handler
+    while Ipopt runs, so that Ipopt stops at its next iteration."""
+    import signal
+
+    signal.signal(signal.SIGINT, _interrupt)
     try:
         app()
-    except KeyboardInterrupt:
-        typer.echo("interrupted", err=True)
+    except (KeyboardInterrupt, InterruptError):
+        typer.echo("error: interrupted", err=True)
         sys.exit(130)

@@ -1,4 +1,9 @@
-"""Exceptions of biooc. The CLI catches :class:`BioocError` and maps it to an exit code."""
+"""Exceptions of biooc. The CLI catches :class:`BioocError` and maps it to an exit code.
+
+Exit codes: 0 success; 1 the computation did not succeed (Ipopt did not converge, Newton
+failed, ``biooc check`` found a problem); 2 bad input or usage (scenario, options, missing,
+corrupt or foreign result files); 130 interrupted (Ctrl-C).
+"""
 
 from __future__ import annotations
 
@@ -34,10 +39,25 @@ class SimulationError(BioocError):
     """Raised when forward simulation fails: Newton does not converge at a step, or a minimal
     coordinate baseline hits a singular chart."""
 
-    exit_code = 3
+    exit_code = 1
 
 
 class ResultError(BioocError):
-    """Raised when a result file cannot be written or read, or lacks a required dataset."""
+    """Raised when a result file cannot be written or read: missing, truncated, corrupt, not
+    HDF5, not a biooc result, or lacking a required dataset; or its directory does not exist."""
 
-    exit_code = 4
+    exit_code = 2
+
+
+class GuessError(BioocError):
+    """Raised when no initial guess can be built: the inverse kinematics of a target fails,
+    or a previous result (``--init``) does not fit the problem. Bad input: exit code 2."""
+
+    exit_code = 2
+
+
+class InterruptError(BioocError):
+    """Raised when the user interrupts a computation (SIGINT, Ctrl-C); nothing was written
+    except, on request, a clearly named partial result."""
+
+    exit_code = 130

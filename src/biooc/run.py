@@ -24,6 +24,13 @@ def run_simulation(
     quiet: bool = False,
 ) -> Path:
     """Simulate a scenario and write its result file; returns the file's path."""
+    from biooc.scenario.example import is_example_file
+
+    if is_example_file(scenario):
+        return run_example(
+            scenario, output=output, integrator=integrator, dt=dt, duration=duration,
+            variant=variant, quiet=quiet,
+        )  # fmt: skip
     from biooc.mechanics.discrete import DiscreteMechanics
     from biooc.mechanics.simulate import diagnose
     from biooc.results.hdf5 import write_result
@@ -33,8 +40,8 @@ def run_simulation(
     loaded = load_scenario(scenario, variant=variant)
     setup = build_simulation(loaded.spec, integrator=integrator, dt=dt, duration=duration)
     out = Path(output) if output else Path(loaded.spec.output.file)
-    if output is None and variant:
-        out = out.with_name(f"{out.stem}-{variant}{out.suffix}")
+    if output is None:
+        out = derived_output(out, variant)
     if not out.parent.is_dir():
         from biooc.errors import ResultError
 
@@ -71,6 +78,61 @@ def run_simulation(
     return out
 
 
+def run_example(
+    scenario: Path,
+    *,
+    output: Path | None = None,
+    integrator: str | None = None,
+    dt: float | None = None,
+    duration: float | None = None,
+    variant: str | None = None,
+    quiet: bool = False,
+) -> Path:
+    """``biooc simulate`` of a muscle example file (E1, E2; :mod:`biooc.scenario.example`)."""
+    from biooc.errors import ScenarioError
+    from biooc.muscles.examples import simulate_arm_lift, simulate_point_mass
+    from biooc.results.example_result import write_example_result
+    from biooc.scenario.example import load_example, with_simulation
+
+    if variant is not None:
+        raise ScenarioError("muscle example files have no variants", path=f"{scenario}: variant")
+    loaded = with_simulation(
+        load_example(scenario), integrator=integrator, dt=dt, duration=duration
+    )
+    spec = loaded.spec
+    sim = spec.simulation
+    out = Path(output) if output else Path(spec.output.file)
+    _check_output_dir(out)
+    ex = spec.example
+    import contextlib
+
+    busy = f"{spec.name}: {sim.integrator}, {sim.n_steps} steps"
+    show = not quiet and console.is_terminal
+    with console.status(busy) if show else contextlib.nullcontext():
+        if ex.kind == "point_mass":
+            run = simulate_point_mass(
+                ex.mass, ex.gearing, sim.dt, sim.duration, sim.integrator,
+                rtol=sim.rtol, atol=sim.atol,
+            )  # fmt: skip
+        else:
+            run = simulate_arm_lift(
+                sim.dt, sim.duration, sim.integrator, stimulus=ex.stimulus, period=ex.period,
+                rtol=sim.rtol, atol=sim.atol,
+            )  # fmt: skip
+    write_example_result(out, loaded, run)
+    if not quiet:
+        eerr = run.eerr[np.isfinite(run.eerr)]
+        line = (
+            f"{spec.name}: {sim.integrator}, {sim.n_steps} steps of {sim.dt:g} s in "
+            f"{run.wall_time_s:.2f} s; max |Echec| {np.max(np.abs(run.echec)):.2e} J, median "
+            f"|Eerr| {np.median(np.abs(eerr)) if eerr.size else float('nan'):.2e} %"
+        )
+        if run.lchec is not None:
+            line += f", max |Lchec| {np.max(np.linalg.norm(run.lchec, axis=1)):.2e} N m s"
+        console.print(line + f"; wrote {out}", soft_wrap=True)
+    return out
+
+
 def _solver_cells(f) -> tuple[str, str, str]:
     """(status, criterion, objective) of an optimal control result, blanks otherwise."""
     if "solver" not in f:
@@ -79,8 +141,9 @@ def _solver_cells(f) -> tuple[str, str, str]:
     return str(s["status"]), str(s["criterion"]), f"{s['objective']:.6g}"
 
 
-def report_results(paths: list[Path]) -> None:
-    """Print a table summarising result files.
+def report_results(paths: list[Path], *, output: Path | None = None, site: bool = True) -> None:
+    """Print a table summarising result files, then (``site``) build the report site in
+    ``output`` (default ``report/`` beside the first file), see :mod:`biooc.report.site`.
 
     Raises
     ------
@@ -101,6 +164,7 @@ def report_results(paths: list[Path]) -> None:
         "max |g|",
         "max momentum res.",
         "energy drift (J)",
+        "max |Echec| (J)",
         "wall time (s)",
         "solver status",
         "criterion",
@@ -112,15 +176,24 @@ def report_results(paths: list[Path]) -> None:
             try:
                 d = f["diagnostics"]
                 E = np.asarray(d["energy_total"])
+                if str(f.attrs["kind"]) == "muscle_example":
+                    # E changes by the muscle work; its balance error is Echec (6.14)
+                    echec = np.max(np.abs(np.asarray(d["energy_error"])))
+                    residuals = ("", "", "", f"{echec:.2e}")
+                else:
+                    residuals = (
+                        f"{d.attrs['max_constraint_residual']:.2e}",
+                        f"{d.attrs['max_momentum_residual']:.2e}",
+                        f"{E[-1] - E[0]:+.3e}",
+                        "",
+                    )
                 row = (
                     Path(path).name,
                     str(f.attrs["scenario_name"]),
                     str(f.attrs["kind"]),
                     str(f.attrs.get("integrator", "")),
                     str(len(f["time"]) - 1),
-                    f"{d.attrs['max_constraint_residual']:.2e}",
-                    f"{d.attrs['max_momentum_residual']:.2e}",
-                    f"{E[-1] - E[0]:+.3e}",
+                    *residuals,
                     f"{d.attrs['wall_time_s']:.2f}",
                     *_solver_cells(f),
                 )
@@ -129,6 +202,37 @@ def report_results(paths: list[Path]) -> None:
                 raise ResultError(msg) from exc
             table.add_row(*row)
     Console(width=None if sys.stdout.isatty() else 220).print(table)
+    if site:
+        _build_report_site(paths, output)
+
+
+def _build_report_site(paths: list[Path], output: Path | None) -> None:
+    from biooc.report.site import build_site
+
+    out = Path(output) if output else Path(paths[0]).parent / "report"
+    with Progress(
+        TextColumn("[bold]report[/]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.description}"),
+        console=console,
+        transient=True,
+        disable=not console.is_terminal,
+    ) as bar:
+        task = bar.add_task("", total=len(paths))
+        site = build_site(
+            paths, out, progress=lambda label: bar.update(task, advance=1, description=label)
+        )
+    console.print(f"wrote {len(site.pages)} pages and {site.n_figures} figures to {site.index}")
+
+
+def run_export(path: Path, fmt: str, *, output: Path | None = None) -> Path:
+    """``biooc export``: a result as CSV or OpenSim Storage (.sto); returns the file."""
+    from biooc.report.export import export_result
+
+    out = export_result(path, fmt, output)
+    console.print(f"wrote {out}")
+    return out
 
 
 def _provenance(loaded, setup) -> dict:
@@ -233,6 +337,27 @@ def _check_output_dir(out: Path) -> None:
         raise ResultError(msg)
 
 
+def derived_output(base: Path, *parts: str | None) -> Path:
+    """``base`` with ``-part`` suffixes (variant, criterion) added to its stem, in the same
+    directory. Each part is reduced to letters, digits, ``_``, ``-`` and ``.``, so that a name
+    from the command line or a scenario cannot climb out of the directory (``../x``)."""
+    import re
+
+    def clean_part(part: str) -> str:
+        part = re.sub(r"[^A-Za-z0-9_.-]|\.\.+", "_", part)
+        return re.sub(r"_+", "_", part).strip("._") or "_"
+
+    clean = [clean_part(p) for p in parts if p]
+    if not clean:
+        return base
+    return base.with_name(f"{base.stem}-{'-'.join(clean)}{base.suffix}")
+
+
+def partial_output(out: Path) -> Path:
+    """The partial result of an interrupted solve: ``NAME.partial.h5`` next to ``out``."""
+    return out.with_name(f"{out.stem}.partial{out.suffix or '.h5'}")
+
+
 def run_solve(
     scenario: Path,
     *,
@@ -242,17 +367,36 @@ def run_solve(
     init: Path | None = None,
     variant: str | None = None,
     quiet: bool = False,
+    keep_partial: bool = False,
 ) -> tuple[Path, object]:
-    """``biooc solve``: solve, write, print the summary; returns (file, OptimalMotion)."""
+    """``biooc solve``: solve, write, print the summary; returns (file, OptimalMotion).
+
+    Raises
+    ------
+    InterruptError
+        On SIGINT (Ctrl-C): Ipopt stops at its next iteration and nothing is written, except
+        with ``keep_partial`` the last iterate to :func:`partial_output` (solver/success
+        false, status ``interrupted``). A file already at the target is left untouched.
+    """
+    from biooc.errors import InterruptError
     from biooc.scenario.load import load_scenario
+    from biooc.solve.ipopt import stop_on_interrupt
 
     loaded = load_scenario(scenario, variant=variant, criterion=criterion)
     out = Path(output) if output else Path(loaded.spec.output.file)
-    if output is None and (variant or criterion):
-        suffix = "-".join(x for x in (variant, criterion) if x)
-        out = out.with_name(f"{out.stem}-{suffix}{out.suffix}")
+    if output is None:
+        out = derived_output(out, variant, criterion)
     _check_output_dir(out)
-    setup, motion = solve_scenario(loaded, steps=nodes, init=init, quiet=quiet)
+    with stop_on_interrupt() as interrupt:
+        setup, motion = solve_scenario(loaded, steps=nodes, init=init, quiet=quiet)
+    if interrupt.requested:
+        msg = f"interrupted after {motion.result.iterations} Ipopt iterations; "
+        if keep_partial:
+            partial = write_motion(partial_output(out), loaded, setup, motion)
+            msg += f"wrote the partial result {partial} (solver/success = false)"
+        else:
+            msg += f"nothing was written ({out} is unchanged; --keep-partial keeps the iterate)"
+        raise InterruptError(msg)
     write_motion(out, loaded, setup, motion)
     if not quiet:
         console.print(_summary_line(loaded.spec.name, motion) + f" Wrote {out}", soft_wrap=True)
@@ -267,46 +411,75 @@ def run_compare(
     nodes: int | None = None,
     variant: str | None = None,
     quiet: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> Path:
-    """``biooc compare``: one result per criterion and a summary table (CSV and rich)."""
+    """``biooc compare``: one result per criterion and a summary table (CSV and rich).
+
+    The solves are sweep tasks (:mod:`biooc.sweep`): in parallel on ``workers`` local
+    processes (default: one per core, at most one per criterion) or on the Dask cluster at
+    ``scheduler``. A criterion whose solve fails is a row with its message.
+    """
     import csv
 
     from biooc.scenario.load import load_scenario
-    from biooc.solve.evaluate import criteria_values, log_spiral_rms
-    from biooc.transcription.problem import Criterion
+    from biooc.sweep.executors import make_executor
+    from biooc.sweep.runner import execute
+    from biooc.sweep.tasks import Task
 
     base = load_scenario(scenario, variant=variant)
     name = base.spec.name + (f"-{variant}" if variant else "")
     out_dir = Path(output) if output else Path("results") / f"{name}-compare"
-    out_dir.mkdir(parents=True, exist_ok=True)
-    loaded_all = [load_scenario(scenario, variant=variant, criterion=c) for c in criteria]
+    for c in criteria:  # every criterion valid before anything runs
+        load_scenario(scenario, variant=variant, criterion=c)
+    tasks = [
+        Task(
+            scenario_path=str(scenario),
+            scenario_text=base.text,
+            variant=variant,
+            criterion=crit,
+            nodes=nodes,
+            cell=crit,
+            filename=f"{name}-{crit}.h5",
+            evaluate=tuple(criteria),
+        )
+        for crit in criteria
+    ]
+    outcomes, interrupted = execute(
+        tasks,
+        out_dir,
+        lambda: make_executor(workers, scheduler),
+        resume=False,
+        quiet=quiet,
+        label=f"{name} compare",
+        line=lambda o: (
+            o.summary.replace(o.name, f"{name} [{o.name.removeprefix(name + '-')}]", 1)
+            if o.summary
+            else f"{o.name}: failed: {o.error}"
+        ),
+    )
+    if interrupted:
+        from biooc.sweep.spec import SweepInterruptedError
+
+        done = [t.filename for t, o in zip(tasks, outcomes, strict=True) if o is not None]
+        msg = f"interrupted; written to {out_dir}: {', '.join(done) or 'nothing'}"
+        raise SweepInterruptedError(msg)
     rows = []
-    for crit, loaded in zip(criteria, loaded_all, strict=True):
-        setup, motion = solve_scenario(loaded, steps=nodes, quiet=quiet)
-        path = write_motion(out_dir / f"{name}-{crit}.h5", loaded, setup, motion)
-        evaluated = [Criterion(c, 1.0, base.spec.problem.options_for(c)) for c in criteria]
-        values = criteria_values(motion, evaluated)
+    for task, out in zip(tasks, outcomes, strict=True):
         row = {
-            "criterion": crit,
-            "status": motion.result.status,
-            "success": motion.result.success,
-            "iterations": motion.result.iterations,
-            "wall_time_s": round(motion.result.wall_time_s, 3),
-            "objective": motion.result.objective,
-            "file": str(path),
+            "criterion": task.criterion,
+            "status": out.status,
+            "success": out.success,
+            "iterations": out.iterations,
+            "wall_time_s": None if out.wall_time_s is None else round(out.wall_time_s, 3),
+            "objective": out.objective,
+            "file": str(out_dir / task.filename) if out.status != "error" else "",
         }
-        row.update({f"value:{k}": v for k, v in values.items()})
-        spiral = loaded.spec.problem.log_spiral
-        if spiral is not None:
-            k = setup.problem.chain.body_index[spiral.body]
-            qb = motion.trajectory.q[:, 12 * k : 12 * k + 12]
-            pts = qb[:, 0:3] + sum(spiral.point[i] * qb[:, 3 + 3 * i : 6 + 3 * i] for i in range(3))
-            row["log_spiral_rms_m"] = log_spiral_rms(
-                pts, np.asarray(spiral.center), np.asarray(spiral.normal)
-            )
+        row.update({f"value:{k}": out.values.get(k) for k in criteria})
+        if base.spec.problem is not None and base.spec.problem.log_spiral is not None:
+            row["log_spiral_rms_m"] = out.metrics.get("log_spiral_rms_m")
+        row["error"] = out.error
         rows.append(row)
-        if not quiet:
-            console.print(_summary_line(f"{name} [{crit}]", motion), soft_wrap=True)
     csv_path = out_dir / f"{name}-compare.csv"
     tmp = csv_path.with_name(f".{csv_path.name}.tmp")
     with tmp.open("w", newline="") as fh:
@@ -320,11 +493,16 @@ def run_compare(
     ]
     for c in cols:
         table.add_column(c.removeprefix("value:"))
+
+    def cell(v) -> str:
+        return "-" if v is None else f"{v:.4g}" if isinstance(v, float) else str(v)
+
     for row in rows:
-        table.add_row(
-            *[f"{row[c]:.4g}" if isinstance(row[c], float) else str(row[c]) for c in cols]
-        )
+        table.add_row(*[cell(row[c]) for c in cols])
     Console(width=None if sys.stdout.isatty() else 200).print(table)
+    for row in rows:
+        if row["error"]:
+            console.print(f"{name} [{row['criterion']}] failed: {row['error']}", soft_wrap=True)
     if not quiet:
         console.print(f"wrote {csv_path}")
     return csv_path

@@ -1,7 +1,7 @@
 """The ``biooc`` command line as a user meets it: a real process, its exit code and stderr.
 
-Exit codes: 0 ok, 2 bad scenario input, 3 simulation failure, 4 result file problem. Errors
-are one line ``error: ...`` on stderr and never a traceback.
+Exit codes: 0 ok, 1 failure (Newton, Ipopt), 2 bad input (scenario, options, result files),
+130 interrupted. Errors are one line ``error: ...`` on stderr and never a traceback.
 """
 
 from __future__ import annotations
@@ -132,7 +132,7 @@ def test_unknown_variant(tmp_path):
 def test_output_directory_missing(tmp_path):
     out = tmp_path / "no" / "such" / "r.h5"
     proc = biooc_cli("simulate", PENDULUM, "-o", out, "--duration", "0.1")
-    line = assert_one_line_error(proc, 4)
+    line = assert_one_line_error(proc, 2)
     assert "does not exist" in line
     assert not (tmp_path / "no").exists()
 
@@ -166,7 +166,7 @@ def newton_fails(tmp_path) -> Path:
 
 def test_newton_failure_names_the_step(tmp_path, newton_fails):
     proc = biooc_cli("simulate", newton_fails, "-o", tmp_path / "r.h5", "--duration", "0.1")
-    line = assert_one_line_error(proc, 3)
+    line = assert_one_line_error(proc, 1)
     assert "Newton" in line
     assert "step 1 " in line
     assert not (tmp_path / "r.h5").exists()
@@ -178,7 +178,7 @@ def test_failed_simulation_keeps_an_earlier_result(tmp_path, newton_fails, resul
     earlier = results[0].read_bytes()
     out.write_bytes(earlier)
     proc = biooc_cli("simulate", newton_fails, "-o", out, "--duration", "0.1")
-    assert_one_line_error(proc, 3)
+    assert_one_line_error(proc, 1)
     assert out.read_bytes() == earlier
     assert leftovers(tmp_path) == []
 
@@ -221,12 +221,12 @@ def test_report_lists_every_file(results):
 def test_report_on_a_non_hdf5_file(tmp_path, results):
     bogus = tmp_path / "notes.h5"
     bogus.write_text("not a result\n")
-    line = assert_one_line_error(biooc_cli("report", results[0], bogus), 4)
+    line = assert_one_line_error(biooc_cli("report", results[0], bogus), 2)
     assert "notes.h5" in line
 
 
 def test_report_on_a_missing_file(tmp_path):
-    line = assert_one_line_error(biooc_cli("report", tmp_path / "gone.h5"), 4)
+    line = assert_one_line_error(biooc_cli("report", tmp_path / "gone.h5"), 2)
     assert "gone.h5" in line
 
 
@@ -234,7 +234,7 @@ def test_report_on_a_foreign_hdf5_file(tmp_path):
     path = tmp_path / "foreign.h5"
     with h5py.File(path, "w") as f:
         f["x"] = [1.0, 2.0]
-    line = assert_one_line_error(biooc_cli("report", path), 4)
+    line = assert_one_line_error(biooc_cli("report", path), 2)
     assert "not a biooc result" in line
 
 
@@ -242,6 +242,6 @@ def test_report_on_an_incomplete_result(tmp_path):
     path = tmp_path / "partial.h5"
     with h5py.File(path, "w") as f:
         f.attrs["kind"] = "simulation"
-    line = assert_one_line_error(biooc_cli("report", path), 4)
+    line = assert_one_line_error(biooc_cli("report", path), 2)
     assert "partial.h5" in line
     assert "diagnostics" in line

@@ -105,8 +105,8 @@ def test_unknown_criterion_is_one_line_naming_the_known_ones(tmp_path):
 
 
 def test_unreachable_target_fails_without_a_traceback(tmp_path):
-    """A hand target 2 m away: the inverse kinematics of the end posture (the initial guess)
-    is infeasible, a GuessError with exit code 3."""
+    """A hand target 2 m away, beyond the reach of the arm: refused by the scenario's physical
+    sanity checks before anything is built (bad input, exit code 2)."""
     text = REACH.read_text()
     old = "target: [0.05, 0.40, -0.15]"
     assert text.count(old) == 1
@@ -114,8 +114,9 @@ def test_unreachable_target_fails_without_a_traceback(tmp_path):
     scenario.write_text(text.replace(old, "target: [2, 0, 0]"))
     out = tmp_path / "far.h5"
     proc = biooc_cli("solve", scenario, "--nodes", NODES, "-o", out)
-    line = assert_one_line_error(proc, 3)
-    assert "inverse kinematics" in line
+    line = assert_one_line_error(proc, 2)
+    assert "far.yaml" in line and "problem.final.points[0].target" in line
+    assert "beyond the reach" in line
     assert not out.exists()
 
 

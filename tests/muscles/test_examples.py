@@ -102,6 +102,17 @@ def test_e1_variational_energy_consistent(e1a):
     )
     assert e_var <= 1e-10
     assert e_rk4 >= 100 * e_var
+    # thesis Fig. 6.8: away from the instants where the muscle work vanishes, the standard
+    # integrators' relative error Eerr (6.16) is of the order of 0.25-2 % at dt = 1e-3 s
+    main = np.abs(rk4.work) >= 0.1 * np.max(np.abs(rk4.work))
+    eerr_rk4 = np.max(np.abs(rk4.eerr[main]))
+    eerr_var = np.max(np.abs(var.eerr[main]))
+    print(
+        f"E1a dt=1e-3, where the step work exceeds 10% of its maximum: max|Eerr| "
+        f"variational {eerr_var:.2e} %, rk4 {eerr_rk4:.2e} % (thesis: Simulink 1-2 %)"
+    )
+    assert 0.05 <= eerr_rk4 <= 5.0
+    assert eerr_var <= 1e-8
     assert np.nanmax(np.abs(var.eerr)) <= 1e-6  # percent, even where the muscle work is small
     # the mass is lifted: the muscle shortens, the work is positive
     assert var.muscle_length[-1] < var.muscle_length[0] - 0.01

@@ -1,8 +1,14 @@
 """The HDF5 result layout (a contract later issues extend and never rename).
 
 Every dataset carries a ``unit`` attribute. Files are written to a temporary file in the
-target directory and renamed into place, so a failed write never leaves a half-written file
+target directory and renamed into place, so a failed or interrupted write (KeyboardInterrupt
+included: the temporary file is removed in a ``finally``) never leaves a half-written file
 and never destroys an earlier result.
+
+Datasets are deterministic: the same scenario solved twice gives bitwise identical datasets.
+Only these attributes record when and how fast and differ between runs: root ``created``,
+``diagnostics`` ``wall_time_s`` and ``steps_per_second``, ``solver`` ``wall_time_s`` and
+``nlp_function_time_s``.
 
 Layout
 ------
@@ -106,8 +112,8 @@ def write_result(
         msg = f"cannot write {path}: directory {directory} does not exist"
         raise ResultError(msg)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    os.close(fd)
     try:
+        os.close(fd)
         # mkstemp creates the file 0600; give the result the mode a plain open() would give
         umask = os.umask(0)
         os.umask(umask)
@@ -218,24 +224,68 @@ def _fill(f: h5py.File, loaded, chain, traj, diag, kind: str, actuated: set[str]
     d.attrs["steps_per_second"] = traj.n_steps / traj.wall_time_s if traj.wall_time_s > 0 else 0.0
 
 
-def read_result(path: str | Path) -> h5py.File:
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+class ResultFile(h5py.File):
+    """A result file opened by :func:`read_result`. Used as a context manager, a read that
+    fails inside the block on a damaged file (OSError from HDF5; a missing dataset or
+    attribute, KeyError) comes out as one :class:`ResultError` naming the file."""
+
+    def __exit__(self, exc_type, exc, tb):
+        name = self.filename
+        super().__exit__(exc_type, exc, tb)
+        if exc_type is not None and issubclass(exc_type, OSError | KeyError):
+            detail = " ".join(str(exc.args[0] if exc.args else exc).split())
+            kind = "corrupt" if issubclass(exc_type, OSError) else "incomplete or corrupt"
+            msg = f"{name}: {kind} biooc result ({detail})"
+            raise ResultError(msg) from exc
+        return False
+
+
+def read_result(path: str | Path) -> ResultFile:
     """Open a result file read-only.
+
+    Use it as a context manager (``with read_result(p) as f:``): a read inside the block
+    that fails on a truncated or corrupt file, or a missing dataset, becomes a
+    :class:`ResultError` too.
 
     Raises
     ------
     ResultError
-        If it is missing or not an HDF5 result of biooc.
+        If it is missing, a directory, not HDF5 (judged by its first bytes), truncated or
+        corrupt, or not a result of biooc. The message is one line naming the file.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         msg = f"{path}: no such result file"
         raise ResultError(msg)
+    if not path.is_file():
+        msg = f"{path}: not a file"
+        raise ResultError(msg)
     try:
-        f = h5py.File(path, "r")
+        with path.open("rb") as fh:
+            head = fh.read(len(_HDF5_SIGNATURE))
     except OSError as exc:
-        msg = f"{path}: not an HDF5 file ({exc})"
+        msg = f"{path}: cannot read ({exc.strerror or exc})"
         raise ResultError(msg) from exc
-    if "kind" not in f.attrs:
+    if head != _HDF5_SIGNATURE:
+        what = "empty file" if not head else "not an HDF5 file (no HDF5 signature)"
+        msg = f"{path}: {what}; expected a biooc result (.h5)"
+        raise ResultError(msg)
+    try:
+        f = ResultFile(path, "r")
+    except OSError as exc:
+        detail = " ".join(str(exc).split())
+        msg = f"{path}: truncated or corrupt HDF5 file ({detail})"
+        raise ResultError(msg) from exc
+    try:
+        kind = f.attrs.get("kind")
+    except OSError as exc:
+        f.close()
+        msg = f"{path}: corrupt HDF5 file ({' '.join(str(exc).split())})"
+        raise ResultError(msg) from exc
+    if kind is None:
         f.close()
         msg = f"{path}: not a biooc result (root attribute 'kind' missing)"
         raise ResultError(msg)
@@ -315,3 +365,35 @@ def _write_muscles(f: h5py.File, muscles: dict) -> None:
         g = group.create_group(name)
         for key, (unit, description) in MUSCLE_UNITS.items():
             _dataset(g, key, values[key], unit, description)
+
+
+def write_atomically(path: str | Path, fill) -> Path:
+    """Create the HDF5 file ``path`` by ``fill(h5py.File)`` in a temporary file of the target
+    directory, renamed into place only when complete (an earlier file survives any failure).
+
+    Raises
+    ------
+    ResultError
+        If the directory does not exist or the file cannot be written.
+    """
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        msg = f"cannot write {path}: directory {directory} does not exist"
+        raise ResultError(msg)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    os.close(fd)
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        with h5py.File(tmp, "w") as f:
+            fill(f)
+        os.replace(tmp, path)
+    except OSError as exc:
+        msg = f"cannot write {path}: {exc.strerror or exc}"
+        raise ResultError(msg) from exc
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path

@@ -3,12 +3,16 @@
 Every failure is one :class:`~biooc.errors.ScenarioError` whose message is a single line
 ``<file>:<line>:<col>: <field.path>: <message>``. Line and column come from the YAML node
 tree (``yaml.compose``), walked along the pydantic error location.
+
+The file is untrusted input, read and parsed by :mod:`biooc.scenario.safe_yaml` (size
+limit, UTF-8 text only, safe loader, no object-constructing tags, no alias bombs).
 """
 
 from __future__ import annotations
 
 import difflib
 import hashlib
+import re
 import types
 import typing
 from dataclasses import dataclass
@@ -20,11 +24,21 @@ from pydantic import BaseModel, RootModel, Tag, ValidationError
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from biooc.errors import ScenarioError
+from biooc.scenario.overrides import apply_overrides
+from biooc.scenario.safe_yaml import (  # _parse, _read, _where: also used by sweep, example
+    _construct,
+    _one_line,
+    _parse,
+    _read,
+    _where,
+)
 from biooc.scenario.schema import Scenario, field_path
 
-__all__ = ["LoadedScenario", "load_scenario", "resolved_yaml"]
+__all__ = ["LoadedScenario", "apply_overrides", "load_scenario", "resolved_yaml"]
 
 Loc = tuple[str | int, ...]
+
+_VARIANT_NAME = re.compile(r"^[A-Za-z0-9_-]+$")
 
 
 @dataclass(frozen=True)
@@ -60,7 +74,12 @@ class LoadedScenario:
 
 
 def load_scenario(
-    path: str | Path, variant: str | None = None, criterion: str | None = None
+    path: str | Path,
+    variant: str | None = None,
+    criterion: str | None = None,
+    *,
+    overrides: dict[str, Any] | None = None,
+    text: str | None = None,
 ) -> LoadedScenario:
     """Read, merge and validate a scenario file.
 
@@ -74,6 +93,13 @@ def load_scenario(
     criterion
         Make this criterion the whole objective (weight and options kept from the file when it
         lists it) after merging the file's ``criterion_overrides`` entry for it, if any.
+    overrides
+        Field path -> value, set after the variant and before the criterion, then validated
+        with the rest (see :func:`apply_overrides`), e.g.
+        ``{"model.bodies[hand].payload": 0.5}``.
+    text
+        The file's YAML text, when it is not read from ``path`` (a sweep worker on another
+        machine); ``path`` still names it in messages.
 
     Returns
     -------
@@ -87,11 +113,14 @@ def load_scenario(
         naming file:line:col and, for validation errors, the field path.
     """
     path = Path(path)
-    text = _read(path)
+    text = _read(path) if text is None else text
     root, data = _parse(path, text)
     variants = _variant_nodes(path, root)
     if variant is not None:
         root = _apply_variant(path, root, variants, variant)
+        data = _construct(root)
+    if overrides:
+        root = apply_overrides(path, root, overrides)
         data = _construct(root)
     if criterion is not None:
         root, data = _apply_criterion(path, root, criterion)
@@ -133,90 +162,6 @@ def resolved_yaml(spec: Scenario) -> str:
     return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, allow_unicode=True)
 
 
-# --------------------------------------------------------------------------- reading
-
-
-def _read(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        msg = "scenario file not found"
-    except IsADirectoryError:
-        msg = "is a directory, expected a scenario file"
-    except UnicodeDecodeError as exc:
-        msg = f"not UTF-8 text ({exc.reason} at byte {exc.start})"
-    except OSError as exc:
-        msg = f"cannot read scenario file: {exc.strerror or exc}"
-    raise ScenarioError(msg, path=str(path))
-
-
-def _one_line(text: str) -> str:
-    return " ".join(text.split())
-
-
-def _parse(path: Path, text: str) -> tuple[Node, dict[str, Any]]:
-    """Compose the node tree and construct the document from it."""
-    loader = yaml.SafeLoader(text)
-    try:
-        root = loader.get_single_node()
-        if root is not None:
-            _check_duplicate_keys(path, root)
-        data = None if root is None else loader.construct_document(root)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark else str(path)
-        detail = exc.problem or "invalid YAML"
-        if exc.context:
-            detail += f" ({exc.context})"
-        detail = _one_line(detail)
-        raise ScenarioError(f"YAML syntax error: {detail}", path=where) from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"YAML error: {_one_line(str(exc))}", path=str(path)) from None
-    finally:
-        loader.dispose()
-    if root is None:
-        raise ScenarioError("the file is empty; expected a scenario mapping", path=str(path))
-    if not isinstance(data, dict):
-        msg = f"the top level must be a mapping of sections, found {type(data).__name__}"
-        raise ScenarioError(msg, path=_where(path, root))
-    return root, data
-
-
-def _construct(root: Node) -> dict[str, Any]:
-    loader = yaml.SafeLoader("")
-    try:
-        return loader.construct_document(root)
-    finally:
-        loader.dispose()
-
-
-def _where(path: Path, node: Node) -> str:
-    return f"{path}:{node.start_mark.line + 1}:{node.start_mark.column + 1}"
-
-
-def _check_duplicate_keys(path: Path, root: Node) -> None:
-    """PyYAML keeps the last of duplicate keys silently; a scenario treats them as errors."""
-    seen_nodes: set[int] = set()
-    stack: list[Node] = [root]
-    while stack:
-        node = stack.pop()
-        if id(node) in seen_nodes:
-            continue
-        seen_nodes.add(id(node))
-        if isinstance(node, MappingNode):
-            keys: dict[str, Node] = {}
-            for key, value in node.value:
-                if isinstance(key, ScalarNode) and key.value != "<<":
-                    if key.value in keys:
-                        first = keys[key.value].start_mark.line + 1
-                        msg = f"duplicate key {key.value!r} (first on line {first})"
-                        raise ScenarioError(msg, path=_where(path, key))
-                    keys[key.value] = key
-                stack.append(value)
-        elif isinstance(node, SequenceNode):
-            stack.extend(node.value)
-
-
 # --------------------------------------------------------------------------- variants
 
 
@@ -242,6 +187,13 @@ def _variant_nodes(path: Path, root: Node) -> dict[str, Node]:
         raise ScenarioError(msg, path=_where(path, value))
     out: dict[str, Node] = {}
     for k, v in value.value:
+        if not isinstance(k, ScalarNode) or not _VARIANT_NAME.match(k.value):
+            name = k.value if isinstance(k, ScalarNode) else "<non-scalar>"
+            msg = (
+                f"variants: variant name {name!r} may contain only letters, digits, '_' and "
+                "'-' (it becomes part of output file names)"
+            )
+            raise ScenarioError(msg, path=_where(path, k))
         if not isinstance(v, MappingNode):
             msg = f"variants.{k.value}: expected a mapping of overrides"
             raise ScenarioError(msg, path=_where(path, v))
@@ -325,8 +277,11 @@ def _merge(base: Node, override: Node) -> Node:
 # --------------------------------------------------------------------------- errors
 
 
-def _located_error(path: Path, root: Node, data: Any, exc: ValidationError) -> ScenarioError:
-    """One ScenarioError for the first pydantic error, located in the YAML file."""
+def _located_error(
+    path: Path, root: Node, data: Any, exc: ValidationError, schema: type[BaseModel] = Scenario
+) -> ScenarioError:
+    """One ScenarioError for the first pydantic error, located in the YAML file; ``schema``
+    is the top-level model validated (for the keys an unknown key is compared with)."""
     errors = exc.errors(include_url=False)
     err = errors[0]
     ctx = err.get("ctx") or {}
@@ -335,7 +290,7 @@ def _located_error(path: Path, root: Node, data: Any, exc: ValidationError) -> S
         raw = (*raw, *ctx["loc"])
         message = str(ctx["detail"])
     else:
-        message = _message(err, raw)
+        message = _message(err, raw, schema)
     loc = _strip_tags(data, raw)
     if err["type"] == "union_tag_invalid":
         loc = (*loc, "kind")
@@ -347,12 +302,12 @@ def _located_error(path: Path, root: Node, data: Any, exc: ValidationError) -> S
     return ScenarioError(_one_line(message), path=f"{where}: {fpath}")
 
 
-def _message(err: Any, raw: Loc) -> str:
+def _message(err: Any, raw: Loc, schema: type[BaseModel] = Scenario) -> str:
     kind = err["type"]
     ctx = err.get("ctx") or {}
     if kind == "extra_forbidden":
         key = str(raw[-1])
-        known = _known_keys(raw[:-1])
+        known = _known_keys(raw[:-1], schema)
         if known is None:
             return f"unknown key {key!r}"
         msg = f"unknown key {key!r}; allowed keys: {', '.join(known)}"
@@ -369,7 +324,50 @@ def _message(err: Any, raw: Loc) -> str:
     if kind == "literal_error":
         found = err.get("input")
         return f"{err['msg']}, found {found!r}"
-    return str(err["msg"])
+    got = f" (got {_shown(err.get('input'))})" if "input" in err else ""
+    for op, key in ((">", "gt"), (">=", "ge"), ("<", "lt"), ("<=", "le")):
+        if key in ctx and kind.startswith(("greater_than", "less_than")):
+            bound = ctx[key]
+            shown = f"{bound:g}" if isinstance(bound, float | int) else str(bound)
+            return f"must be {op} {shown}{got}"
+    if kind in _EXPECTED:
+        return f"expected {_EXPECTED[kind]}{got}"
+    if kind == "string_pattern_mismatch":
+        return f"may contain only letters, digits, '_' and '-'{got}"
+    msg = str(err["msg"])
+    return msg if "(got " in msg else msg + got
+
+
+_EXPECTED = {
+    "finite_number": "a finite number",
+    "float_type": "a number",
+    "float_parsing": "a number",
+    "int_type": "an integer",
+    "int_parsing": "an integer",
+    "int_from_float": "an integer",
+    "bool_type": "true or false",
+    "bool_parsing": "true or false",
+    "string_type": "text",
+    "list_type": "a list",
+    "tuple_type": "a list",
+    "dict_type": "a mapping",
+    "model_type": "a mapping",
+    "model_attributes_type": "a mapping",
+}
+"""pydantic error types whose message becomes "expected ... (got ...)"."""
+
+
+def _shown(value: Any) -> str:
+    """A short, one-line rendering of an offending input value."""
+    if isinstance(value, dict):
+        return f"a mapping with keys {', '.join(map(str, list(value)[:5]))}"[:80]
+    if isinstance(value, list | tuple):
+        if len(value) > 6:
+            return f"a list of {len(value)} items"
+        return _one_line(repr(list(value)))[:80]
+    if isinstance(value, str):
+        return repr(value if len(value) <= 60 else value[:57] + "...")
+    return _one_line(repr(value))[:80]
 
 
 def _strip_tags(data: Any, loc: Loc) -> Loc:
@@ -453,9 +451,9 @@ def _tag_of(member: Any) -> str | None:
     return None
 
 
-def _known_keys(loc: Loc) -> list[str] | None:
+def _known_keys(loc: Loc, schema: type[BaseModel] = Scenario) -> list[str] | None:
     """Field names of the schema model at ``loc`` (a raw pydantic location), if found."""
-    tp: Any = Scenario
+    tp: Any = schema
     for part in loc:
         tp = _unwrap(tp)
         origin = typing.get_origin(tp)

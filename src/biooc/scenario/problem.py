@@ -11,6 +11,7 @@ from typing import Any, Literal
 from pydantic import Field, model_validator
 
 from biooc.scenario._base import Name, Positive, Spec, Vec3, field_error
+from biooc.scenario.limits import MAX_STEPS
 
 NodeSet = Literal["all", "final", "interior"]
 
@@ -48,6 +49,14 @@ class DirectorSpec(Spec):
             raise field_error(("min",), "give 'min', 'max' or both")
         if self.direction is not None and sum(c * c for c in self.direction) < 1e-24:
             raise field_error(("direction",), "must be a non-zero vector")
+        if self.min is not None and self.max is not None and self.min > self.max:
+            msg = f"min {self.min:g} is above max {self.max:g}; no director can satisfy both"
+            raise field_error(("min",), msg)
+        too_high = self.min is not None and self.min > 1
+        if too_high or (self.max is not None and self.max < -1):
+            key, v = ("min", self.min) if too_high else ("max", self.max)
+            msg = f"{key} {v:g} is outside [-1, 1], the range of d_I . w for unit vectors"
+            raise field_error((key,), msg)
         return self
 
 
@@ -72,6 +81,14 @@ class JointLimitSpec(Spec):
 
     min_deg: list[float | None]
     max_deg: list[float | None]
+
+    @model_validator(mode="after")
+    def _check_order(self) -> JointLimitSpec:
+        for i, (lo, hi) in enumerate(zip(self.min_deg, self.max_deg, strict=False)):
+            if lo is not None and hi is not None and lo > hi:
+                msg = f"lower bound {lo:g} deg is above the upper bound {hi:g} deg"
+                raise field_error(("min_deg", i), msg)
+        return self
 
 
 class CriterionSpec(Spec):
@@ -159,11 +176,27 @@ class ProblemSpec(Spec):
 
     @model_validator(mode="after")
     def _check_time(self) -> ProblemSpec:
+        if self.steps > MAX_STEPS:
+            msg = f"at most {MAX_STEPS} time steps are supported (got {self.steps})"
+            raise field_error(("steps",), msg)
         given = [
             k
             for k in ("duration", "dt", "dt_range", "duration_range")
             if getattr(self, k) is not None
         ]
+        fixed = self.duration / self.steps if self.duration is not None else self.dt
+        for key in ("dt_range", "duration_range"):
+            rng = getattr(self, key)
+            if fixed is None or rng is None:
+                continue
+            lo, hi = (r / self.steps for r in rng) if key == "duration_range" else rng
+            if not lo <= fixed <= hi:
+                msg = (
+                    f"the time step range [{lo:g}, {hi:g}] s excludes the fixed time step "
+                    f"{fixed:g} s ({'duration / steps' if self.duration else 'dt'}); give "
+                    "either a fixed time or a range"
+                )
+                raise field_error((key,), msg)
         if len(given) != 1:
             msg = "give exactly one of duration, dt, dt_range, duration_range; found " + (
                 ", ".join(given) if given else "none"
@@ -175,6 +208,10 @@ class ProblemSpec(Spec):
                 raise field_error((key,), f"lower bound {rng[0]} must be below {rng[1]}")
         if not self.criteria:
             raise field_error(("criteria",), "at least one criterion is needed")
+        lo, hi = self.activation_bounds
+        if not 0 <= lo <= hi <= 1:
+            msg = f"need 0 <= lower <= upper <= 1 for activations, found [{lo:g}, {hi:g}]"
+            raise field_error(("activation_bounds",), msg)
         return self
 
     def time_step(self) -> tuple[float | None, tuple[float, float] | None]:

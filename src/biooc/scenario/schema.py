@@ -36,9 +36,11 @@ from biooc.scenario._base import (
     field_path,
     unknown_name,
 )
+from biooc.scenario.limits import MAX_BODIES, MAX_MUSCLES, MAX_SIMULATION_STEPS
 from biooc.scenario.loads import ConstantLoad, HarmonicLoad, LoadSpec, TableLoad
 from biooc.scenario.muscle import MuscleSpec
 from biooc.scenario.problem import ProblemSpec, SolverSpec
+from biooc.scenario.references import check_problem_references
 from biooc.scenario.shapes import ConeShape, CuboidShape, CylinderShape, PyramidShape, ShapeSpec
 
 __all__ = [
@@ -270,6 +272,15 @@ class ModelSpec(Spec):
         None, description="Path mode of every muscle, overriding each muscle's `path`."
     )
 
+    @field_validator("bodies", "muscles")
+    @classmethod
+    def _check_size(cls, v: list, info) -> list:
+        most = MAX_BODIES if info.field_name == "bodies" else MAX_MUSCLES
+        if len(v) > most:
+            msg = f"at most {most} {info.field_name} are supported (got {len(v)})"
+            raise PydanticCustomError("biooc_limit", msg)
+        return v
+
     @model_validator(mode="after")
     def _check_muscles(self) -> ModelSpec:
         bodies = [b.name for b in self.bodies]
@@ -407,6 +418,12 @@ class SimulationSpec(Spec):
 
     @model_validator(mode="after")
     def _check_grid(self) -> SimulationSpec:
+        if self.duration / self.dt > MAX_SIMULATION_STEPS:
+            msg = (
+                f"duration / dt = {self.duration / self.dt:.3g} steps; at most "
+                f"{MAX_SIMULATION_STEPS} are supported"
+            )
+            raise field_error(("dt",), msg)
         n = round(self.duration / self.dt)
         if n < 1 or abs(n * self.dt - self.duration) > _STEP_TOL * self.duration:
             msg = (
@@ -426,8 +443,27 @@ class OutputSpec(Spec):
     """Where results go."""
 
     file: Annotated[str, StringConstraints(min_length=1)] | None = Field(
-        None, description="Result file (HDF5); the loader fills in results/<name>.h5."
+        None,
+        description="Result file (HDF5), relative to the working directory and inside it; "
+        "the loader fills in results/<name>.h5.",
     )
+
+    @field_validator("file")
+    @classmethod
+    def _check_file(cls, v: str | None) -> str | None:
+        # a shared scenario must not write outside the directory biooc runs in
+        if v is None:
+            return v
+        parts = v.replace("\\", "/").split("/")
+        if v.startswith(("/", "\\", "~")) or ":" in parts[0] or ".." in parts:
+            msg = (
+                f"must be a relative path inside the working directory, without '..' "
+                f"(got {v!r}); use -o to write elsewhere"
+            )
+            raise PydanticCustomError("biooc_output", msg)
+        if not v.endswith(".h5"):
+            raise PydanticCustomError("biooc_output", f"must end in .h5 (got {v!r})")
+        return v
 
 
 # --------------------------------------------------------------------------- scenario
@@ -468,8 +504,14 @@ class Scenario(Spec):
 
     @model_validator(mode="after")
     def _check_references(self) -> Scenario:
+        from biooc.transcription.criteria import CRITERIA
+
+        for name in self.criterion_overrides:
+            if name not in CRITERIA:
+                msg = unknown_name("criterion", "criteria", name, list(CRITERIA))
+                raise field_error(("criterion_overrides", name), msg)
         if self.problem is not None:
-            _check_problem_references(self.model, self.problem)
+            check_problem_references(self.model, self.problem)
         if self.simulation is None:
             return self
         joints = {j.name: j for j in self.model.joints}
@@ -523,59 +565,3 @@ class Scenario(Spec):
                     )
                     raise field_error((*loc, "torque", *sub), msg)
         return self
-
-
-def _check_problem_references(model: ModelSpec, problem: ProblemSpec) -> None:
-    """Names in the problem section refer to the model's bodies and joints."""
-    from biooc.transcription.criteria import CRITERIA
-
-    joints = {j.name: j for j in model.joints}
-    bodies = [b.name for b in model.bodies]
-    base: tuple[str | int, ...] = ("problem",)
-
-    def body(loc, name):
-        if name not in bodies:
-            raise field_error((*base, *loc), unknown_name("body", "bodies", name, bodies))
-
-    def joint(loc, name):
-        if name not in joints:
-            raise field_error((*base, *loc), unknown_name("joint", "joints", name, list(joints)))
-        return joints[name]
-
-    for name, values in problem.initial.angles_deg.items():
-        j = joint(("initial", "angles_deg", name), name)
-        if len(values) != j.n_angles:
-            msg = f"{j.type} joint {name!r} takes {j.n_angles} angles, found {len(values)}"
-            raise field_error((*base, "initial", "angles_deg", name), msg)
-    if problem.initial.point is not None:
-        body(("initial", "point", "body"), problem.initial.point.body)
-    for key, items in (("initial", problem.initial.directors), ("final", problem.final.directors)):
-        for i, d in enumerate(items):
-            body((key, "directors", i, "body"), d.body)
-    for i, p in enumerate(problem.final.points):
-        body(("final", "points", i, "body"), p.body)
-    for name in problem.actuation:
-        j = joint(("actuation", name), name)
-        if j.type == "free":
-            raise field_error((*base, "actuation", name), "a free joint cannot be actuated here")
-    for name, lim in problem.joint_limits.items():
-        j = joint(("joint_limits", name), name)
-        for key in ("min_deg", "max_deg"):
-            found = len(getattr(lim, key))
-            if found != j.n_angles:
-                msg = f"{j.type} joint {name!r} has {j.n_angles} angles, found {found}"
-                raise field_error((*base, "joint_limits", name, key), msg)
-    if problem.circle is not None:
-        body(("circle", "body"), problem.circle.body)
-    for i, h in enumerate(problem.half_spaces):
-        body(("half_spaces", i, "body"), h.body)
-    for i, d in enumerate(problem.directors):
-        body(("directors", i, "body"), d.body)
-    for key in ("criteria", "criterion_options"):
-        for name, spec in getattr(problem, key).items():
-            if name not in CRITERIA:
-                raise field_error(
-                    (*base, key, name), unknown_name("criterion", "criteria", name, list(CRITERIA))
-                )
-            if not isinstance(spec, float | int) and spec.body is not None:
-                body((key, name, "body"), spec.body)

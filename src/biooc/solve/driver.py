@@ -9,13 +9,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from biooc.errors import GuessError
 from biooc.mechanics.discrete import DiscreteMechanics, node_multipliers
 from biooc.mechanics.simulate import Diagnostics, Trajectory, diagnose
 from biooc.muscles.actuation import muscle_states
 from biooc.solve.ipopt import SolverOptions, SolverResult, solve_nlp
 from biooc.transcription.dmocc import Transcription, transcribe
 from biooc.transcription.guess import (
-    GuessError,
     interpolation_guess,
     inverse_kinematics,
     pack_guess,
@@ -165,6 +165,102 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
     return traj, controls, dm, muscles
 
 
+def perturb_guess(
+    problem: OptimalControlProblem,
+    layout,
+    x0: np.ndarray,
+    seed: int,
+    perturbation: float = 0.1,
+    translation_range: float = 0.5,
+) -> np.ndarray:
+    """A seeded perturbation of an initial guess, for multi-start.
+
+    The joint coordinates theta_n of the guess (from its directors) move by
+    ``perturbation * range * (a s_n + b sin(pi s_n))`` with ``s_n = n / N`` and ``a, b``
+    uniform in [-1, 1] per coordinate, so the start posture is kept and the path stays
+    smooth; ``range`` is the joint's range where both limits are finite, else pi rad
+    (``translation_range`` m for a free joint's position). The result is clipped to the joint
+    limits. Controls move by ``perturbation`` times their bound, activations by
+    ``perturbation`` times their range, a free time step by ``perturbation`` relative, each
+    uniform and clipped to its bounds. Increments and multipliers are recomputed from the
+    perturbed configurations.
+
+    Parameters
+    ----------
+    problem, layout
+        The problem and its transcription's decision layout.
+    x0 : (n_x,)
+        The unperturbed guess.
+    seed
+        Seed of the random generator (``numpy.random.default_rng``): the same seed gives the
+        same guess on every machine.
+    perturbation
+        Size of the perturbation as a fraction of the ranges above.
+    translation_range
+        Range (m) of a free joint's position coordinates.
+
+    Returns
+    -------
+    (n_x,) the perturbed guess.
+    """
+    chain = problem.chain
+    rng = np.random.default_rng(seed)
+    N = problem.n_steps
+    qs = ca.SX.sym("q", chain.n_q)
+    theta_of = ca.Function("theta", [qs], [chain.minimal_coordinates(qs)])
+    th = ca.SX.sym("th", chain.n_dof)
+    conf = ca.Function("configuration", [th], [chain.configuration(th)])
+    q = layout.stack(x0, "q")
+    theta = np.unwrap(np.array([np.asarray(theta_of(x)).ravel() for x in q]), axis=0)
+    span = np.full(chain.n_dof, np.pi)
+    lower = np.full(chain.n_dof, -np.inf)
+    upper = np.full(chain.n_dof, np.inf)
+    for j in chain.joints:
+        if j.kind == "free":
+            span[chain.dof_slices[j.name].start : chain.dof_slices[j.name].start + 3] = (
+                translation_range
+            )
+    for lim in problem.joint_limits:
+        sl = chain.dof_slices[lim.joint]
+        if sl.stop - sl.start != lim.lower.size:
+            continue
+        lo = np.where(np.isnan(lim.lower), -np.inf, lim.lower)
+        hi = np.where(np.isnan(lim.upper), np.inf, lim.upper)
+        lower[sl], upper[sl] = lo, hi
+        finite = np.isfinite(lo) & np.isfinite(hi)
+        span[sl] = np.where(finite, hi - lo, span[sl])
+    a, b = rng.uniform(-1.0, 1.0, (2, chain.n_dof))
+    s = np.linspace(0.0, 1.0, N + 1)[:, None]
+    theta = theta + perturbation * span * (a * s + b * np.sin(np.pi * s))
+    theta[1:] = np.clip(theta[1:], lower, upper)
+    q = np.array([np.asarray(conf(t)).ravel() for t in theta])
+    q[0] = problem.q_init
+    controls = np.zeros((N, 0))
+    if problem.n_controls:
+        controls = layout.stack(x0, "c")
+        bound = problem.control_bounds()
+        bound = np.where(np.isfinite(bound), bound, max(np.abs(controls).max(), 1.0))
+        controls = np.clip(
+            controls + perturbation * bound * rng.uniform(-1.0, 1.0, controls.shape),
+            -bound,
+            bound,
+        )
+    dt = problem.dt
+    if layout.free_time:
+        lo_dt, hi_dt = problem.dt_bounds
+        dt = float(x0[layout.slice("dt")][0])
+        dt = float(np.clip(dt * (1.0 + perturbation * rng.uniform(-1.0, 1.0)), lo_dt, hi_dt))
+    x = pack_guess(problem, layout, q, controls, dt)
+    if problem.n_muscles:
+        lo_a, hi_a = problem.activation_bounds
+        act = layout.stack(x0, "a")
+        act = act + perturbation * (hi_a - lo_a) * rng.uniform(-1.0, 1.0, act.shape)
+        x_act = layout.pack({"a": np.clip(act, lo_a, hi_a)})
+        for n in layout.nodes("a"):
+            x[layout.slice("a", n)] = x_act[layout.slice("a", n)]
+    return x
+
+
 def solve_problem(
     setup,
     options: SolverOptions,
@@ -173,8 +269,14 @@ def solve_problem(
     init_file: Path | None = None,
     feasibility_first: bool = False,
     report: Callable[[int, float, float], None] | None = None,
+    perturb_seed: int | None = None,
+    perturbation: float = 0.1,
 ) -> OptimalMotion:
-    """Transcribe, guess, (optionally find a feasible point first) and solve."""
+    """Transcribe, guess, (optionally find a feasible point first) and solve.
+
+    ``perturb_seed`` (multi-start) perturbs the initial guess with :func:`perturb_guess`
+    at relative size ``perturbation``; None or 0 keeps the unperturbed guess.
+    """
     problem = setup.problem
     tr = transcribe(problem)
     warm = warm_start_from_result(tr, init_file) if init_file is not None else None
@@ -184,6 +286,10 @@ def solve_problem(
         origin = f"warm start from {init_file} (primal and dual)"
     else:
         x0, origin = initial_guess(setup, tr, guess, init_file)
+    if perturb_seed:
+        x0 = perturb_guess(problem, tr.layout, x0, int(perturb_seed), perturbation)
+        duals = None  # the multipliers of an optimum do not fit a perturbed point
+        origin += f", perturbed (seed {perturb_seed}, size {perturbation:g})"
     total_wall = 0.0
     if feasibility_first:
         feasible = solve_nlp(tr, x0, options, objective=0 * tr.f, report=report)

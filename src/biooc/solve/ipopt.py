@@ -2,6 +2,11 @@
 
 Non-convergence is a result, not an exception: :class:`SolverResult` carries Ipopt's return
 status and whether it counts as success.
+
+Ctrl-C: inside :func:`stop_on_interrupt` SIGINT only sets a flag; the iteration callback that
+every solve installs returns "stop" when the flag is set, so Ipopt ends cleanly at its next
+iteration (status ``interrupted``) instead of being torn down mid-factorisation, and every
+later solve in the block stops at its first iteration.
 """
 
 from __future__ import annotations
@@ -9,7 +14,9 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import signal
 import tempfile
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -18,9 +25,55 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from biooc.errors import InterruptError
 from biooc.transcription.dmocc import Transcription
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+INTERRUPTED = "interrupted"
+"""Status of a solve stopped by SIGINT (Ctrl-C)."""
+
+
+@dataclass
+class InterruptState:
+    """Whether SIGINT arrived while :func:`stop_on_interrupt` was active, and whether Ipopt
+    is running (then SIGINT waits for the iteration callback; otherwise it raises)."""
+
+    requested: bool = False
+    solving: bool = False
+
+
+_interrupt = InterruptState()  # the state the iteration callbacks look at
+
+
+@contextlib.contextmanager
+def stop_on_interrupt():
+    """Within the block, SIGINT during an Ipopt solve sets ``requested`` instead of raising,
+    and every :func:`solve_nlp` stops Ipopt at its next iteration (status ``interrupted``);
+    SIGINT outside Ipopt (building the transcription) raises :class:`InterruptError` at once.
+
+    Yields the block's :class:`InterruptState` (it keeps its value after the block); the
+    previous SIGINT handler is restored on exit. Outside the main thread, where Python
+    cannot install signal handlers, SIGINT keeps its previous behaviour.
+    """
+    global _interrupt
+    state = InterruptState()
+    _interrupt = state
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+
+        def handler(signum, frame) -> None:
+            state.requested = True
+            if not state.solving:
+                msg = "interrupted before Ipopt started; nothing was written"
+                raise InterruptError(msg)
+
+        previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield state
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
+        _interrupt = InterruptState()
 
 
 @dataclass
@@ -85,7 +138,8 @@ class SolverResult:
 
 
 class _IterationCallback(ca.Callback):
-    """Reports (iteration, objective, infeasibility) after each Ipopt iteration."""
+    """Reports (iteration, objective, infeasibility) after each Ipopt iteration, and asks
+    Ipopt to stop (returns 1) once SIGINT was received inside :func:`stop_on_interrupt`."""
 
     def __init__(self, nx: int, ng: int, lbg, ubg, report: Callable[[int, float, float], None]):
         ca.Callback.__init__(self)
@@ -121,9 +175,10 @@ class _IterationCallback(ca.Callback):
         g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
         f = float(arg[ca.nlpsol_out().index("f")])
         inf = float(np.max(np.maximum(0, np.maximum(self.lbg - g, g - self.ubg)), initial=0.0))
-        self.report(self.iteration, f, inf)
+        if self.report is not None:
+            self.report(self.iteration, f, inf)
         self.iteration += 1
-        return [0]
+        return [1 if _interrupt.requested else 0]
 
 
 def solve_nlp(
@@ -157,20 +212,23 @@ def solve_nlp(
             }
         )
     opts: dict = {"ipopt": ipopt_opts, "print_time": False}
-    callback = None
-    if report is not None:
-        callback = _IterationCallback(
-            tr.x.shape[0], tr.g.shape[0], tr.lbg / scale, tr.ubg / scale, report
-        )
-        opts["iteration_callback"] = callback
+    # always installed: it is also how Ctrl-C stops Ipopt cleanly
+    callback = _IterationCallback(
+        tr.x.shape[0], tr.g.shape[0], tr.lbg / scale, tr.ubg / scale, report
+    )
+    opts["iteration_callback"] = callback
     solver = ca.nlpsol("dmocc", "ipopt", nlp, opts)
     start = time.perf_counter()
     start_args = {}
     if duals is not None:
         start_args = {"lam_x0": duals[0], "lam_g0": duals[1]}
-    sol = solver(
-        x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg / scale, ubg=tr.ubg / scale, **start_args
-    )
+    _interrupt.solving = True
+    try:
+        sol = solver(
+            x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg / scale, ubg=tr.ubg / scale, **start_args
+        )
+    finally:
+        _interrupt.solving = False
     wall = time.perf_counter() - start
     stats = solver.stats()
     x = np.asarray(sol["x"]).ravel()
@@ -181,6 +239,8 @@ def solve_nlp(
     terms = {n: float(v) for n, v in zip(tr.terms, values, strict=False)}
     nlp_time = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
     status = str(stats.get("return_status", "unknown"))
+    if _interrupt.requested:
+        status = INTERRUPTED
     return SolverResult(
         status=status,
         success=status in SUCCESS_STATUSES,

@@ -6,18 +6,11 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from biooc.errors import BioocError
+from biooc.errors import GuessError
 from biooc.mechanics.discrete import DiscreteMechanics
 from biooc.mechanics.simulate import simulate_variational
 from biooc.transcription.layout import DecisionLayout
 from biooc.transcription.problem import OptimalControlProblem
-
-
-class GuessError(BioocError):
-    """Raised when no initial guess can be built: the inverse kinematics of a target fails,
-    or a previous result does not fit the problem."""
-
-    exit_code = 3
 
 
 def inverse_kinematics(

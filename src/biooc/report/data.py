@@ -1,0 +1,297 @@
+"""A result file read into plain numpy arrays for the report, and the geometry the report
+draws: body frames, body points, muscle attachment points and the scenario's targets.
+
+Everything is recomputed from the stored configuration ``q`` (12 per body: centre of mass
+``phi`` and directors ``d1, d2, d3``, Maas (2014) (5.2)), the ``model/`` group and the
+resolved scenario stored with the result, so the report needs no extra datasets.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from biooc.errors import ResultError
+from biooc.report.example import KIND as EXAMPLE_KIND
+from biooc.report.example import ExampleData, read_example
+from biooc.results.hdf5 import read_result
+
+MUSCLE_KEYS = ("activation", "force", "velocity", "fl", "fv", "length")
+MUSCLE_DIRECTIONS = ("direction_origin", "direction_insertion")
+
+
+@dataclass
+class ResultData:
+    """One result file as the report sees it. Arrays in SI units (s, m, rad, N, N m, J).
+
+    ``q`` is (n_nodes, 12 K); ``angles[joint]`` (n_nodes, r_J) rad; ``torques[joint]``
+    (n_nodes - 1, r_J) N m; ``reaction_force``/``reaction_torque[joint]`` (n_nodes, 3) N, N m;
+    ``energy`` kinetic/potential/total (n_nodes,) J; ``momentum_residual`` (n_nodes - 1, 3)
+    kg m^2/s; ``muscles[name][key]`` per interval (activation 1, force N, fl, fv, velocity
+    m/s) or per node (length m, directions (n_nodes, 3)).
+    """
+
+    path: Path
+    name: str
+    kind: str
+    integrator: str
+    created: str
+    description: str
+    scenario_text: str
+    resolved: dict
+    time: np.ndarray
+    q: np.ndarray
+    bodies: list[str]
+    joints: list[dict]
+    angles: dict[str, np.ndarray]
+    torques: dict[str, np.ndarray]
+    reaction_force: dict[str, np.ndarray]
+    reaction_torque: dict[str, np.ndarray]
+    energy: dict[str, np.ndarray]
+    momentum_residual: np.ndarray
+    constraint_residual: np.ndarray
+    diagnostics: dict
+    solver: dict | None
+    muscles: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.time)
+
+    @property
+    def criterion(self) -> str:
+        """The optimised criterion (``1*effort``), empty for a simulation."""
+        return str(self.solver.get("criterion", "")) if self.solver else ""
+
+    @property
+    def problem(self) -> dict:
+        return self.resolved.get("problem") or {}
+
+    def body_index(self, body: str) -> int:
+        return self.bodies.index(body)
+
+    def frame(self, body: str) -> tuple[np.ndarray, np.ndarray]:
+        """Centre of mass (n, 3) m and rotation (n, 3, 3) whose columns are d1, d2, d3."""
+        k = 12 * self.body_index(body)
+        qb = self.q[:, k : k + 12]
+        return qb[:, 0:3], np.stack([qb[:, 3:6], qb[:, 6:9], qb[:, 9:12]], axis=2)
+
+    def body_point(self, body: str, point) -> np.ndarray:
+        """Global path (n, 3) m of a point given in the body's directors from its COM."""
+        phi, R = self.frame(body)
+        return phi + R @ np.asarray(point, float)
+
+    def body_shape(self, body: str) -> dict | None:
+        """The scenario's shape of a body (``kind`` and its dimensions), or None for a body
+        given by mass and inertia."""
+        for b in self.resolved.get("model", {}).get("bodies", []):
+            if b.get("name") == body:
+                return b.get("shape")
+        return None
+
+
+def load_result(path: str | Path) -> ResultData | ExampleData:
+    """Read a biooc result file for the report: a :class:`ResultData`, or an
+    :class:`~biooc.report.example.ExampleData` for a muscle example (E1, E2).
+
+    Raises
+    ------
+    ResultError
+        If the file is missing, not a biooc result, or lacks a dataset the report needs.
+    """
+    path = Path(path)
+    with read_result(path) as f:
+        try:
+            if _text(f.attrs.get("kind", "")) == EXAMPLE_KIND:
+                return read_example(path, f)
+            return _read(path, f)
+        except KeyError as exc:
+            msg = f"{path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"
+            raise ResultError(msg) from exc
+        except (ValueError, yaml.YAMLError) as exc:
+            msg = f"{path}: unreadable biooc result ({exc})"
+            raise ResultError(msg) from exc
+
+
+def _text(value) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _read(path: Path, f) -> ResultData:
+    bodies = [_text(b) for b in f["model/bodies"][()]]
+    joints = json.loads(_text(f["model/joints"][()]))
+    scenario = f["scenario"]
+    resolved = yaml.safe_load(_text(scenario.attrs.get("resolved", ""))) or {}
+    if not isinstance(resolved, dict):
+        msg = "the stored resolved scenario is not a mapping"
+        raise ValueError(msg)
+    angles, torques, force, torque = {}, {}, {}, {}
+    for j in joints:
+        g = f["joints"][j["name"]]
+        angles[j["name"]] = np.asarray(g["angle"], float)
+        if "torque" in g:
+            torques[j["name"]] = np.asarray(g["torque"], float)
+        if "reaction_force" in g:
+            force[j["name"]] = np.asarray(g["reaction_force"], float)
+            torque[j["name"]] = np.asarray(g["reaction_torque"], float)
+    d = f["diagnostics"]
+    muscles = {}
+    if "muscles" in f:
+        for name, g in f["muscles"].items():
+            muscles[name] = {k: np.asarray(g[k], float) for k in MUSCLE_KEYS + MUSCLE_DIRECTIONS}
+    solver = None
+    if "solver" in f:
+        solver = {
+            k: (_text(v) if isinstance(v, (str, bytes)) else v)
+            for k, v in f["solver"].attrs.items()
+        }
+    return ResultData(
+        path=path,
+        name=_text(f.attrs.get("scenario_name", path.stem)),
+        kind=_text(f.attrs["kind"]),
+        integrator=_text(f.attrs.get("integrator", "")),
+        created=_text(f.attrs.get("created", "")),
+        description=str(resolved.get("description", "") or ""),
+        scenario_text=_text(scenario[()]),
+        resolved=resolved,
+        time=np.asarray(f["time"], float),
+        q=np.asarray(f["q"], float),
+        bodies=bodies,
+        joints=joints,
+        angles=angles,
+        torques=torques,
+        reaction_force=force,
+        reaction_torque=torque,
+        energy={k: np.asarray(d[f"energy_{k}"], float) for k in ("kinetic", "potential", "total")},
+        momentum_residual=np.asarray(d["momentum_residual"], float).reshape(-1, 3),
+        constraint_residual=np.asarray(d["constraint_residual"], float),
+        diagnostics=dict(d.attrs.items()),
+        solver=solver,
+        muscles=muscles,
+    )
+
+
+# ----------------------------------------------------------------------------- geometry
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, float)
+    return v / np.linalg.norm(v)
+
+
+def attachment_path(data: ResultData, attachment: dict) -> np.ndarray:
+    """Global path (n, 3) m of a muscle attachment ``{body, point, joint}``.
+
+    With ``joint`` the point is in the frame (n1, n2 x n1, n2) of that cardan joint, as in
+    :class:`biooc.muscles.geometry.Attachment` (Maas (2014) (9.9)).
+    """
+    body, point = attachment["body"], np.asarray(attachment["point"], float)
+    if not attachment.get("joint"):
+        return data.body_point(body, point)
+    joint = next(j for j in data.joints if j["name"] == attachment["joint"])
+    phi, R_c = data.frame(body)
+    n1 = _unit(joint["axes"][0])
+    if joint["parent"] == "ground":
+        e1 = np.broadcast_to(n1, phi.shape)
+    else:
+        e1 = data.frame(joint["parent"])[1] @ n1
+    e3 = R_c @ _unit(joint["axes"][1])
+    e2 = np.cross(e3, e1)
+    return phi + point[0] * e1 + point[1] * e2 + point[2] * e3
+
+
+def muscle_endpoints(data: ResultData) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Origin and insertion paths (n, 3) m of every muscle of the scenario (straight line
+    between them; the shipped scenarios use straight paths)."""
+    out = {}
+    for m in data.resolved.get("model", {}).get("muscles") or []:
+        if m.get("name") in data.muscles:
+            out[m["name"]] = (
+                attachment_path(data, m["origin"]),
+                attachment_path(data, m["insertion"]),
+            )
+    return out
+
+
+def end_effector(data: ResultData) -> tuple[str, np.ndarray]:
+    """The point whose path the report draws: the scenario's log spiral point, its first
+    final point, its circle point, else the centre of mass of the last body. Returns a label
+    and the path (n, 3) m."""
+    p = data.problem
+    for key in ("log_spiral", "circle"):
+        spec = p.get(key)
+        if spec:
+            return f"{spec['body']} point", data.body_point(spec["body"], spec["point"])
+    points = (p.get("final") or {}).get("points") or []
+    if points:
+        return f"{points[0]['body']} point", data.body_point(points[0]["body"], points[0]["point"])
+    body = data.bodies[-1]
+    return f"{body} centre of mass", data.frame(body)[0]
+
+
+def targets(data: ResultData) -> list[tuple[str, np.ndarray]]:
+    """Target points (m) of the problem: final points, the initial point, the circle centre."""
+    p = data.problem
+    out = [
+        (f"target of {t['body']}", np.asarray(t["target"], float))
+        for t in (p.get("final") or {}).get("points") or []
+    ]
+    initial = (p.get("initial") or {}).get("point")
+    if initial:
+        out.append((f"start of {initial['body']}", np.asarray(initial["target"], float)))
+    return out
+
+
+def circle_points(data: ResultData, samples: int = 96) -> np.ndarray | None:
+    """The constraint circle (the steering wheel) as (samples, 3) points (m), or None."""
+    c = data.problem.get("circle")
+    if not c:
+        return None
+    n = _unit(c["normal"])
+    a = _unit(np.cross(n, [1.0, 0, 0]) if abs(n[0]) < 0.9 else np.cross(n, [0, 1.0, 0]))
+    b = np.cross(n, a)
+    t = np.linspace(0, 2 * np.pi, samples)
+    return np.asarray(c["center"], float) + c["radius"] * (
+        np.outer(np.cos(t), a) + np.outer(np.sin(t), b)
+    )
+
+
+def plane_basis(normal) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """An orthonormal basis (e_a, e_b, n) of the plane normal to ``normal``, the same as
+    :func:`biooc.solve.evaluate.log_spiral_rms` uses."""
+    n = _unit(normal)
+    e_a = _unit(np.cross(n, [1.0, 0, 0]) if abs(n[0]) < 0.9 else np.cross(n, [0, 1.0, 0]))
+    return e_a, np.cross(n, e_a), n
+
+
+def log_spiral_curve(path: np.ndarray, center, normal, samples: int = 200) -> np.ndarray:
+    """The logarithmic spiral r = r0 exp(b (phi - phi0)) about ``center`` in the plane normal
+    to ``normal`` through the first and last point of ``path`` (Kamper et al. 2003), as
+    (samples, 3) global points (m)."""
+    e_a, e_b, _ = plane_basis(normal)
+    rel = path - np.asarray(center, float)
+    x, y = rel @ e_a, rel @ e_b
+    r = np.hypot(x, y)
+    phi = np.unwrap(np.arctan2(y, x))
+    r0, r1, p0, p1 = r[0], r[-1], phi[0], phi[-1]
+    b = np.log(r1 / r0) / (p1 - p0) if abs(p1 - p0) > 1e-12 else 0.0
+    ps = np.linspace(p0, p1, samples)
+    rs = r0 * np.exp(b * (ps - p0))
+    return (
+        np.asarray(center, float) + np.outer(rs * np.cos(ps), e_a) + np.outer(rs * np.sin(ps), e_b)
+    )
+
+
+def dof_labels(data: ResultData, joint: dict) -> list[str]:
+    """Names of a joint's minimal coordinates, in the order stored in ``joints/<j>/angle``."""
+    n = data.angles[joint["name"]].shape[1]
+    kind = joint["type"]
+    if kind == "revolute":
+        return [joint["name"]]
+    if kind == "cardan":
+        return [f"{joint['name']} 1 (parent axis)", f"{joint['name']} 2 (child axis)"][:n]
+    return [f"{joint['name']} {ax}" for ax in "xyz"][:n]

@@ -1,0 +1,357 @@
+"""HTML of the report site: the index, one page per result and one comparison page per
+scenario. Every string that comes from a result or a scenario (names, descriptions, the
+scenario text, solver messages) goes through :func:`e` (``html.escape``); the 3D figure is
+JSON inside ``<script type="application/json">`` with ``<``, ``>`` and ``&`` escaped.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from biooc.report.data import ResultData
+from biooc.report.example import ExampleData
+
+
+def e(value) -> str:
+    """HTML-escaped text of any value (quotes included, safe in attributes)."""
+    return html.escape(str(value), quote=True)
+
+
+def number(value, fmt: str = ".4g") -> str:
+    """A number for a table cell; blank for None, 'nan' kept visible."""
+    if value is None or value == "":
+        return ""
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return e(value)
+    if math.isnan(x):
+        return "nan"
+    if fmt == "d":
+        return e(f"{round(x):d}")
+    return e(format(x, fmt))
+
+
+def shell(title: str, body: str, *, scripts: Sequence[str] = ()) -> str:
+    """A complete page: ``title`` is plain text (escaped here), ``body`` is HTML."""
+    tags = "".join(f'<script src="{e(s)}"></script>' for s in scripts)
+    return (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        f'<title>{e(title)}</title>\n<link rel="icon" href="data:,">\n'
+        f'<link rel="stylesheet" href="style.css">\n{tags}\n</head>\n<body>\n'
+        '<nav><a href="index.html">biooc report</a></nav>\n<main>\n'
+        f"{body}\n</main>\n</body>\n</html>\n"
+    )
+
+
+def table(header: Iterable[str], rows: Iterable[Iterable[str]], cls: str = "") -> str:
+    """A table; header cells are escaped, row cells are HTML already."""
+    head = "".join(f"<th>{e(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in rows)
+    return f'<table class="{e(cls)}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+
+
+def _definitions(items: Iterable[tuple[str, str]]) -> str:
+    """A two-column key/value table; keys escaped, values HTML."""
+    rows = "".join(f"<tr><th>{e(k)}</th><td>{v}</td></tr>" for k, v in items)
+    return f'<table class="summary">{rows}</table>'
+
+
+def summary_items(data: ResultData) -> list[tuple[str, str]]:
+    """Solver and physics summary of a result (item 4 of the issue), as (label, HTML)."""
+    d, s = data.diagnostics, data.solver
+    E = data.energy["total"]
+    items = [
+        ("scenario", e(data.name)),
+        ("file", e(data.path.name)),
+        ("kind", e(data.kind)),
+        ("integrator", e(data.integrator)),
+        ("created", e(data.created)),
+        ("steps N", e(data.n_nodes - 1)),
+        ("duration (s)", number(data.time[-1] - data.time[0])),
+    ]
+    if s is not None:
+        items += [
+            (
+                "solver status",
+                f'<span class="status {"ok" if s.get("success") else "fail"}">'
+                f"{e(s.get('status', ''))}</span>",
+            ),
+            ("criterion", e(s.get("criterion", ""))),
+            ("objective", number(s.get("objective"), ".6g")),
+            ("iterations", number(s.get("iterations"), "d")),
+            ("solver wall time (s)", number(s.get("wall_time_s"), ".3g")),
+            ("NLP constraint violation", number(s.get("constraint_violation"), ".2e")),
+        ]
+        items += [
+            (f"term {k[5:]}", number(v, ".6g")) for k, v in s.items() if k.startswith("term_")
+        ]
+    items += [
+        ("max constraint residual |g| (m or 1)", number(d.get("max_constraint_residual"), ".2e")),
+        ("max momentum residual (kg m^2/s)", number(d.get("max_momentum_residual"), ".2e")),
+        ("energy drift E(T) - E(0) (J)", number(E[-1] - E[0], "+.3e")),
+        ("wall time (s)", number(d.get("wall_time_s"), ".3g")),
+    ]
+    if "final_point_error" in d:
+        items += [
+            ("final point error (m)", number(d["final_point_error"], ".2e")),
+            ("final momentum (N s)", number(d["final_momentum"], ".2e")),
+        ]
+    return items
+
+
+def _figures(figures: Sequence[tuple[str, str]], directory: str) -> str:
+    """Figure blocks: (stem, caption) with the PNG shown and the SVG linked."""
+    out = []
+    for stem, caption in figures:
+        png, svg = f"{directory}/{stem}.png", f"{directory}/{stem}.svg"
+        out.append(
+            f'<figure class="plot" data-figure="{e(stem)}"><a href="{e(svg)}">'
+            f'<img src="{e(png)}" alt="{e(caption)}" loading="eager"></a>'
+            f'<figcaption>{e(caption)} <a href="{e(svg)}">SVG</a> '
+            f'<a href="{e(png)}">PNG</a></figcaption></figure>'
+        )
+    return "\n".join(out)
+
+
+def result_page(
+    data: ResultData,
+    *,
+    directory: str,
+    figures: Sequence[tuple[str, str]],
+    view_json: str,
+    compare_link: str | None,
+) -> str:
+    """The page of one result: summary, figures, 3D view and the scenario text."""
+    parts = [f"<h1>{e(data.name)} <small>{e(data.path.name)}</small></h1>"]
+    if data.description:
+        parts.append(f'<p class="description">{e(data.description)}</p>')
+    if compare_link:
+        parts.append(
+            f'<p><a href="{e(compare_link)}">Compare the criteria of {e(data.name)}</a></p>'
+        )
+    parts.append("<h2>Summary</h2>" + _definitions(summary_items(data)))
+    parts.append(
+        '<h2>Motion</h2><div class="view3d" id="view3d"></div>'
+        f'<script type="application/json" id="view3d-data">{view_json}</script>'
+    )
+    parts.append("<h2>Figures</h2>" + _figures(figures, directory))
+    parts.append(
+        "<h2>Scenario</h2><details open><summary>as loaded</summary>"
+        f'<pre class="scenario">{e(data.scenario_text)}</pre></details>'
+    )
+    return shell(
+        f"{data.name}: {data.path.name}", "\n".join(parts), scripts=("plotly.min.js", "report.js")
+    )
+
+
+def index_page(
+    entries: Sequence[tuple[ResultData | ExampleData, str]],
+    comparisons: Sequence[tuple[str, str, int]],
+) -> str:
+    """The index: every result (data, page href) and every comparison (scenario, href, n)."""
+    rows = []
+    for data, href in entries:
+        s = data.solver or {}
+        rows.append(
+            [
+                f'<a href="{e(href)}">{e(data.path.name)}</a>',
+                e(data.name),
+                e(data.kind),
+                e(data.integrator),
+                e(data.n_nodes - 1),
+                e(s.get("status", "")),
+                e(s.get("criterion", "")),
+                number(s.get("objective"), ".6g"),
+                number(s.get("iterations"), "d"),
+                number(data.diagnostics.get("max_constraint_residual"), ".2e"),
+                number(data.diagnostics.get("max_momentum_residual"), ".2e"),
+                number(data.max_abs_echec, ".2e") if isinstance(data, ExampleData) else "",
+            ]
+        )
+    body = [
+        "<h1>biooc results</h1>",
+        table(
+            [
+                "file",
+                "scenario",
+                "kind",
+                "integrator",
+                "steps",
+                "solver status",
+                "criterion",
+                "objective",
+                "iterations",
+                "max |g|",
+                "max momentum res. (kg m^2/s)",
+                "max |Echec| (J)",
+            ],
+            rows,
+            "index",
+        ),
+    ]
+    if comparisons:
+        items = "".join(
+            f'<li><a href="{e(href)}">{e(name)}</a>: {n} results</li>'
+            for name, href, n in comparisons
+        )
+        body.append(f'<h2>Comparisons</h2><ul class="comparisons">{items}</ul>')
+    return shell("biooc results", "\n".join(body))
+
+
+def compare_page(
+    name: str,
+    entries: Sequence[tuple[ResultData, str]],
+    *,
+    directory: str,
+    figures: Sequence[tuple[str, str]],
+    cross: tuple[list[str], list[list]] | None,
+    description: str,
+) -> str:
+    """The comparison page of one scenario: the criteria side by side (thesis 8.2, 9.2)."""
+    parts = [f"<h1>{e(name)}: criteria compared</h1>"]
+    if description:
+        parts.append(f'<p class="description">{e(description)}</p>')
+    rows = []
+    for data, href in entries:
+        s = data.solver or {}
+        rows.append(
+            [
+                f'<a href="{e(href)}">{e(data.path.name)}</a>',
+                e(s.get("criterion", data.kind)),
+                e(s.get("status", "")),
+                number(s.get("iterations"), "d"),
+                number(s.get("wall_time_s"), ".3g"),
+                number(s.get("objective"), ".6g"),
+                number(data.time[-1] - data.time[0], ".4g"),
+                number(data.diagnostics.get("max_momentum_residual"), ".2e"),
+            ]
+        )
+    parts.append(
+        table(
+            [
+                "result",
+                "criterion",
+                "status",
+                "iterations",
+                "solver time (s)",
+                "objective",
+                "duration (s)",
+                "max momentum res. (kg m^2/s)",
+            ],
+            rows,
+            "compare",
+        )
+    )
+    if cross is not None:
+        header, values = cross
+        parts.append(
+            "<h2>Every criterion on every result</h2>"
+            "<p>Rows: optimised for; columns: evaluated (from the compare CSV).</p>"
+            + table(
+                header,
+                [[e(values_row[0])] + [number(v) for v in values_row[1:]] for values_row in values],
+                "cross",
+            )
+        )
+    parts.append("<h2>Overlays</h2>" + _figures(figures, directory))
+    return shell(f"{name}: criteria compared", "\n".join(parts))
+
+
+# ----------------------------------------------------------------------------- muscle examples
+
+NO_VIEW = (
+    '<p class="no-view3d">No 3D view: a muscle example is one point mass (E1) or one arm (E2) '
+    "on a straight muscle; the figures show its motion.</p>"
+)
+
+
+def example_summary_items(data: ExampleData) -> list[tuple[str, str]]:
+    """Summary of a muscle example result, as (label, HTML)."""
+    items = [
+        ("scenario", e(data.name)),
+        ("file", e(data.path.name)),
+        ("kind", e(f"{data.kind} ({data.title})")),
+        ("integrator", e(data.integrator)),
+        ("created", e(data.created)),
+        ("steps N", e(data.n_steps)),
+        ("time step dt (s)", number(data.dt, ".4g")),
+        ("duration (s)", number(data.time[-1] - data.time[0])),
+        ("max |Echec| (J), (6.14)", number(data.max_abs_echec, ".2e")),
+        ("median |Eerr| (%), (6.16)", number(data.median_abs_eerr, ".2e")),
+    ]
+    if data.max_abs_echec_state is not None:
+        items.append(
+            ("max |Echec| against W as a state (J)", number(data.max_abs_echec_state, ".2e"))
+        )
+    if data.max_abs_lchec is not None:
+        items.append(("max |Lchec| (N m s), (6.18)", number(data.max_abs_lchec, ".2e")))
+    items += [
+        ("muscle work W(T) (J)", number(data.work_cumulative[-1], ".4g")),
+        ("wall time (s)", number(data.wall_time_s, ".3g")),
+    ]
+    return items
+
+
+def example_page(
+    data: ExampleData,
+    *,
+    directory: str,
+    figures: Sequence[tuple[str, str]],
+    compare_link: str | None,
+) -> str:
+    """The page of one muscle example result: summary, figures, the scenario text."""
+    parts = [f"<h1>{e(data.name)} <small>{e(data.path.name)}</small></h1>"]
+    if data.description:
+        parts.append(f'<p class="description">{e(data.description)}</p>')
+    if compare_link:
+        parts.append(
+            f'<p><a href="{e(compare_link)}">Compare the integrators of {e(data.name)}</a></p>'
+        )
+    parts.append("<h2>Summary</h2>" + _definitions(example_summary_items(data)))
+    parts.append("<h2>Motion</h2>" + NO_VIEW)
+    parts.append("<h2>Figures</h2>" + _figures(figures, directory))
+    parts.append(
+        "<h2>Scenario</h2><details open><summary>as loaded</summary>"
+        f'<pre class="scenario">{e(data.scenario_text)}</pre></details>'
+    )
+    return shell(f"{data.name}: {data.path.name}", "\n".join(parts))
+
+
+def example_compare_page(
+    name: str,
+    entries: Sequence[tuple[ExampleData, str]],
+    *,
+    directory: str,
+    figures: Sequence[tuple[str, str]],
+    description: str,
+) -> str:
+    """The comparison page of one muscle example: its integrators side by side."""
+    parts = [f"<h1>{e(name)}: integrators compared</h1>"]
+    if description:
+        parts.append(f'<p class="description">{e(description)}</p>')
+    rows = [
+        [
+            f'<a href="{e(href)}">{e(data.path.name)}</a>',
+            e(data.integrator),
+            e(data.n_steps),
+            number(data.dt, ".4g"),
+            number(data.wall_time_s, ".3g"),
+            number(data.max_abs_echec, ".2e"),
+            number(data.median_abs_eerr, ".2e"),
+            number(data.max_abs_lchec, ".2e"),
+        ]
+        for data, href in entries
+    ]
+    header = ["result", "integrator", "steps", "dt (s)", "wall time (s)", "max |Echec| (J)",
+              "median |Eerr| (%)", "max |Lchec| (N m s)"]  # fmt: skip
+    parts.append(table(header, rows, "compare"))
+    parts.append("<h2>Overlays</h2>" + _figures(figures, directory))
+    return shell(f"{name}: integrators compared", "\n".join(parts))

@@ -1,0 +1,166 @@
+"""Where sweep tasks run: a local process pool (the default, nothing to set up) or an existing
+Dask distributed cluster (``--scheduler tcp://HOST:PORT``).
+
+Both yield ``(task, outcome)`` pairs as tasks finish. A worker that dies is retried: the
+local pool is restarted (at most :data:`POOL_RESTARTS` times) and Dask's scheduler
+reschedules the tasks of a lost worker itself (up to its ``allowed-failures``, 3 by default);
+a task that still cannot run comes back as a failed outcome with the reason.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+
+from biooc.sweep.spec import SweepError
+from biooc.sweep.tasks import Task, TaskOutcome, init_worker, run_task
+
+__all__ = ["DaskExecutor", "LocalExecutor", "default_workers", "make_executor"]
+
+POOL_RESTARTS = 3
+
+
+def default_workers() -> int:
+    """The number of cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _failed(task: Task, message: str) -> TaskOutcome:
+    return TaskOutcome(key=task.key, name=task.name, status="error", error=message)
+
+
+class LocalExecutor:
+    """A pool of ``workers`` processes on this machine (spawned, one BLAS thread each)."""
+
+    def __init__(self, workers: int | None = None) -> None:
+        if workers is not None and workers < 1:
+            msg = f"--workers must be at least 1, got {workers}"
+            raise SweepError(msg)
+        self.workers = workers or default_workers()
+        self.description = f"{self.workers} local worker{'s' * (self.workers > 1)}"
+        self._pool: ProcessPoolExecutor | None = None
+
+    @property
+    def slots(self) -> int:
+        """How many tasks run at the same time."""
+        return self.workers
+
+    def _new_pool(self, n_tasks: int) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=max(1, min(self.workers, n_tasks)),
+            # spawn, not fork: forking a process that runs threads (rich, CasADi) is unsafe
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=init_worker,
+        )
+
+    def run(self, tasks: list[Task]) -> Iterator[tuple[Task, TaskOutcome]]:
+        """Run the tasks, yielding each as it finishes (in completion order)."""
+        todo = list(tasks)
+        restarts = 0
+        while todo:
+            self._pool = self._new_pool(len(todo))
+            futures = {self._pool.submit(run_task, t): t for t in todo}
+            todo = []
+            try:
+                pending = set(futures)
+                while pending:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for fut in done:
+                        task = futures[fut]
+                        try:
+                            yield task, fut.result()
+                        except BrokenProcessPool:
+                            todo.append(task)
+            except BaseException:  # Ctrl-C, or the consumer stopped: stop the running solves
+                self.close()
+                raise
+            finally:
+                if self._pool is not None:
+                    self._pool.shutdown(wait=False, cancel_futures=True)
+                    self._pool = None
+            if todo:
+                restarts += 1
+                if restarts > POOL_RESTARTS:
+                    for task in todo:
+                        msg = (
+                            f"a worker process died {restarts} times (killed, or out of "
+                            "memory); task not run"
+                        )
+                        yield task, _failed(task, msg)
+                    return
+
+    def close(self) -> None:
+        """Stop the pool, terminating workers that are still solving."""
+        if self._pool is not None:
+            # the pool has no public way to stop a running task; its processes are known
+            for proc in list((getattr(self._pool, "_processes", None) or {}).values()):
+                proc.terminate()
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor:
+    """Tasks submitted to a running Dask distributed scheduler through ``Client``.
+
+    The workers must run the same biooc (and CasADi, Ipopt) as the client: results are
+    then identical to a local run's. Result files come back to the client as bytes.
+    """
+
+    def __init__(self, address: str, *, timeout_s: float = 20.0) -> None:
+        try:
+            from dask.distributed import Client
+        except ImportError as exc:  # pragma: no cover - a dependency of biooc
+            msg = f"--scheduler needs dask.distributed ({exc})"
+            raise SweepError(msg) from exc
+        try:
+            self.client = Client(address, timeout=timeout_s, set_as_default=False)
+        except (OSError, TimeoutError, ValueError) as exc:
+            msg = f"cannot connect to the Dask scheduler at {address}: {exc}"
+            raise SweepError(" ".join(msg.split())) from None
+        self.address = address
+        self.description = f"Dask scheduler {address}"
+
+    @property
+    def slots(self) -> int:
+        return max(1, sum(self.client.nthreads().values()))
+
+    def run(self, tasks: list[Task]) -> Iterator[tuple[Task, TaskOutcome]]:
+        """Submit every task, yield each as it finishes."""
+        import uuid
+
+        from dask.distributed import as_completed
+
+        run_id = uuid.uuid4().hex[:8]
+        futures = {
+            self.client.submit(run_task, t, key=f"biooc-{t.name}-{run_id}", pure=False): t
+            for t in tasks
+        }
+        try:
+            for fut in as_completed(list(futures), loop=self.client.loop):
+                task = futures[fut]
+                try:
+                    outcome = fut.result()
+                except Exception as exc:  # e.g. KilledWorker: its workers died too often
+                    outcome = _failed(task, " ".join(f"dask: {type(exc).__name__}: {exc}".split()))
+                fut.release()
+                yield task, outcome
+        finally:
+            for fut in futures:
+                if not fut.done():
+                    fut.cancel()
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def make_executor(workers: int | None = None, scheduler: str | None = None):
+    """A :class:`DaskExecutor` when ``scheduler`` is given, else a :class:`LocalExecutor`."""
+    if scheduler:
+        return DaskExecutor(scheduler)
+    return LocalExecutor(workers)

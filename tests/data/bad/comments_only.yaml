@@ -1,0 +1,3 @@
+# a scenario that was never written
+
+# nothing here

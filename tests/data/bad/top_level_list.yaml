@@ -1,0 +1,2 @@
+- biooc: 1
+- name: reach

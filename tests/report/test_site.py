@@ -1,0 +1,122 @@
+"""The report site: its files, comparison pages, the geometry it draws, replacing an earlier
+report and refusing to write over other directories."""
+
+from __future__ import annotations
+
+import re
+
+import h5py
+import numpy as np
+import pytest
+
+from biooc.errors import ResultError
+from biooc.report.data import end_effector, load_result, muscle_endpoints
+from biooc.report.geometry import body_mesh
+from biooc.report.site import MARKER, build_site
+from tests.report.conftest import biooc_cli
+
+
+def test_site_layout(report_site):
+    site, paths, seconds = report_site
+    d = site.directory
+    assert (d / "index.html").is_file() and (d / MARKER).is_file()
+    assert (d / "plotly.min.js").stat().st_size > 1_000_000  # one shipped copy
+    index = (d / "index.html").read_text()
+    for p in paths:
+        assert p.name in index
+    for page in d.glob("*.html"):
+        text = page.read_text()
+        assert "https://" not in text and "http://" not in text  # offline: no CDN
+        for ref in re.findall(r'(?:src|href)="([^"#]+)"', text):
+            if ref.startswith("data:"):
+                continue
+            assert (d / ref).is_file(), f"{page.name}: missing {ref}"
+        if page.name in ("index.html", "e1a.html", "e1a-rk4.html", "e2a.html"):
+            continue  # the muscle examples' pages: tests/report/test_examples.py
+        if not page.name.startswith("compare-"):
+            assert text.count("plotly.min.js") == 1
+            for label in ("max momentum residual", "max constraint residual", "Scenario"):
+                assert label in text, f"{page.name}: no {label!r}"
+    shotput = (d / "shotput.html").read_text()
+    for stem in ("angles", "torques", "muscles", "energy", "reactions", "momentum_residual",
+                 "trajectory", "muscle_directions", "snapshots"):  # fmt: skip
+        assert (d / "shotput" / f"{stem}.png").is_file()
+        assert (d / "shotput" / f"{stem}.svg").read_text().lstrip().startswith("<?xml")
+        assert f"shotput/{stem}.png" in shotput
+    assert "iterations" in shotput and "Solve_Succeeded" in shotput
+    # a simulation has no muscles and no solver; its page still has the physics figures
+    assert not (d / "pendulum3" / "muscles.png").exists()
+    assert (d / "pendulum3" / "momentum_residual.png").is_file()
+    print(f"report of {len(paths)} results built in {seconds:.1f} s")
+
+
+def test_comparison_page_overlays_criteria(report_site, compare_dir):
+    site, _, _ = report_site
+    page = site.directory / "compare-finger_grasp.html"
+    text = page.read_text()
+    for crit in ("effort", "torque_change"):
+        assert f"finger_grasp-{crit}.h5" in text
+    assert "Every criterion on every result" in text  # from finger_grasp-compare.csv
+    assert "log_spiral_rms_m" in text
+    for stem in ("angles", "torques", "trajectory", "energy"):
+        assert (site.directory / "compare-finger_grasp" / f"{stem}.png").is_file()
+    index = (site.directory / "index.html").read_text()
+    assert 'href="compare-finger_grasp.html"' in index
+
+
+def test_muscle_lines_have_the_stored_lengths(shipped_results):
+    """The 3D view's straight muscle lines (attachments recomputed from q, including the
+    elbow-frame insertions of BRA and TRI) are as long as the stored path lengths."""
+    data = load_result(shipped_results["shotput"])
+    ends = muscle_endpoints(data)
+    assert set(ends) == set(data.muscles)
+    for name, (xo, xi) in ends.items():
+        np.testing.assert_allclose(
+            np.linalg.norm(xi - xo, axis=1), data.muscles[name]["length"], rtol=1e-9, atol=1e-12
+        )
+
+
+def test_bodies_and_end_effector_follow_the_result(shipped_results):
+    data = load_result(shipped_results["finger_grasp"])
+    label, path = end_effector(data)
+    assert label == "distal point"  # the log spiral point
+    target = data.problem["final"]["points"][0]["target"]
+    np.testing.assert_allclose(path[-1], target, atol=1e-8)
+    with h5py.File(shipped_results["finger_grasp"], "r") as f:
+        com = f["bodies/proximal/com"][()]
+    verts, faces = body_mesh(data, "proximal")
+    assert faces.max() < verts.shape[1]
+    # a cylinder's vertices are symmetric about its centre of mass
+    np.testing.assert_allclose(verts.mean(axis=1), com, atol=1e-12)
+
+
+def test_replacing_a_report_and_refusing_other_directories(tmp_path, shipped_results):
+    out = tmp_path / "site"
+    build_site([shipped_results["pendulum3"]], out)
+    assert (out / "pendulum3.html").is_file()
+    build_site([shipped_results["pyramids_cardan"]], out)  # an earlier report is replaced
+    assert not (out / "pendulum3.html").exists()
+    assert (out / "pyramids_cardan.html").is_file()
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "notes.txt").write_text("keep me")
+    proc = biooc_cli("report", shipped_results["pendulum3"], "-o", other)
+    assert proc.returncode == ResultError.exit_code
+    assert "not empty" in proc.stderr.splitlines()[-1]
+    assert sorted(p.name for p in other.iterdir()) == ["notes.txt"]
+    bogus = tmp_path / "bogus.h5"
+    bogus.write_text("no")
+    with pytest.raises(ResultError, match=r"bogus\.h5"):
+        build_site([shipped_results["pendulum3"], bogus], tmp_path / "never")
+    assert not (tmp_path / "never").exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_report_cli_default_directory(tmp_path, shipped_results):
+    src = tmp_path / "reach.h5"
+    src.write_bytes(shipped_results["reach"].read_bytes())
+    proc = biooc_cli("report", src)
+    assert proc.returncode == 0, proc.stderr
+    assert "reach.h5" in proc.stdout  # the console summary is still printed
+    assert (tmp_path / "report" / "index.html").is_file()
+    assert (tmp_path / "report" / "reach.html").is_file()
