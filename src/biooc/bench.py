@@ -82,33 +82,36 @@ def scenario_row(name: str, variant: str | None = None) -> dict:
 def path_modes(
     scenarios: tuple[str, ...] = ("shelf", "throw"),
     modes: tuple[str, ...] = ("line", "wrap", "smooth"),
-    max_cpu_time_s: float = 180.0,
+    max_cpu_time_s: float = 150.0,
 ) -> list[dict]:
     """The muscle path modes side by side on the same problems: success, iterations, wall time,
-    objective. ``wrap`` and ``smooth`` use Ipopt's limited-memory Hessian: the exact Hessian
-    needs third derivatives of the wrapping path, which CasADi builds in about a minute and
-    7 GB for 8 steps of shelf (measured), so it is out of reach here; each such solve is capped
-    at ``max_cpu_time_s``."""
+    objective. ``wrap`` and ``smooth`` run twice: with the frozen-path Hessian (exact but for
+    the path curvature, :mod:`biooc.transcription.hessian`; the exact one needs third
+    derivatives of the paths, which CasADi builds in about a minute and 7 GB for 8 steps of
+    shelf) and with Ipopt's limited-memory Hessian; each such solve is capped at
+    ``max_cpu_time_s``."""
     rows = []
     for name in scenarios:
         for mode in modes:
-            solver = None
-            if mode != "line":
-                solver = {"hessian": "limited-memory", "options": {"max_cpu_time": max_cpu_time_s}}
-            _, _, motion, total = _solve(name, muscle_path=mode, solver=solver)
-            res = motion.result
-            rows.append(
-                {
-                    "scenario": name,
-                    "path": mode,
-                    "hessian": "exact" if solver is None else "limited-memory",
-                    "status": res.status,
-                    "success": res.success,
-                    "iterations": res.iterations,
-                    "total_wall_time_s": total,
-                    "objective": res.objective,
-                }
-            )
+            hessians = ("exact",) if mode == "line" else ("exact", "limited-memory")
+            for hessian in hessians:
+                solver = None
+                if mode != "line":
+                    solver = {"hessian": hessian, "options": {"max_cpu_time": max_cpu_time_s}}
+                _, _, motion, total = _solve(name, muscle_path=mode, solver=solver)
+                res = motion.result
+                rows.append(
+                    {
+                        "scenario": name,
+                        "path": mode,
+                        "hessian": res.options.get("hessian", res.options["hessian_approximation"]),
+                        "status": res.status,
+                        "success": res.success,
+                        "iterations": res.iterations,
+                        "total_wall_time_s": total,
+                        "objective": res.objective,
+                    }
+                )
     return rows
 
 

@@ -10,6 +10,9 @@ import numpy as np
 from biooc.mechanics.chain import Chain
 from biooc.muscles.geometry import PATH_CASES, length_jacobian
 
+_FROZEN_INPUTS = ["act", "q_now", "q_next", "dt", "qbar_now", "qbar_next"]
+_FROZEN_INPUTS += ["lbar_now", "lbar_next", "Wbar_now", "Wbar_next"]
+
 
 class MuscleSet:
     """Functions of the muscles ``muscles`` (each with ``geometry`` and ``parameters``)."""
@@ -41,6 +44,27 @@ class MuscleSet:
             [ca.vertcat(*forces), v, ca.vertcat(*fl), ca.vertcat(*fv)],
             ["act", "q_now", "q_next", "dt"],
             ["force", "velocity", "fl", "fv"],
+        )
+        # the same forces with the lengths linearised about a second configuration qbar:
+        # l(q) ~ lbar + Jbar (q - qbar), Jbar = -Wbar^T. Equal to `forces` (value and first
+        # derivatives) at q = qbar; its second derivatives omit the path curvature, which
+        # is what makes the Hessian of wrapping paths affordable (see
+        # biooc.transcription.hessian)
+        qa_bar, qb_bar = ca.SX.sym("qbar_now", chain.n_q), ca.SX.sym("qbar_next", chain.n_q)
+        la_bar, lb_bar = ca.SX.sym("lbar_now", n), ca.SX.sym("lbar_next", n)
+        Wa_bar, Wb_bar = ca.SX.sym("Wbar_now", chain.n_q, n), ca.SX.sym("Wbar_next", chain.n_q, n)
+        l0f = la_bar - Wa_bar.T @ (qa - qa_bar)
+        l1f = lb_bar - Wb_bar.T @ (qb - qb_bar)
+        vf = (l1f - l0f) / h
+        forces_frozen = [
+            hill.muscle_force(act[k], l0f[k], vf[k], m.parameters) for k, m in enumerate(muscles)
+        ]
+        self.forces_frozen = ca.Function(
+            "muscle_forces_frozen_path",
+            [act, qa, qb, h, qa_bar, qb_bar, la_bar, lb_bar, Wa_bar, Wb_bar],
+            [ca.vertcat(*forces_frozen)],
+            _FROZEN_INPUTS,
+            ["force"],
         )
         self.cases = ca.Function(
             "muscle_path_cases",

@@ -296,7 +296,21 @@ def solve_problem(
         total_wall += feasible.wall_time_s
         x0 = feasible.x
         origin += ", then a feasibility solve"
-    result = solve_nlp(tr, x0, options, report=report, duals=None if feasibility_first else duals)
+    hess_lag = None
+    if options.hessian == "exact" and any(m.geometry.path != "line" for m in problem.muscles):
+        # the exact Hessian of wrapping paths is out of reach (third derivatives of the path
+        # lengths); this one is exact but for the path curvature
+        from biooc.transcription.hessian import frozen_path_hessian
+
+        hess_lag = frozen_path_hessian(tr)
+    result = solve_nlp(
+        tr,
+        x0,
+        options,
+        report=report,
+        duals=None if feasibility_first else duals,
+        hess_lag=hess_lag,
+    )
     result.wall_time_s += total_wall
     traj, controls, dm, muscles = recover(problem, tr, result.x)
     traj.wall_time_s = result.wall_time_s

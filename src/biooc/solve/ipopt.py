@@ -189,9 +189,12 @@ def solve_nlp(
     objective: ca.SX | None = None,
     report: Callable[[int, float, float], None] | None = None,
     duals: tuple[np.ndarray, np.ndarray] | None = None,
+    hess_lag: ca.Function | None = None,
 ) -> SolverResult:
     """Solve the transcription from ``x0``; ``objective`` replaces tr.f (feasibility mode);
-    ``duals`` = (lam_x, lam_g) of a previous solve of the same NLP warm-starts Ipopt."""
+    ``duals`` = (lam_x, lam_g) of a previous solve of the same NLP warm-starts Ipopt;
+    ``hess_lag`` replaces CasADi's Hessian of the Lagrangian (of tr.f, so not together with
+    ``objective``; see :func:`biooc.transcription.hessian.frozen_path_hessian`)."""
     options = options or SolverOptions()
     f = tr.f if objective is None else objective
     scale = np.ones(tr.g.shape[0]) if tr.g_scale is None else tr.g_scale
@@ -217,6 +220,11 @@ def solve_nlp(
         tr.x.shape[0], tr.g.shape[0], tr.lbg / scale, tr.ubg / scale, report
     )
     opts["iteration_callback"] = callback
+    if hess_lag is not None:
+        if objective is not None:
+            msg = "a custom Hessian of the Lagrangian needs the transcription's own objective"
+            raise ValueError(msg)
+        opts["hess_lag"] = hess_lag
     solver = ca.nlpsol("dmocc", "ipopt", nlp, opts)
     start = time.perf_counter()
     start_args = {}
@@ -252,7 +260,9 @@ def solve_nlp(
         iterations=int(stats.get("iter_count", 0)),
         wall_time_s=wall,
         nlp_function_time_s=float(nlp_time),
-        options=ipopt_opts,
+        options=ipopt_opts
+        if hess_lag is None
+        else {**ipopt_opts, "hessian": "exact except the muscle path curvature (frozen paths)"},
         g=g,
         lam_x=np.asarray(sol["lam_x"]).ravel(),
         lam_g=np.asarray(sol["lam_g"]).ravel(),

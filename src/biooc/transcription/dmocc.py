@@ -71,6 +71,7 @@ class Transcription:
     terms: dict[str, ca.SX]
     blocks: list[ConstraintBlock] = field(default_factory=list)
     g_scale: np.ndarray | None = None
+    xbar: ca.MX | None = None  # the linearisation point of frozen-path transcriptions
 
     @property
     def n_steps(self) -> int:
@@ -95,7 +96,11 @@ class _Builder:
     """Symbolic accessors shared by the constraints and the criteria (the criteria context)."""
 
     def __init__(
-        self, problem: OptimalControlProblem, with_multipliers: bool, symbolic: str = "SX"
+        self,
+        problem: OptimalControlProblem,
+        with_multipliers: bool,
+        symbolic: str = "SX",
+        frozen_paths: bool = False,
     ) -> None:
         self.problem = problem
         self.chain = chain = problem.chain
@@ -114,6 +119,10 @@ class _Builder:
         # MX keeps them as calls, so a large node function (wrapping muscle paths) is
         # differentiated once instead of once per node
         self.xs = (ca.MX if symbolic == "MX" else ca.SX).sym("x", self.layout.size)
+        # frozen paths: muscle lengths linearised and W = -(dl/dq)^T evaluated at a second
+        # point xbar (biooc.transcription.hessian)
+        self.xbar = (ca.MX if symbolic == "MX" else ca.SX).sym("xbar", self.layout.size)
+        self.frozen_paths = frozen_paths
         self.dt = self.xs[self.layout.slice("dt")] if problem.free_time else ca.DM(problem.dt)
         self.S = ca.DM(problem.control_matrix())
         self._g: list[ca.SX] = []
@@ -207,10 +216,20 @@ class _Builder:
         if not self.problem.n_muscles or n < 0 or n >= self.n_steps:
             return ca.DM.zeros(self.problem.n_muscles)
         if n not in self._muscle_forces:
-            self._muscle_forces[n] = self.muscle_set.forces(
-                self.activations(n), self.q(n), self.q(n + 1), self.dt
-            )[0]
+            if self.frozen_paths:
+                ms, qa, qb = self.muscle_set, self.qbar(n), self.qbar(n + 1)
+                self._muscle_forces[n] = ms.forces_frozen(
+                    self.activations(n), self.q(n), self.q(n + 1), self.dt, qa, qb,
+                    ms.lengths(qa), ms.lengths(qb), self.f_W(qa), self.f_W(qb),
+                )  # fmt: skip
+            else:
+                self._muscle_forces[n] = self.muscle_set.forces(
+                    self.activations(n), self.q(n), self.q(n + 1), self.dt
+                )[0]
         return self._muscle_forces[n]
+
+    def qbar(self, n: int):
+        return self.xbar[self.layout.slice("q", n)]
 
     def muscle_impulse(self, n: int, before: bool = True, after: bool = True) -> ca.SX:
         """Discrete muscle forces at node n: dt/2 W(q_n) (F_n-1 + F_n), (6.23)-(6.24)."""
@@ -221,7 +240,8 @@ class _Builder:
             total += self.muscle_forces(n - 1)
         if after:
             total += self.muscle_forces(n)
-        return self.dt / 2 * (self.f_W(self.q(n)) @ total)
+        W = self.f_W(self.qbar(n) if self.frozen_paths else self.q(n))
+        return self.dt / 2 * (W @ total)
 
     # -- symbolic accessors (criteria context) ------------------------------------------------
     def q(self, n: int) -> ca.SX:
@@ -290,11 +310,15 @@ class _Builder:
         return {"all": list(range(1, N + 1)), "final": [N], "interior": list(range(1, N))}[which]
 
 
-def transcribe(problem: OptimalControlProblem, symbolic: str | None = None) -> Transcription:
+def transcribe(
+    problem: OptimalControlProblem, symbolic: str | None = None, frozen_paths: bool = False
+) -> Transcription:
     """Build the NLP of ``problem``; see the module docstring for the constraint table.
 
     ``symbolic`` is "SX" (default) or "MX" (default when a muscle path wraps: its large node
-    functions stay calls instead of being inlined at every node).
+    functions stay calls instead of being inlined at every node). ``frozen_paths`` builds the
+    variant whose muscle lengths are linearised about ``Transcription.xbar`` (for the
+    Hessian of :mod:`biooc.transcription.hessian`).
     """
     for crit in problem.criteria:
         if crit.name not in CRITERIA:
@@ -315,7 +339,7 @@ def transcribe(problem: OptimalControlProblem, symbolic: str | None = None) -> T
     with_lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria)
     if symbolic is None:
         symbolic = "MX" if any(m.geometry.path != "line" for m in problem.muscles) else "SX"
-    b = _Builder(problem, with_lam, symbolic)
+    b = _Builder(problem, with_lam, symbolic, frozen_paths)
     chain, N, dt = problem.chain, problem.n_steps, b.dt
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
     ps = momentum_scale(problem)
@@ -401,6 +425,7 @@ def transcribe(problem: OptimalControlProblem, symbolic: str | None = None) -> T
         terms=terms,
         blocks=b.blocks,
         g_scale=np.concatenate(b._scale),
+        xbar=b.xbar if frozen_paths else None,
     )
 
 
