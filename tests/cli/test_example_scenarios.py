@@ -93,3 +93,29 @@ def test_result_stores_the_settings_that_ran(tmp_path):
         2,
     )
     assert "whole number of steps" in line and not (tmp_path / "x.h5").exists()
+
+
+def test_check_recomputes_example_results(tmp_path):
+    import shutil
+
+    from biooc.results.checks import run_check
+
+    files = [
+        run_simulation(EXAMPLES / "e1a.yaml", output=tmp_path / "v.h5", quiet=True),
+        run_simulation(
+            EXAMPLES / "e1a.yaml", output=tmp_path / "r.h5", integrator="rk4", quiet=True
+        ),
+        run_simulation(EXAMPLES / "e2a.yaml", output=tmp_path / "a.h5", duration=0.05, quiet=True),
+    ]
+    lines: list[str] = []
+    assert run_check(files, echo=lines.append), lines
+    assert all(": sound (" in line for line in lines)
+    # an altered force, an altered energy error: each is a problem
+    for dataset, row in (("muscle/force", 100), ("diagnostics/energy_error", 7)):
+        bad = tmp_path / f"bad-{row}.h5"
+        shutil.copy(files[0], bad)
+        with h5py.File(bad, "r+") as f:
+            f[dataset][row] += 1e-6
+        lines = []
+        assert not run_check([bad], echo=lines.append)
+        assert any(dataset in line or "energy_error" in line for line in lines), lines

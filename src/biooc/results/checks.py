@@ -156,8 +156,15 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
     """
     from biooc.mechanics.discrete import DiscreteMechanics, node_multipliers
     from biooc.mechanics.simulate import Trajectory, diagnose
+    from biooc.results.hdf5 import read_result
 
     path = Path(path)
+    with read_result(path) as f:
+        kind = str(f.attrs["kind"])
+    if kind == "muscle_example":
+        from biooc.results.example_checks import check_example
+
+        return check_example(path)
     s = _read(path)
     report = CheckReport(path)
     problems = report.problems
