@@ -1,0 +1,125 @@
+"""Replay of a muscle-driven optimum through the variational integrator at a finer step.
+
+The stored joint torques and muscle activations are held constant over each interval of the
+optimum, and the forced discrete Euler-Lagrange equations (4.14), (A.12) with the discrete
+muscle forces (6.23)-(6.24) are integrated at ``dt / refine``: each step solves for the
+increment ``u_n+1`` by Newton's method on the exact CasADi Jacobian, the Hill force of the
+step (6.19) depending on the new configuration through the path velocity. The deviation of
+the replayed motion from the optimum at the optimum's nodes is the transcription error of the
+coarse mesh, as for the torque-driven replay of :mod:`biooc.results.checks`.
+
+Status: not yet behind ``biooc check --replay``. At the optimum's own step the replay
+reproduces the stored optimum (throw, shotput: to 1e-8 m), and throw replays at dt/10 (6 cm,
+12.33 against 12.76 m/s); but Newton still fails on some steps (shotput at dt/2, throws
+solved with a 30-60 deg increment bound even at dt), which needs a better start or a
+continuation in the step before the replay can be trusted on every result.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from biooc.errors import SimulationError
+
+NEWTON_TOL = 1e-12  # relative to the step's momentum scale
+NEWTON_MAX_ITER = 50
+
+
+def _step_functions(problem):
+    """(first, step) residual functions of the unknown increment and their Jacobians."""
+    from biooc.muscles.actuation import MuscleSet
+    from biooc.transcription.dmocc import _Builder
+
+    b = _Builder(problem, False, "SX")
+    chain = problem.chain
+    ms = MuscleSet(chain, problem.muscles)
+    n_m, n_q, n_u = len(problem.muscles), chain.n_q, chain.n_dof
+    u = ca.SX.sym("u", n_u)
+    q_prev, q_now = ca.SX.sym("q_prev", n_q), ca.SX.sym("q_now", n_q)
+    t_prev, t_now = ca.SX.sym("tau_prev", n_u), ca.SX.sym("tau_now", n_u)
+    act, F_prev, h = ca.SX.sym("act", n_m), ca.SX.sym("F_prev", n_m), ca.SX.sym("h")
+    p0 = ca.SX.sym("p0", n_q)
+    q_next = b.f_reparam(u, q_now)
+    F_now = ms.forces(act, q_now, q_next, h)[0]
+    impulse = h / 2 * (ms.force_map(q_now) @ (F_prev + F_now))
+    r_step = b.f_del(q_prev, q_now, q_next, t_prev, t_now, h, impulse)
+    r_first = b.f_start(q_now, q_next, p0, t_now, h, h / 2 * (ms.force_map(q_now) @ F_now))
+    outs = ["residual", "jacobian", "q_next", "force"]
+    step = ca.Function(
+        "muscle_step",
+        [u, q_prev, q_now, t_prev, t_now, act, F_prev, h],
+        [r_step, ca.jacobian(r_step, u), q_next, F_now],
+        ["u", "q_prev", "q_now", "tau_prev", "tau_now", "act", "F_prev", "dt"],
+        outs,
+    )
+    first = ca.Function(
+        "muscle_first_step",
+        [u, q_now, p0, t_now, act, h],
+        [r_first, ca.jacobian(r_first, u), q_next, F_now],
+        ["u", "q_now", "p0", "tau_now", "act", "dt"],
+        outs,
+    )
+    return first, step
+
+
+def _newton(fn, u0: np.ndarray, args: tuple, scale: float, where: str):
+    """Newton's method with backtracking on |R|_inf (the muscles' force-velocity relation
+    makes the step equations stiff at large substeps)."""
+    u = u0.copy()
+    r, J, q_next, F = fn(u, *args)
+    r = np.asarray(r).ravel()
+    for _ in range(NEWTON_MAX_ITER):
+        if np.abs(r).max() <= NEWTON_TOL * scale:
+            return u, np.asarray(q_next).ravel(), np.asarray(F).ravel()
+        try:
+            du = np.linalg.solve(np.asarray(J), r)
+        except np.linalg.LinAlgError:
+            break
+        t = 1.0
+        for _ in range(30):
+            trial = fn(u - t * du, *args)
+            r_trial = np.asarray(trial[0]).ravel()
+            if np.abs(r_trial).max() < np.abs(r).max():
+                break
+            t /= 2
+        u = u - t * du
+        r, J, q_next, F = trial
+        r = r_trial
+    msg = f"Newton did not converge {where} (|R| {np.abs(r).max():.2e})"
+    raise SimulationError(msg)
+
+
+def replay_muscle_driven(
+    problem, q: np.ndarray, controls: np.ndarray, activations: np.ndarray, dt: float, refine: int
+) -> np.ndarray:
+    """Configurations of the replay at the optimum's nodes, (N+1, 12K).
+
+    Parameters
+    ----------
+    problem : the rebuilt OptimalControlProblem (with muscles). q : (N+1, 12K) the optimum.
+    controls : (N, n_c) N m. activations : (N, n_muscles) 1. dt : s. refine : substeps.
+
+    Raises
+    ------
+    SimulationError
+        When Newton fails at a step.
+    """
+    first, step = _step_functions(problem)
+    chain = problem.chain
+    N = q.shape[0] - 1
+    tau = controls @ problem.control_matrix().T
+    h = dt / refine
+    p0 = np.zeros(chain.n_q) if problem.p_init is None else np.asarray(problem.p_init, float)
+    scale = chain.total_mass * max(np.abs(chain.gravity).max(), 1.0) * h
+    qs = [q[0]]
+    u = np.zeros(chain.n_dof)
+    u, q_next, F = _newton(first, u, (q[0], p0, tau[0], activations[0], h), scale, "at step 1")
+    qs.append(q_next)
+    for j in range(1, N * refine):
+        k_prev, k_now = (j - 1) // refine, j // refine
+        args = (qs[-2], qs[-1], tau[k_prev], tau[k_now], activations[k_now], F, h)
+        momentum = np.abs(chain.mass_matrix @ (qs[-1] - qs[-2])).max() / h
+        u, q_next, F = _newton(step, u, args, max(scale, momentum), f"at step {j + 1}")
+        qs.append(q_next)
+    return np.asarray(qs)[::refine]

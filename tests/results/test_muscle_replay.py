@@ -1,0 +1,42 @@
+"""The variational replay of muscle-driven optima (biooc.results.muscle_replay)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from biooc.results import checks
+from biooc.results.muscle_replay import replay_muscle_driven
+from biooc.transcription.dmocc import body_point_numeric
+
+DIRECTION = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)  # the throw direction of (7.14)
+
+
+def _replay(path, refine):
+    s = checks._read(path)
+    chain, problem = checks._rebuild(path, s)
+    acts = np.column_stack([s.activations[m.geometry.name] for m in problem.muscles])
+    q = replay_muscle_driven(problem, s.q, s.controls, acts, s.dt, refine)
+    hand = [
+        np.array([body_point_numeric(chain, qn, "hand", np.zeros(3)) for qn in x]) for x in (s.q, q)
+    ]
+    speeds = [DIRECTION @ (x[-1] - x[-2]) / s.dt for x in hand]
+    return np.linalg.norm(hand[1] - hand[0], axis=1).max(), speeds
+
+
+@pytest.mark.parametrize("name", ["throw", "shotput"])
+def test_replay_at_the_optimum_step_reproduces_the_optimum(shipped_results, name):
+    # the optimum solves the same discrete equations: an independent forward solve finds it
+    deviation, (v_opt, v_rep) = _replay(shipped_results[name], 1)
+    assert deviation <= 1e-6
+    assert v_rep == pytest.approx(v_opt, rel=1e-6)
+
+
+def test_throw_replayed_at_a_tenth_of_the_step(shipped_results):
+    deviation, (v_opt, v_rep) = _replay(shipped_results["throw"], 10)
+    print(
+        f"\nthrow replayed at dt/10: hand {deviation:.3f} m off, "
+        f"speed {v_rep:.2f} vs {v_opt:.2f} m/s"
+    )
+    assert deviation < 0.2  # m
+    assert v_rep == pytest.approx(v_opt, rel=0.1)
