@@ -18,6 +18,8 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from biooc.results.atomic import write_atomically
+
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 TORQUE_SCENARIOS = ("reach", "reach_mintime", "finger_grasp", "steering")
 MUSCLE_SCENARIOS = ("arm_lift", "weight_lift", "shelf", "throw", "shotput")
@@ -277,9 +279,7 @@ def main(argv: list[str] | None = None) -> None:
     }
     path = Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(out, indent=2))
-    tmp.replace(path)
+    write_atomically(path, lambda tmp: tmp.write_text(json.dumps(out, indent=2)))
     console.print(f"wrote {path}")
 
 

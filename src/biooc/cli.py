@@ -26,6 +26,27 @@ app = typer.Typer(
 _state = {"debug": False}
 
 
+# options several commands share
+ResultFileOption = Annotated[
+    Optional[Path], typer.Option("-o", "--output", help="Result file (.h5).")  # noqa: UP045
+]
+VariantOption = Annotated[
+    Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
+]
+NodesOption = Annotated[
+    Optional[int],  # noqa: UP045
+    typer.Option("--nodes", help="Number of time steps N (N+1 nodes)."),
+]
+WorkersOption = Annotated[
+    Optional[int],  # noqa: UP045
+    typer.Option("--workers", help="Local worker processes (default: one per core)."),
+]
+SchedulerOption = Annotated[
+    Optional[str],  # noqa: UP045
+    typer.Option("--scheduler", help="Run on a Dask cluster: tcp://HOST:PORT."),
+]
+
+
 class Integrator(str, Enum):
     variational = "variational"
     rk4 = "rk4"
@@ -64,9 +85,7 @@ def _fail(exc: BioocError) -> None:
 @app.command()
 def simulate(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file.")],
-    output: Annotated[
-        Optional[Path], typer.Option("-o", "--output", help="Result file (.h5).")  # noqa: UP045
-    ] = None,
+    output: ResultFileOption = None,
     integrator: Annotated[
         Optional[Integrator],  # noqa: UP045
         typer.Option("--integrator", help="Override the scenario's integrator."),
@@ -75,9 +94,7 @@ def simulate(
     duration: Annotated[
         Optional[float], typer.Option("--duration", help="Duration in s.")  # noqa: UP045
     ] = None,
-    variant: Annotated[
-        Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
-    ] = None,
+    variant: VariantOption = None,
 ) -> None:
     """Forward-simulate a scenario and write an HDF5 result."""
     from biooc.run import run_simulation
@@ -102,24 +119,17 @@ def simulate(
 @app.command()
 def solve(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file with a problem section.")],
-    output: Annotated[
-        Optional[Path], typer.Option("-o", "--output", help="Result file (.h5).")  # noqa: UP045
-    ] = None,
+    output: ResultFileOption = None,
     criterion: Annotated[
         Optional[str],  # noqa: UP045
         typer.Option("--criterion", help="Optimise this criterion instead of the scenario's."),
     ] = None,
-    nodes: Annotated[
-        Optional[int],  # noqa: UP045
-        typer.Option("--nodes", help="Number of time steps N (N+1 nodes)."),
-    ] = None,
+    nodes: NodesOption = None,
     init: Annotated[
         Optional[Path],  # noqa: UP045
         typer.Option("--init", help="Start from a previous result file (.h5)."),
     ] = None,
-    variant: Annotated[
-        Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
-    ] = None,
+    variant: VariantOption = None,
     keep_partial: Annotated[
         bool,
         typer.Option(
@@ -171,21 +181,10 @@ def compare(
     output: Annotated[
         Optional[Path], typer.Option("-o", "--output", help="Output directory.")  # noqa: UP045
     ] = None,
-    nodes: Annotated[
-        Optional[int],  # noqa: UP045
-        typer.Option("--nodes", help="Number of time steps N (N+1 nodes)."),
-    ] = None,
-    variant: Annotated[
-        Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
-    ] = None,
-    workers: Annotated[
-        Optional[int],  # noqa: UP045
-        typer.Option("--workers", help="Local worker processes (default: one per core)."),
-    ] = None,
-    scheduler: Annotated[
-        Optional[str],  # noqa: UP045
-        typer.Option("--scheduler", help="Run on a Dask cluster: tcp://HOST:PORT."),
-    ] = None,
+    nodes: NodesOption = None,
+    variant: VariantOption = None,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Solve once per criterion (in parallel); print and save (CSV) every criterion on every
     result."""
@@ -224,14 +223,8 @@ def sweep(
         Optional[Path],  # noqa: UP045
         typer.Option("-o", "--output", help="Output directory (default: the file's output)."),
     ] = None,
-    workers: Annotated[
-        Optional[int],  # noqa: UP045
-        typer.Option("--workers", help="Local worker processes (default: one per core)."),
-    ] = None,
-    scheduler: Annotated[
-        Optional[str],  # noqa: UP045
-        typer.Option("--scheduler", help="Run on a Dask cluster: tcp://HOST:PORT."),
-    ] = None,
+    workers: WorkersOption = None,
+    scheduler: SchedulerOption = None,
 ) -> None:
     """Run a sweep: every combination of scenarios, criteria, N, parameter values and seeds
     is one solve. Writes DIR/tasks/<task>.h5, the best result per cell in DIR/best/, and
@@ -264,9 +257,7 @@ def muscles(
     output: Annotated[
         Optional[Path], typer.Option("-o", "--output", help="Plot file (.png).")  # noqa: UP045
     ] = None,
-    variant: Annotated[
-        Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
-    ] = None,
+    variant: VariantOption = None,
 ) -> None:
     """Moment arms and lengths of the muscles over the elbow's range, checked against Murray
     et al. (1995); flags jumps (paths flipping sides); plots them."""

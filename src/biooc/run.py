@@ -420,11 +420,10 @@ def run_compare(
     processes (default: one per core, at most one per criterion) or on the Dask cluster at
     ``scheduler``. A criterion whose solve fails is a row with its message.
     """
-    import csv
-
     from biooc.scenario.load import load_scenario
     from biooc.sweep.executors import make_executor
     from biooc.sweep.runner import execute
+    from biooc.sweep.summary import write_csv
     from biooc.sweep.tasks import Task
 
     base = load_scenario(scenario, variant=variant)
@@ -480,13 +479,7 @@ def run_compare(
             row["log_spiral_rms_m"] = out.metrics.get("log_spiral_rms_m")
         row["error"] = out.error
         rows.append(row)
-    csv_path = out_dir / f"{name}-compare.csv"
-    tmp = csv_path.with_name(f".{csv_path.name}.tmp")
-    with tmp.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(csv_path)
+    csv_path = write_csv(out_dir / f"{name}-compare.csv", rows)
     table = Table(title=f"{name}: criteria compared (rows: optimised for; columns: evaluated)")
     cols = ["criterion", "status", "iterations", "wall_time_s"] + [
         k for k in rows[0] if k.startswith("value:") or k == "log_spiral_rms_m"

@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import csv
 import io
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,6 +28,7 @@ import numpy as np
 from biooc.errors import ResultError
 from biooc.report.data import ResultData, load_result
 from biooc.report.example import ExampleData
+from biooc.results.atomic import write_atomically
 
 FORMATS = ("csv", "sto")
 
@@ -156,27 +155,6 @@ def read_sto(path: str | Path) -> tuple[dict[str, str], list[str], np.ndarray]:
     return header, labels, values
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        msg = f"cannot write {path}: directory {directory} does not exist"
-        raise ResultError(msg)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except OSError as exc:
-        msg = f"cannot write {path}: {exc.strerror or exc}"
-        raise ResultError(msg) from exc
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 def export_result(path: str | Path, fmt: str, output: str | Path | None = None) -> Path:
     """Export a result file as ``fmt`` (csv or sto) to ``output`` (default: the result's
     path with the format's suffix); returns the written path.
@@ -195,5 +173,5 @@ def export_result(path: str | Path, fmt: str, output: str | Path | None = None) 
     text = (
         _csv_text(table) if fmt == "csv" else _sto_text(table, f"{data.name} ({Path(path).name})")
     )
-    _write_atomic(out, text)
+    write_atomically(out, lambda tmp: tmp.write_text(text, encoding="utf-8", newline=""))
     return out

@@ -130,13 +130,7 @@ def result_page(
     compare_link: str | None,
 ) -> str:
     """The page of one result: summary, figures, 3D view and the scenario text."""
-    parts = [f"<h1>{e(data.name)} <small>{e(data.path.name)}</small></h1>"]
-    if data.description:
-        parts.append(f'<p class="description">{e(data.description)}</p>')
-    if compare_link:
-        parts.append(
-            f'<p><a href="{e(compare_link)}">Compare the criteria of {e(data.name)}</a></p>'
-        )
+    parts = _heading(data, compare_link, "criteria")
     parts.append("<h2>Summary</h2>" + _definitions(summary_items(data)))
     parts.append(
         '<h2>Motion</h2><div class="view3d" id="view3d"></div>'
@@ -300,6 +294,18 @@ def example_summary_items(data: ExampleData) -> list[tuple[str, str]]:
     return items
 
 
+def _heading(data, compare_link: str | None, compared: str) -> list[str]:
+    """Title, description and the link to the comparison page of a result page."""
+    parts = [f"<h1>{e(data.name)} <small>{e(data.path.name)}</small></h1>"]
+    if data.description:
+        parts.append(f'<p class="description">{e(data.description)}</p>')
+    if compare_link:
+        parts.append(
+            f'<p><a href="{e(compare_link)}">Compare the {compared} of {e(data.name)}</a></p>'
+        )
+    return parts
+
+
 def example_page(
     data: ExampleData,
     *,
@@ -308,13 +314,7 @@ def example_page(
     compare_link: str | None,
 ) -> str:
     """The page of one muscle example result: summary, figures, the scenario text."""
-    parts = [f"<h1>{e(data.name)} <small>{e(data.path.name)}</small></h1>"]
-    if data.description:
-        parts.append(f'<p class="description">{e(data.description)}</p>')
-    if compare_link:
-        parts.append(
-            f'<p><a href="{e(compare_link)}">Compare the integrators of {e(data.name)}</a></p>'
-        )
+    parts = _heading(data, compare_link, "integrators")
     parts.append("<h2>Summary</h2>" + _definitions(example_summary_items(data)))
     parts.append("<h2>Motion</h2>" + NO_VIEW)
     parts.append("<h2>Figures</h2>" + _figures(figures, directory))

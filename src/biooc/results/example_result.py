@@ -21,13 +21,11 @@ diagnostics/     energy_total (N+1,) J; muscle_work (N,) J, the work of each ste
 
 from __future__ import annotations
 
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
 
-from biooc import __version__
-from biooc.results.hdf5 import _dataset, write_atomically
+from biooc.results.hdf5 import _dataset, write_hdf5, write_header
 
 
 def write_example_result(path: str | Path, loaded, run) -> Path:
@@ -45,18 +43,8 @@ def write_example_result(path: str | Path, loaded, run) -> Path:
     """
 
     def fill(f) -> None:
-        f.attrs["biooc_version"] = __version__
-        f.attrs["scenario_name"] = loaded.spec.name
-        f.attrs["kind"] = "muscle_example"
+        write_header(f, loaded, "muscle_example", run.integrator)
         f.attrs["example"] = loaded.spec.example.kind
-        f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
-        f.attrs["integrator"] = run.integrator
-        sc = f.create_dataset("scenario", data=loaded.text)
-        sc.attrs["unit"] = "text"
-        sc.attrs["resolved"] = loaded.resolved_yaml
-        sc.attrs["sha256"] = loaded.sha256
-        sc.attrs["source"] = str(loaded.path)
-        sc.attrs["variant"] = ""
         _dataset(f, "time", run.time, "s")
         unit = "m" if loaded.spec.example.kind == "point_mass" else "m (phi), 1 (directors)"
         _dataset(f, "coordinates", np.atleast_2d(run.coordinates.T).T, unit)
@@ -77,4 +65,4 @@ def write_example_result(path: str | Path, loaded, run) -> Path:
         d.attrs["max_abs_energy_error"] = float(np.max(np.abs(run.echec)))
         d.attrs["wall_time_s"] = float(run.wall_time_s)
 
-    return write_atomically(path, fill)
+    return write_hdf5(path, fill)

@@ -40,8 +40,7 @@ optimal control adds controls/tau (N, n_c) N m, time_step s, a solver group (sta
 from __future__ import annotations
 
 import json
-import os
-import tempfile
+from collections.abc import Callable
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -51,6 +50,7 @@ import numpy as np
 
 from biooc import __version__
 from biooc.errors import ResultError
+from biooc.results.atomic import write_atomically
 
 
 def _dataset(group: h5py.Group, name: str, data, unit: str, description: str = "") -> None:
@@ -106,44 +106,32 @@ def write_result(
     ResultError
         If the directory does not exist or the file cannot be written.
     """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        msg = f"cannot write {path}: directory {directory} does not exist"
-        raise ResultError(msg)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        os.close(fd)
-        # mkstemp creates the file 0600; give the result the mode a plain open() would give
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        with h5py.File(tmp, "w") as f:
-            _fill(f, loaded, chain, traj, diag, kind, actuated or set())
-            if extra is not None:
-                extra(f)
-        os.replace(tmp, path)
-    except OSError as exc:
-        msg = f"cannot write {path}: {exc.strerror or exc}"
-        raise ResultError(msg) from exc
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+
+    def fill(f: h5py.File) -> None:
+        _fill(f, loaded, chain, traj, diag, kind, actuated or set())
+        if extra is not None:
+            extra(f)
+
+    return write_hdf5(path, fill)
 
 
-def _fill(f: h5py.File, loaded, chain, traj, diag, kind: str, actuated: set[str]) -> None:
+def write_header(f: h5py.File, loaded, kind: str, integrator: str) -> None:
+    """The root attributes and the ``scenario`` dataset every result file starts with."""
     f.attrs["biooc_version"] = __version__
     f.attrs["scenario_name"] = loaded.spec.name
     f.attrs["kind"] = kind
     f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
-    f.attrs["integrator"] = traj.integrator
+    f.attrs["integrator"] = integrator
     sc = f.create_dataset("scenario", data=loaded.text)
     sc.attrs["unit"] = "text"
     sc.attrs["resolved"] = loaded.resolved_yaml
     sc.attrs["sha256"] = loaded.sha256
     sc.attrs["variant"] = loaded.variant or ""
     sc.attrs["source"] = str(loaded.path)
+
+
+def _fill(f: h5py.File, loaded, chain, traj, diag, kind: str, actuated: set[str]) -> None:
+    write_header(f, loaded, kind, traj.integrator)
 
     m = f.create_group("model")
     m.create_dataset("bodies", data=np.array([b.name for b in chain.bodies], dtype="S"))
@@ -367,33 +355,18 @@ def _write_muscles(f: h5py.File, muscles: dict) -> None:
             _dataset(g, key, values[key], unit, description)
 
 
-def write_atomically(path: str | Path, fill) -> Path:
-    """Create the HDF5 file ``path`` by ``fill(h5py.File)`` in a temporary file of the target
-    directory, renamed into place only when complete (an earlier file survives any failure).
+def write_hdf5(path: str | Path, fill: Callable[[h5py.File], None]) -> Path:
+    """Create the HDF5 file ``path`` by ``fill(h5py.File)``, atomically
+    (:func:`biooc.results.atomic.write_atomically`).
 
     Raises
     ------
     ResultError
         If the directory does not exist or the file cannot be written.
     """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        msg = f"cannot write {path}: directory {directory} does not exist"
-        raise ResultError(msg)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    os.close(fd)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+
+    def write(tmp: Path) -> None:
         with h5py.File(tmp, "w") as f:
             fill(f)
-        os.replace(tmp, path)
-    except OSError as exc:
-        msg = f"cannot write {path}: {exc.strerror or exc}"
-        raise ResultError(msg) from exc
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+
+    return write_atomically(path, write)

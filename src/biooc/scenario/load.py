@@ -27,6 +27,7 @@ from biooc.errors import ScenarioError
 from biooc.scenario.overrides import apply_overrides
 from biooc.scenario.safe_yaml import (  # _parse, _read, _where: also used by sweep, example
     _construct,
+    _entry,
     _one_line,
     _parse,
     _read,
@@ -163,15 +164,6 @@ def resolved_yaml(spec: Scenario) -> str:
 
 
 # --------------------------------------------------------------------------- variants
-
-
-def _entry(node: Node, key: str) -> tuple[Node, Node] | None:
-    """The (key node, value node) pair of ``key`` in a mapping node."""
-    if isinstance(node, MappingNode):
-        for k, v in node.value:
-            if isinstance(k, ScalarNode) and k.value == key:
-                return k, v
-    return None
 
 
 def _variant_nodes(path: Path, root: Node) -> dict[str, Node]:

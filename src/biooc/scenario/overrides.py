@@ -13,20 +13,9 @@ import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from biooc.errors import ScenarioError
+from biooc.scenario.safe_yaml import _entry, _where
 
 __all__ = ["apply_overrides", "override_parts"]
-
-
-def _where(path: Path, node: Node) -> str:
-    return f"{path}:{node.start_mark.line + 1}:{node.start_mark.column + 1}"
-
-
-def _entry(node: Node, key: str) -> tuple[Node, Node] | None:
-    if isinstance(node, MappingNode):
-        for k, v in node.value:
-            if isinstance(k, ScalarNode) and k.value == key:
-                return k, v
-    return None
 
 
 _OVERRIDE_PART = re.compile(r"\.?([A-Za-z_][A-Za-z0-9_]*)|\[([^\]]+)\]")

@@ -116,6 +116,15 @@ def _where(path: Path, node: Node) -> str:
     return f"{path}:{node.start_mark.line + 1}:{node.start_mark.column + 1}"
 
 
+def _entry(node: Node, key: str) -> tuple[Node, Node] | None:
+    """The (key node, value node) pair of ``key`` in a mapping node."""
+    if isinstance(node, MappingNode):
+        for k, v in node.value:
+            if isinstance(k, ScalarNode) and k.value == key:
+                return k, v
+    return None
+
+
 def _check_tree(path: Path, root: Node) -> None:
     """Refuse object-constructing tags, recursive aliases and documents that expand (through
     aliases) to more than MAX_YAML_NODES nodes, before anything is constructed.

@@ -6,14 +6,11 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import shutil
-import tempfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from biooc.errors import ResultError
+from biooc.results.atomic import write_atomically
 from biooc.sweep.tasks import Task, TaskOutcome
 
 __all__ = ["SUMMARY_COLUMNS", "best_per_cell", "summary_rows", "write_summary"]
@@ -111,32 +108,14 @@ def summary_rows(
 _NO_FILE = ("error", "not run")
 
 
-def _atomic(path: Path, write: Callable[[Path], None]) -> Path:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except OSError as exc:
-        msg = f"cannot write {path}: {exc.strerror or exc}"
-        raise ResultError(msg) from exc
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
-
-
 def write_bytes_atomic(path: Path, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same directory."""
-    return _atomic(path, lambda tmp: tmp.write_bytes(data))
+    return write_atomically(path, lambda tmp: tmp.write_bytes(data))
 
 
 def copy_atomic(source: Path, path: Path) -> Path:
     """Copy a file to ``path`` through a temporary file in the same directory."""
-    return _atomic(path, lambda tmp: shutil.copyfile(source, tmp))
+    return write_atomically(path, lambda tmp: shutil.copyfile(source, tmp))
 
 
 def write_csv(path: Path, rows: list[dict[str, Any]]) -> Path:
@@ -148,7 +127,7 @@ def write_csv(path: Path, rows: list[dict[str, Any]]) -> Path:
             writer.writeheader()
             writer.writerows(rows)
 
-    return _atomic(path, write)
+    return write_atomically(path, write)
 
 
 def write_parquet(path: Path, rows: list[dict[str, Any]]) -> Path | None:
@@ -170,7 +149,7 @@ def write_parquet(path: Path, rows: list[dict[str, Any]]) -> Path | None:
     table = table.replace_schema_metadata(
         {"description": json.dumps({c: SUMMARY_COLUMNS.get(c, "") for c in columns})}
     )
-    return _atomic(path, lambda tmp: pq.write_table(table, tmp))
+    return write_atomically(path, lambda tmp: pq.write_table(table, tmp))
 
 
 def write_summary(out_dir: Path, rows: list[dict[str, Any]]) -> list[Path]:
