@@ -12,8 +12,8 @@ model:
   gravity: [0, 0, -9.81]
   reference_point: [0, 0, 0]
   bodies:
-    - {name: upper_arm, shape: {kind: cylinder, length: 0.30, radius: 0.045}}
-    - {name: forearm, shape: {kind: cylinder, length: 0.26, radius: 0.035}}
+    - {name: upper_arm, bone_radius: 0.012, shape: {kind: cylinder, length: 0.30, radius: 0.045}}
+    - {name: forearm, bone_radius: 0.009, shape: {kind: cylinder, length: 0.26, radius: 0.035}}
     - {name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}, payload: 0.5}
   joints:
     - {name: shoulder, type: spherical, parent: ground, child: upper_arm,
@@ -30,32 +30,36 @@ model:
   # on the ulna, so their insertions use the elbow's pronation-independent frame (9.9).
   # l_min / l_opt = 0.25 for all muscles: with the l_opt of Table C.2 it keeps every muscle
   # in the parabolic part of (6.21) over the anatomical range (BRA is the shortest path).
+  # Wrapping surfaces (for `model.muscle_path: wrap | smooth`): bone cylinders of 12 mm
+  # (humerus) and 9 mm (forearm), which every attachment lies outside, and a 20 mm elbow
+  # sphere. The paths ship straight; with `smooth` TRI's path flips to the front of the
+  # sphere beyond 137 deg flexion (see the README, Muscles).
   muscles:
-    - {name: BIC, l_opt: 0.331, pcsa_cm2: 5.1, f_max: 435.6, path: line, l_min_ratio: 0.25,
+    - {name: BIC, l_opt: 0.331, pcsa_cm2: 5.1, f_max: 435.6, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, 0.020, 0.140]},
        insertion: {body: forearm, point: [-0.006, 0.012, 0.085]},
        source: "origin near the coracoid/supraglenoid region, insertion radial tuberosity"}
-    - {name: BRD, l_opt: 0.274, pcsa_cm2: 1.2, f_max: 261.3, path: line, l_min_ratio: 0.25,
+    - {name: BRD, l_opt: 0.274, pcsa_cm2: 1.2, f_max: 261.3, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.012, 0.016, -0.080]},
        insertion: {body: forearm, point: [0.012, 0.008, -0.120]},
        source: "lateral supracondylar ridge to the radial styloid"}
-    - {name: ECRL, l_opt: 0.315, pcsa_cm2: 1.5, f_max: 304.9, path: line, l_min_ratio: 0.25,
+    - {name: ECRL, l_opt: 0.315, pcsa_cm2: 1.5, f_max: 304.9, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.022, 0.008, -0.115]},
        insertion: {body: forearm, point: [0.014, 0.004, -0.120]},
        source: "distal lateral supracondylar ridge to the distal radius (elbow part only)"}
-    - {name: BRA, l_opt: 0.263, pcsa_cm2: 5.4, f_max: 987.3, path: line, l_min_ratio: 0.25,
+    - {name: BRA, l_opt: 0.263, pcsa_cm2: 5.4, f_max: 987.3, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, 0.018, -0.020]},
        insertion: {body: forearm, point: [0.0, 0.010, 0.100], joint: elbow},
        source: "distal anterior humerus to the coronoid process of the ulna"}
-    - {name: PT, l_opt: 0.150, pcsa_cm2: 2.8, f_max: 566.2, path: line, l_min_ratio: 0.25,
+    - {name: PT, l_opt: 0.150, pcsa_cm2: 2.8, f_max: 566.2, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [-0.022, 0.012, -0.140]},
        insertion: {body: forearm, point: [0.018, 0.026, -0.010]},
        source: "medial epicondyle to the lateral mid-shaft of the radius"}
-    - {name: SUP, l_opt: 0.150, pcsa_cm2: 2.8, f_max: 476.0, path: line, l_min_ratio: 0.25,
+    - {name: SUP, l_opt: 0.150, pcsa_cm2: 2.8, f_max: 476.0, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.022, -0.006, -0.145]},
        insertion: {body: forearm, point: [-0.020, 0.018, 0.030]},
        source: "lateral epicondyle around the radius to its anterior proximal shaft"}
-    - {name: TRI, l_opt: 0.365, pcsa_cm2: 14.9, f_max: 624.3, path: line, l_min_ratio: 0.25,
+    - {name: TRI, l_opt: 0.365, pcsa_cm2: 14.9, f_max: 624.3, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, -0.020, 0.120]},
        insertion: {body: forearm, point: [0.0, -0.022, 0.150], joint: elbow},
        source: "posterior humerus (long head simplified) to the olecranon"}

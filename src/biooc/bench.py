@@ -87,18 +87,19 @@ def path_modes(
     max_cpu_time_s: float = 150.0,
 ) -> list[dict]:
     """The muscle path modes side by side on the same problems: success, iterations, wall time,
-    objective. ``wrap`` and ``smooth`` run twice: with the frozen-path Hessian (exact but for
-    the path curvature, :mod:`biooc.transcription.hessian`; the exact one needs third
-    derivatives of the paths, which CasADi builds in about a minute and 7 GB for 8 steps of
-    shelf) and with Ipopt's limited-memory Hessian; each such solve is capped at
-    ``max_cpu_time_s``."""
+    objective. ``line`` and ``smooth`` (:mod:`biooc.muscles.smooth_path`, what the
+    scenarios ship with) run with the exact Hessian. ``wrap`` (Table 6.2) runs twice: with the
+    frozen-path Hessian (exact but for the path curvature, :mod:`biooc.transcription.hessian`;
+    the exact one needs third derivatives of its case-switching paths, which CasADi builds in
+    about a minute and 7 GB for 8 steps of shelf) and with Ipopt's limited-memory Hessian,
+    each capped at ``max_cpu_time_s``."""
     rows = []
     for name in scenarios:
         for mode in modes:
-            hessians = ("exact",) if mode == "line" else ("exact", "limited-memory")
+            hessians = ("exact", "limited-memory") if mode == "wrap" else ("exact",)
             for hessian in hessians:
                 solver = None
-                if mode != "line":
+                if mode == "wrap":
                     solver = {"hessian": hessian, "options": {"max_cpu_time": max_cpu_time_s}}
                 _, _, motion, total = _solve(name, muscle_path=mode, solver=solver)
                 res = motion.result

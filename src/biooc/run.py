@@ -282,10 +282,18 @@ def solve_scenario(
     loaded, *, steps: int | None = None, init: Path | None = None, quiet: bool = False
 ):
     """Build and solve a loaded scenario's problem; returns the OptimalMotion."""
+    from biooc.errors import ScenarioError
     from biooc.scenario.build import build_problem
     from biooc.solve.driver import solve_problem, solver_options
 
-    setup = build_problem(loaded.spec, steps=steps)
+    try:
+        setup = build_problem(loaded.spec, steps=steps)
+    except ScenarioError as exc:
+        if exc.path is None or str(exc.path).startswith(str(loaded.path)):
+            raise
+        # a field-level error found while building: name the file too
+        msg = str(exc)[len(f"{exc.path}: ") :]
+        raise ScenarioError(msg, path=f"{loaded.path}: {exc.path}") from None
     criterion = " + ".join(c.name for c in setup.problem.criteria)
     progress, report = _ipopt_progress(f"{loaded.spec.name} [{criterion}]", quiet)
     with progress:

@@ -9,6 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
+from biooc.muscles.geometry import PATH_CASES
 from biooc.results.hdf5 import MUSCLE_UNITS
 from biooc.scenario.load import load_scenario
 from tests.cli.test_cli import PENDULUM, SCENARIOS, assert_one_line_error, biooc_cli
@@ -74,11 +75,16 @@ def test_solve_writes_the_muscles_group_with_units_and_shapes(arm_lift_file):
                 assert g[key].shape == (NODES,), (name, key)
             for key in PER_NODE:
                 assert g[key].shape == (NODES + 1,), (name, key)
+            kinds = np.asarray(g["path_kind"])
+            assert set(kinds) <= {c.encode() for c in PATH_CASES}
+            single = kinds != b"multiple"  # one surface or none: the directions are unit
             for key in PER_NODE_VECTOR:
                 assert g[key].shape == (NODES + 1, 3), (name, key)
-                assert np.allclose(np.linalg.norm(g[key], axis=1), 1, rtol=0, atol=1e-14)
-            assert np.allclose(g["direction_origin"], -np.asarray(g["direction_insertion"]))
-            assert set(g["path_kind"]) == {b"line"}
+                norms = np.linalg.norm(g[key], axis=1)
+                assert np.allclose(norms[single], 1, rtol=0, atol=1e-12), (name, key)
+            line = kinds == b"line"
+            d_o, d_i = np.asarray(g["direction_origin"]), np.asarray(g["direction_insertion"])
+            assert np.allclose(d_o[line], -d_i[line])
             act = np.asarray(g["activation"])
             assert act.min() >= 0 and act.max() <= 1
             assert np.asarray(g["force"]).min() >= 0

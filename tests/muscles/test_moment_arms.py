@@ -11,15 +11,20 @@ import pytest
 from biooc.muscles import hill
 from biooc.muscles.report import MURRAY_1995, murray_check, sweep_moment_arms
 from biooc.scenario.build import build_chain, build_muscles
-from biooc.scenario.load import load_scenario
-from tests.muscles.test_muscle_oc import ARM_LIFT, configuration_function, lengths, numpy_muscles
+from tests.muscles.test_muscle_oc import (
+    ARM_LIFT,
+    configuration_function,
+    lengths,
+    load_line,
+    numpy_muscles,
+)
 
 H = 1e-5  # rad, central differences: truncation ~ H^2 l''' ~ 1e-11 m
 
 
 @pytest.fixture(scope="module")
 def arm():
-    spec = load_scenario(ARM_LIFT).spec
+    spec = load_line(ARM_LIFT).spec
     chain = build_chain(spec.model)
     muscles = build_muscles(spec.model)
     return chain, numpy_muscles(spec), sweep_moment_arms(chain, muscles)

@@ -106,6 +106,15 @@ class NumpyMuscle:
         return e @ (self.insertion.jacobian(q) - self.origin.jacobian(q))
 
 
+def load_line(path, variant: str | None = None):
+    """A shipped muscle scenario with straight-line paths (``model.muscle_path: line``): this
+    file checks the transcription against an independent numpy model of straight muscles (the
+    smooth paths are checked in test_smooth_path.py)."""
+    loaded = load_scenario(path, variant=variant)
+    loaded.spec.model.muscle_path = "line"
+    return loaded
+
+
 def numpy_muscles(spec) -> list[NumpyMuscle]:
     """The muscles of a scenario's model section: geometry and Hill parameters (PCSA m^2)."""
     bodies = [b.name for b in spec.model.bodies]
@@ -189,7 +198,7 @@ class Packed:
 
 @pytest.fixture(scope="module")
 def packed() -> Packed:
-    loaded = load_scenario(ARM_LIFT)
+    loaded = load_line(ARM_LIFT)
     setup = build_problem(loaded.spec, steps=N_SMALL)
     problem = replace(setup.problem, criteria=[Criterion(c) for c in MUSCLE_CRITERIA])
     tr = transcribe(problem)
@@ -259,7 +268,7 @@ def sample_configurations(chain, count: int = 4) -> list[np.ndarray]:
 
 @pytest.fixture(scope="module")
 def arm():
-    loaded = load_scenario(ARM_LIFT)
+    loaded = load_line(ARM_LIFT)
     problem = build_problem(loaded.spec, steps=N_SMALL).problem
     return problem, numpy_muscles(loaded.spec)
 
@@ -365,7 +374,7 @@ OBJECTIVE_RTOL = 1e-4
 @cache
 def coarse(name: str, variant: str | None):
     """(loaded, setup, motion) of a coarse solve, solved once per session."""
-    loaded = load_scenario(SCENARIOS / f"{name}.yaml", variant=variant)
+    loaded = load_line(SCENARIOS / f"{name}.yaml", variant=variant)
     setup = build_problem(loaded.spec, steps=COARSE[(name, variant)][0])
     motion = solve_problem(
         setup,

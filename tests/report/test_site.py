@@ -66,14 +66,21 @@ def test_comparison_page_overlays_criteria(report_site, compare_dir):
 
 def test_muscle_lines_have_the_stored_lengths(shipped_results):
     """The 3D view's straight muscle lines (attachments recomputed from q, including the
-    elbow-frame insertions of BRA and TRI) are as long as the stored path lengths."""
+    elbow-frame insertions of BRA and TRI) are as long as the stored path lengths where the
+    path is straight, and no longer where it wraps."""
     data = load_result(shipped_results["shotput"])
     ends = muscle_endpoints(data)
     assert set(ends) == set(data.muscles)
+    straight = 0
+    with h5py.File(shipped_results["shotput"], "r") as f:
+        kinds = {name: np.asarray(f[f"muscles/{name}/path_kind"]) for name in ends}
     for name, (xo, xi) in ends.items():
-        np.testing.assert_allclose(
-            np.linalg.norm(xi - xo, axis=1), data.muscles[name]["length"], rtol=1e-9, atol=1e-12
-        )
+        chord, length = np.linalg.norm(xi - xo, axis=1), data.muscles[name]["length"]
+        line = kinds[name] == b"line"
+        straight += int(line.sum())
+        np.testing.assert_allclose(chord[line], length[line], rtol=1e-9, atol=1e-12)
+        assert np.all(chord[~line] <= length[~line] + 1e-12)
+    assert straight >= len(ends)
 
 
 def test_bodies_and_end_effector_follow_the_result(shipped_results):

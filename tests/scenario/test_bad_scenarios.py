@@ -27,6 +27,7 @@ BAD = Path(__file__).resolve().parents[1] / "data" / "bad"
 EXPECTED: dict[str, tuple[str, str]] = {
     "activation_bounds_inverted.yaml": ("solve", "problem.activation_bounds"),
     "alias_bomb.yaml": ("solve", "alias bomb"),
+    "attachment_inside_bone.yaml": ("solve", "model.muscles[0].origin.point: the origin lies"),
     "binary.yaml": ("solve", "binary file"),
     "bodies_is_a_mapping.yaml": ("simulate", "model.bodies: expected a list"),
     "cardan_axes_not_orthogonal.yaml": ("solve", "model.joints[1].axes"),

@@ -30,7 +30,16 @@ class MuscleSet:
         self.force_map = ca.Function(
             "muscle_force_map", [qa], [-length_jacobian(chain, geoms, qa).T], ["q"], ["W"]
         )
-        l0, l1 = self.lengths(qa), self.lengths(qb)
+        # lengths and force map of one node together (they share the path's subexpressions;
+        # the transcription evaluates them once per node)
+        self.path_state = ca.Function(
+            "muscle_path_state",
+            [qa],
+            [lengths, -ca.jacobian(lengths, qa).T],
+            ["q"],
+            ["length", "W"],
+        )
+        l0, l1 = ca.SX.sym("l_now", n), ca.SX.sym("l_next", n)
         v = (l1 - l0) / h
         forces, fl, fv = [], [], []
         for k, m in enumerate(muscles):
@@ -38,10 +47,19 @@ class MuscleSet:
             forces.append(hill.muscle_force(act[k], l0[k], v[k], p))
             fl.append(hill.force_length(l0[k], p.l_opt, p.l_opt * p.l_min_ratio))
             fv.append(hill.force_velocity(v[k], p.v_max, p.gamma, p.B1, p.B2, p.B3))
+        # the Hill force of an interval from the lengths at its ends
+        self.forces_from_lengths = ca.Function(
+            "muscle_forces_from_lengths",
+            [act, l0, l1, h],
+            [ca.vertcat(*forces), v, ca.vertcat(*fl), ca.vertcat(*fv)],
+            ["act", "l_now", "l_next", "dt"],
+            ["force", "velocity", "fl", "fv"],
+        )
+        la, lb = self.lengths(qa), self.lengths(qb)
         self.forces = ca.Function(
             "muscle_forces",
             [act, qa, qb, h],
-            [ca.vertcat(*forces), v, ca.vertcat(*fl), ca.vertcat(*fv)],
+            self.forces_from_lengths(act, la, lb, h),
             ["act", "q_now", "q_next", "dt"],
             ["force", "velocity", "fl", "fv"],
         )

@@ -5,6 +5,10 @@ on the forearm cylinder, helix-line on the upper-arm cylinder, else the candidat
 intersects the bodies least. Bodies are tested as in Table 6.1, with the distance to the
 *clamped* axis segment, i.e. the finite cylinders are capsules.
 
+``smooth=True`` is a soft minimum over the candidates of the same cases (kept as a library
+function and tested); the scenarios' ``path: smooth`` is the case-free path of
+:mod:`biooc.muscles.smooth_path` instead, which converges where this blend did not.
+
 Built on the single-cylinder wraps of :mod:`biooc.muscles.paths` (which re-exports
 :func:`elbow_path` and :func:`elbow_path_sx`). Both exist as numpy (returns
 :class:`~biooc.muscles.paths.WrapResult`) and CasADi (``elbow_path_sx``; SX or MX in and out,

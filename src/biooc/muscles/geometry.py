@@ -19,7 +19,10 @@ from biooc.mechanics.chain import Chain
 from biooc.mechanics.joints import CardanJoint
 
 PATH_KINDS = ("line", "wrap", "smooth")
-PATH_CASES = ("line", "line-helix", "helix-line", "approx")
+PATH_CASES = ("line", "line-helix", "helix-line", "approx", "sphere", "multiple")
+"""Path case at a node: Table 6.2's four for ``wrap``; a ``smooth`` path reports ``line``,
+``line-helix`` (insertion's bone touched), ``helix-line`` (origin's bone), ``sphere`` or
+``multiple`` (:mod:`biooc.muscles.smooth_path`)."""
 
 
 @dataclass(frozen=True)
@@ -91,13 +94,24 @@ class WrapSurfaces:
 @dataclass(frozen=True)
 class MuscleGeometry:
     """Origin, insertion and path of a muscle: ``line`` (straight), ``wrap`` (Table 6.2 around
-    the bodies in ``wrap``) or ``smooth`` (the same with every case switch blended, C1)."""
+    the surfaces in ``wrap``) or ``smooth`` (line plus the excess of each surface on its own,
+    :mod:`biooc.muscles.smooth_path`; C1, no case switch)."""
 
     name: str
     origin: Attachment
     insertion: Attachment
     path: str = "line"
     wrap: WrapSurfaces | None = None
+    # smooth path: which surfaces (origin's bone, insertion's bone, joint sphere) it can
+    # touch over the joint's range (biooc.muscles.smooth_path.screen_surfaces)
+    surfaces: tuple[bool, bool, bool] = (True, True, True)
+
+    def smooth_inputs(self, chain: Chain, q):
+        """The inputs of :func:`biooc.muscles.smooth_path.smooth_path_function` at q."""
+        xo, xi = self.origin.position(chain, q), self.insertion.position(chain, q)
+        c1, c2, s = self.wrap.at(chain, q)
+        return [xo, xi, c1.center, c1.axis, c1.radius, c1.half_length,
+                c2.center, c2.axis, c2.radius, c2.half_length, s.center, s.radius]  # fmt: skip
 
     def _path(self, chain: Chain, q: ca.SX):
         """(length, direction at origin, direction at insertion, case index)."""
@@ -113,7 +127,9 @@ class MuscleGeometry:
             raise ValueError(msg)
         cyl1, cyl2, sphere = self.wrap.at(chain, q)
         if self.path == "smooth":
-            return elbow_path_sx(xo, xi, cyl1, cyl2, sphere, smooth=True)
+            from biooc.muscles.smooth_path import smooth_elbow_path
+
+            return smooth_elbow_path(xo, xi, cyl1, cyl2, sphere, self.surfaces)
         return elbow_path_sx(xo, xi, cyl1, cyl2, sphere)
 
     def length(self, chain: Chain, q: ca.SX) -> ca.SX:
@@ -126,7 +142,7 @@ class MuscleGeometry:
         return d1, d2
 
     def case(self, chain: Chain, q: ca.SX) -> ca.SX:
-        """Index of the path case (0 line, 1 line-helix, 2 helix-line, 3 approx)."""
+        """Index into :data:`PATH_CASES` of the path case."""
         return self._path(chain, q)[3]
 
 

@@ -24,6 +24,12 @@ MURRAY_1995 = {
 }
 
 
+JUMP_FLOOR = 2e-3
+"""A change (m) between neighbouring sweep points below this is never flagged as a jump: the
+steep but continuous change where a path starts to touch a surface stays under it, a path
+flipping sides jumps by centimetres."""
+
+
 @dataclass
 class MomentArmSweep:
     """Lengths (m) and moment arms (m) over a grid of the elbow's two angles (rad)."""
@@ -48,7 +54,7 @@ class MomentArmSweep:
                     d = np.abs(np.diff(data, axis=axis))
                     typical = np.median(d) + 1e-6 * (np.abs(data).max() + 1e-12)
                     bad = np.argwhere(d > factor * typical + 1e-4)
-                    if bad.size and d.max() > 1e-3:
+                    if bad.size and d.max() > JUMP_FLOOR:
                         i = bad[0]
                         found.append(
                             f"{name}: {label} jumps by {d[tuple(i)]:.4f} m near "

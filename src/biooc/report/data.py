@@ -205,8 +205,8 @@ def attachment_path(data: ResultData, attachment: dict) -> np.ndarray:
 
 
 def muscle_endpoints(data: ResultData) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Origin and insertion paths (n, 3) m of every muscle of the scenario (straight line
-    between them; the shipped scenarios use straight paths)."""
+    """Origin and insertion paths (n, 3) m of every muscle of the scenario (the view draws
+    the straight line between them; a wrapping path's stored length is longer)."""
     out = {}
     for m in data.resolved.get("model", {}).get("muscles") or []:
         if m.get("name") in data.muscles:

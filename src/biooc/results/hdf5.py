@@ -343,7 +343,10 @@ MUSCLE_UNITS = {
     "length": ("m", "path length at each node"),
     "direction_origin": ("1", "unit force direction at the origin, each node"),
     "direction_insertion": ("1", "unit force direction at the insertion, each node"),
-    "path_kind": ("name", "path case at each node (line, line-helix, helix-line, approx)"),
+    "path_kind": (
+        "name",
+        "path case at each node (line, line-helix, helix-line, approx, sphere, multiple)",
+    ),
 }
 
 

@@ -193,9 +193,18 @@ def _wrap_surfaces(model: ModelSpec, muscle, index: int):
         if shape is None or shape.kind != "cylinder":
             msg = f"a wrapping path needs a cylinder body, {body.name!r} is not one"
             raise ScenarioError(msg, path=f"model.muscles[{index}].{end}.body")
-        return BodyCylinder(
-            body.name, int(shape.axis), float(shape.radius), float(shape.length) / 2
-        )
+        radius = float(body.bone_radius if body.bone_radius is not None else shape.radius)
+        point = np.asarray(getattr(muscle, end).point, float)
+        axis = int(shape.axis)
+        radial = np.delete(point, axis - 1)
+        if np.linalg.norm(radial) < radius * (1 - 1e-9):
+            msg = (
+                f"the {end} lies {1e3 * np.linalg.norm(radial):.1f} mm from the axis of "
+                f"{body.name!r}, inside its bone cylinder of radius {1e3 * radius:.1f} mm "
+                "(set the body's bone_radius or move the point)"
+            )
+            raise ScenarioError(msg, path=f"model.muscles[{index}].{end}.point")
+        return BodyCylinder(body.name, axis, radius, float(shape.length) / 2)
 
     c1, c2 = cylinder("origin"), cylinder("insertion")
     joint = next((j for j in model.joints if j.parent == c1.body and j.child == c2.body), None)
@@ -203,6 +212,42 @@ def _wrap_surfaces(model: ModelSpec, muscle, index: int):
         msg = f"no joint connects {c1.body!r} to {c2.body!r} for the wrapping sphere"
         raise ScenarioError(msg, path=f"model.muscles[{index}].path")
     return WrapSurfaces(c1, c2, joint.name, float(muscle.sphere_radius))
+
+
+def _screen_smooth_paths(chain, muscles: list, limits: list) -> list:
+    """Smooth paths over a joint with finite limits on both its angles keep only the
+    surfaces they can touch within those limits (exact: the others contribute nothing)."""
+    import dataclasses
+
+    from biooc.muscles.smooth_path import screen_surfaces
+
+    smooth = [m for m in muscles if m.geometry.path == "smooth"]
+    if not smooth:
+        return muscles
+    bounds = {lim.joint: (lim.lower, lim.upper) for lim in limits}
+    out = list(muscles)
+    for joint in {m.geometry.wrap.joint for m in smooth}:
+        lo, hi = bounds.get(joint, (None, None))
+        if lo is None or lo.size != 2 or not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            continue
+        group = [
+            i
+            for i, m in enumerate(out)
+            if m.geometry.path == "smooth" and m.geometry.wrap.joint == joint
+        ]
+        sl = chain.dof_slices[joint]
+
+        def inputs(theta, group=group, sl=sl):
+            th = ca.SX.zeros(chain.n_dof)
+            th[sl] = theta
+            q = chain.configuration(th)
+            return [out[i].geometry.smooth_inputs(chain, q) for i in group]
+
+        flags = screen_surfaces(inputs, (lo[0], hi[0]), (lo[1], hi[1]))
+        for i, active in zip(group, flags, strict=True):
+            geometry = dataclasses.replace(out[i].geometry, surfaces=active)
+            out[i] = dataclasses.replace(out[i], geometry=geometry)
+    return out
 
 
 def build_muscles(model: ModelSpec) -> list:
@@ -325,7 +370,7 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
         director_bounds=directors,
         effort_max=ps.effort_max,
         criteria=[Criterion(n, w, o) for n, w, o in ps.criterion_list()],
-        muscles=build_muscles(spec.model),
+        muscles=_screen_smooth_paths(chain, build_muscles(spec.model), limits),
         activation_bounds=tuple(ps.activation_bounds),
         max_increment=None if ps.max_increment_deg is None else np.radians(ps.max_increment_deg),
     )

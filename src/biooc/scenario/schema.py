@@ -92,6 +92,11 @@ class BodySpec(Spec):
     payload: float = Field(
         0.0, ge=0, description="A point mass at the centre of mass (a held weight, ball), kg."
     )
+    bone_radius: Positive | None = Field(
+        None,
+        description="Radius (m) of the bone cylinder that wrapping muscle paths go around, "
+        "along the shape's axis; default: the shape's radius.",
+    )
 
     @model_validator(mode="after")
     def _check_mass_source(self) -> BodySpec:

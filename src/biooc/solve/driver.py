@@ -297,7 +297,7 @@ def solve_problem(
         x0 = feasible.x
         origin += ", then a feasibility solve"
     hess_lag = None
-    if options.hessian == "exact" and any(m.geometry.path != "line" for m in problem.muscles):
+    if options.hessian == "exact" and any(m.geometry.path == "wrap" for m in problem.muscles):
         # the exact Hessian of wrapping paths is out of reach (third derivatives of the path
         # lengths); this one is exact but for the path curvature
         from biooc.transcription.hessian import frozen_path_hessian

@@ -207,6 +207,17 @@ class _Builder:
         self.muscle_set = MuscleSet(self.chain, self.problem.muscles)
         self.f_W = self.muscle_set.force_map
         self._muscle_forces: dict[int, ca.SX] = {}
+        self._path_state: dict[int, tuple] = {}
+        # smooth paths: lengths and W once per node (shared subexpressions, half the Hessian);
+        # straight lines keep the per-interval evaluation (the same NLP, the same iterates)
+        self.share_paths = any(m.geometry.path == "smooth" for m in self.problem.muscles)
+
+    def path_state(self, n: int):
+        """Muscle lengths and force map W at node n, built once per node (so the path's
+        expression appears once per node in the NLP)."""
+        if n not in self._path_state:
+            self._path_state[n] = self.muscle_set.path_state(self.q(n))
+        return self._path_state[n]
 
     def activations(self, n: int) -> ca.SX:
         return self.xs[self.layout.slice("a", n)]
@@ -222,6 +233,10 @@ class _Builder:
                     self.activations(n), self.q(n), self.q(n + 1), self.dt, qa, qb,
                     ms.lengths(qa), ms.lengths(qb), self.f_W(qa), self.f_W(qb),
                 )  # fmt: skip
+            elif self.share_paths:
+                self._muscle_forces[n] = self.muscle_set.forces_from_lengths(
+                    self.activations(n), self.path_state(n)[0], self.path_state(n + 1)[0], self.dt
+                )[0]
             else:
                 self._muscle_forces[n] = self.muscle_set.forces(
                     self.activations(n), self.q(n), self.q(n + 1), self.dt
@@ -240,7 +255,12 @@ class _Builder:
             total += self.muscle_forces(n - 1)
         if after:
             total += self.muscle_forces(n)
-        W = self.f_W(self.qbar(n) if self.frozen_paths else self.q(n))
+        if self.frozen_paths:
+            W = self.f_W(self.qbar(n))
+        elif self.share_paths:
+            W = self.path_state(n)[1]
+        else:
+            W = self.f_W(self.q(n))
         return self.dt / 2 * (W @ total)
 
     # -- symbolic accessors (criteria context) ------------------------------------------------
@@ -338,7 +358,7 @@ def transcribe(
         raise TranscriptionError(msg)
     with_lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria)
     if symbolic is None:
-        symbolic = "MX" if any(m.geometry.path != "line" for m in problem.muscles) else "SX"
+        symbolic = "MX" if any(m.geometry.path == "wrap" for m in problem.muscles) else "SX"
     b = _Builder(problem, with_lam, symbolic, frozen_paths)
     chain, N, dt = problem.chain, problem.n_steps, b.dt
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
