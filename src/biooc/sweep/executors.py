@@ -82,7 +82,9 @@ class LocalExecutor:
                 raise
             finally:
                 if self._pool is not None:
-                    self._pool.shutdown(wait=False, cancel_futures=True)
+                    # every future is done, the workers idle: wait for them, so that no pool
+                    # thread is left to the interpreter's exit (a traceback on stderr there)
+                    self._pool.shutdown(wait=True, cancel_futures=True)
                     self._pool = None
             if todo:
                 restarts += 1
