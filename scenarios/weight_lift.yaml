@@ -29,8 +29,8 @@ model:
   # in the parabolic part of (6.21) over the anatomical range (BRA is the shortest path).
   # Wrapping surfaces (for `model.muscle_path: wrap | smooth`): bone cylinders of 12 mm
   # (humerus) and 9 mm (forearm), which every attachment lies outside, and a 20 mm elbow
-  # sphere. The paths ship straight; with `smooth` TRI's path flips to the front of the
-  # sphere beyond 137 deg flexion (see the README, Muscles).
+  # sphere. TRI's olecranon insertion sits 12 mm behind and 21 mm above the elbow centre,
+  # so that its path wraps the back of the sphere up to about 150 deg flexion.
   muscles:
     - {name: BIC, l_opt: 0.331, pcsa_cm2: 5.1, f_max: 435.6, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, 0.020, 0.140]},
@@ -58,7 +58,7 @@ model:
        source: "lateral epicondyle around the radius to its anterior proximal shaft"}
     - {name: TRI, l_opt: 0.365, pcsa_cm2: 14.9, f_max: 624.3, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, -0.020, 0.120]},
-       insertion: {body: forearm, point: [0.0, -0.022, 0.150], joint: elbow},
+       insertion: {body: forearm, point: [0.0, -0.012, 0.151], joint: elbow},
        source: "posterior humerus (long head simplified) to the olecranon"}
 problem:
   steps: 26

@@ -361,12 +361,12 @@ def test_muscle_force_is_internal(arm):
 # infeasible (or at the iteration limit); mass_10 at 14 nodes needs 580 iterations, at 16 about 280.
 COARSE = {
     # (scenario, variant): (nodes, objective, unit)
-    ("arm_lift", None): (10, 19.146895213690335, "N^2 m^2 s + s"),
-    ("weight_lift", None): (10, 115.78032842660416, "N^2 m^2 s + s"),
-    ("weight_lift", "mass_10"): (16, 228.7861869809786, "N^2 m^2 s + s"),
-    ("shelf", None): (10, 6.108974578244095, "N^2 m^2 s + s"),
-    ("throw", None): (10, -11.965358981409892, "m/s"),
-    ("shotput", None): (12, -4.356155439087482, "m/s"),
+    ("arm_lift", None): (10, 17.865917753408795, "N^2 m^2 s + s"),
+    ("weight_lift", None): (10, 110.07165878288183, "N^2 m^2 s + s"),
+    ("weight_lift", "mass_10"): (16, 257.5175934572052, "N^2 m^2 s + s"),
+    ("shelf", None): (10, 5.958833190778163, "N^2 m^2 s + s"),
+    ("throw", None): (10, -11.970900047548888, "m/s"),
+    ("shotput", None): (12, -4.229040051801193, "m/s"),
 }
 OBJECTIVE_RTOL = 1e-4
 

@@ -143,24 +143,21 @@ def test_screening_leaves_the_lengths_unchanged(arm):
 
 
 def test_moment_arms_do_not_jump(arm):
-    """Up to 135 deg flexion the smooth paths' moment arms change between neighbouring grid
+    """Over the elbow's range the smooth paths' moment arms change between neighbouring grid
     points (5 deg flexion, 10 deg pronation) by at most 2 mm more than the straight lines' (a
-    path flipping sides jumps by centimetres): contact comes in continuously. Beyond about
-    137 deg TRI's origin and olecranon insertion lie on opposite sides of the elbow sphere's
-    centre and its path flips to the front (a limitation of the shipped geometry, in the
-    README)."""
+    path flipping sides jumps by centimetres): contact comes in continuously, and
+    ``biooc muscles`` flags nothing."""
     chain, muscles, _ = arm
-    smooth = sweep_moment_arms(chain, muscles, flexion_deg=(0.0, 135.0), n=(28, 19))
+    smooth = sweep_moment_arms(chain, muscles)
     spec = load_scenario(ARM_LIFT).spec
     spec.model.muscle_path = "line"
-    line = sweep_moment_arms(chain, build_muscles(spec.model), flexion_deg=(0.0, 135.0), n=(28, 19))
+    line = sweep_moment_arms(chain, build_muscles(spec.model))
     for axis in (1, 2):
         for arms in ("arm_flexion", "arm_pronation"):
             step = np.abs(np.diff(getattr(smooth, arms), axis=axis)).max()
             reference = np.abs(np.diff(getattr(line, arms), axis=axis)).max()
             assert step <= reference + 0.002, (arms, axis, step, reference)
-    full = sweep_moment_arms(chain, muscles)
-    assert [j for j in full.jumps() if not j.startswith("TRI")] == []
+    assert smooth.jumps() == []
 
 
 def test_arm_lift_solves_with_smooth_paths_and_keeps_the_structure():

@@ -64,7 +64,7 @@ model:
        source: "lateral epicondyle around the radius to its anterior proximal shaft"}
     - {name: TRI, l_opt: 0.365, pcsa_cm2: 14.9, f_max: 624.3, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, -0.020, 0.120]},
-       insertion: {body: forearm, point: [0.0, -0.022, 0.150], joint: elbow},
+       insertion: {body: forearm, point: [0.0, -0.012, 0.151], joint: elbow},
        source: "posterior humerus (long head simplified) to the olecranon"}
 problem:
   steps: 26
