@@ -137,15 +137,9 @@ OVERLAYS = (
 
 def write_overlays(group: list[ResultData], directory: Path) -> list[tuple[str, str]]:
     """Draw the overlays that apply into ``directory``; returns (stem, caption) in order."""
-    from biooc.report.figures import save
+    from biooc.report.figures import write_overlay_figures
 
-    out = []
-    for stem, caption, draw in OVERLAYS:
-        fig = draw(group)
-        if fig is not None:
-            save(fig, directory, stem)
-            out.append((stem, caption))
-    return out
+    return write_overlay_figures(group, directory, OVERLAYS)
 
 
 def cross_table(group: list[ResultData]) -> tuple[list[str], list[list]] | None:

@@ -19,7 +19,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from biooc.report.example import ExampleData
-from biooc.report.figures import XYZ, _margins, colour, save
+from biooc.report.figures import XYZ, _margins, colour, save, write_overlay_figures
 
 EERR_YLIM = (-1.5, 2.0)  # % (the thesis' axis of Eerr)
 MUSCLE_PANELS = (
@@ -282,10 +282,4 @@ OVERLAYS = (
 
 def write_overlays(group: Sequence[ExampleData], directory: Path) -> list[tuple[str, str]]:
     """Draw the overlays that apply into ``directory``; returns (stem, caption) in order."""
-    out = []
-    for stem, caption, draw in OVERLAYS:
-        fig = draw(group)
-        if fig is not None:
-            save(fig, directory, stem)
-            out.append((stem, caption))
-    return out
+    return write_overlay_figures(group, directory, OVERLAYS)

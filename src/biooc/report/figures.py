@@ -394,6 +394,18 @@ def save(fig: Figure, directory: Path, stem: str, formats: tuple[str, ...] = ("p
     return out
 
 
+def write_overlay_figures(group, directory: Path, overlays) -> list[tuple[str, str]]:
+    """Draw each ``(stem, caption, draw)`` of ``overlays`` whose ``draw(group)`` returns a
+    figure into ``directory``; returns (stem, caption) in order."""
+    out = []
+    for stem, caption, draw in overlays:
+        fig = draw(group)
+        if fig is not None:
+            save(fig, directory, stem)
+            out.append((stem, caption))
+    return out
+
+
 def write_figures(data: ResultData, directory: Path) -> list[tuple[FigureSpec, str]]:
     """Draw every figure that applies to ``data`` into ``directory`` (PNG and SVG).
 
