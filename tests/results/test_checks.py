@@ -150,11 +150,28 @@ def test_overwritten_bytes_give_one_line(shipped_results, tmp_path):
         assert line.startswith(f"error: {path}: ")
 
 
-def test_replay_is_refused_cleanly_for_muscles_and_simulations(shipped_results):
-    result = _check("--replay", shipped_results["shelf"], shipped_results["pendulum3"])
+def test_replay_is_refused_cleanly_for_simulations(shipped_results):
+    result = _check("--replay", shipped_results["pendulum3"])
     assert result.exit_code == 0, result.stdout
-    assert "supports torque-driven optimal control only" in result.stdout
     assert "a forward simulation: nothing to replay" in result.stdout
+
+
+def test_muscle_driven_replay_continuous_and_variational_agree(shipped_results):
+    """The shipped throw (N = 15) replayed with its activations: the continuous dynamics with
+    Hill forces at the continuous path velocity and the variational integrator at dt/10 with
+    the discrete forces (6.23)-(6.24) are independent computations of the same motion; they
+    agree, and the one-interval defects bound the local error of the N = 15 mesh."""
+    result = _check("--replay", shipped_results["throw"])
+    assert result.exit_code == 0, result.stdout
+    print("\n" + result.stdout)
+    report = check_result(shipped_results["throw"], replay=True)
+    r = report.replay
+    # measured: continuous 3.31e-2 m at the end (max 8.87e-2), variational 3.43e-2 (8.95e-2)
+    assert r["continuous_max_m"] == pytest.approx(r["fine_max_m"], rel=0.1)
+    assert r["continuous_max_m"] < 0.2
+    # measured 3.19e-2 m, in the last interval (the fastest)
+    assert r["defect_max_m"] < 0.05
+    assert "one interval of the continuous dynamics from each node" in result.stdout
 
 
 def _reach_replay(tmp_path: Path, n: int) -> dict:
@@ -174,6 +191,8 @@ def test_replay_deviation_shrinks_with_the_mesh(tmp_path):
     assert fine["continuous_end_m"] < 0.5 * coarse["continuous_end_m"]
     assert fine["fine_end_m"] < 0.5 * coarse["fine_end_m"]
     assert fine["continuous_end_m"] == pytest.approx(fine["fine_end_m"], rel=0.05)
+    # local error of a second-order scheme: O(dt^3) per interval
+    assert fine["defect_max_m"] < 0.25 * coarse["defect_max_m"]
 
 
 @pytest.mark.slow

@@ -48,9 +48,16 @@ def integrate_adaptive(
 
 
 class MinimalDynamics:
-    """Equations of motion of a chain in its minimal coordinates theta."""
+    """Equations of motion of a chain in its minimal coordinates theta.
 
-    def __init__(self, chain: Chain) -> None:
+    With ``muscles`` (each with ``geometry`` and ``parameters``, as in
+    :class:`biooc.muscles.actuation.MuscleSet`) the applied forces include the Hill forces
+    (6.19) ``W(q) F(act, l(q), v)`` at the continuous path velocity ``v = -W^T q'``
+    (``W = -dl/dq^T``, the force map of the discrete scheme), and the functions below take the
+    activations ``act`` as a third input.
+    """
+
+    def __init__(self, chain: Chain, muscles: list | None = None) -> None:
         self.chain = chain
         n = chain.n_dof
         th, thd, tau = ca.SX.sym("theta", n), ca.SX.sym("theta_dot", n), ca.SX.sym("tau", n)
@@ -63,6 +70,22 @@ class MinimalDynamics:
         )
         bias = ca.jacobian(qdot, th) @ thd  # (dJ/dt) theta_dot
         f_applied = gravity_f + chain.joint_forces(q, tau)
+        inputs, names = [tau], ["tau"]
+        if muscles:
+            from biooc.muscles import hill
+            from biooc.muscles.actuation import MuscleSet
+
+            act = ca.SX.sym("act", len(muscles))
+            lengths, W = MuscleSet(chain, muscles).path_state(q)
+            v = -W.T @ qdot
+            F = ca.vertcat(
+                *[
+                    hill.muscle_force(act[k], lengths[k], v[k], m.parameters)
+                    for k, m in enumerate(muscles)
+                ]
+            )
+            f_applied = f_applied + W @ F
+            inputs, names = [tau, act], ["tau", "act"]
         M_red = J.T @ M @ J
         rhs = J.T @ (f_applied - M @ bias)
         thdd = ca.solve(M_red, rhs)
@@ -73,17 +96,18 @@ class MinimalDynamics:
         lam = ca.solve(G @ Minv @ G.T, G @ Minv @ (f_applied - M @ qddot))
         x = ca.vertcat(th, thd)
         xdot = ca.vertcat(thd, thdd)
-        self.ode = ca.Function("minimal_ode", [x, tau], [xdot], ["x", "tau"], ["x_dot"])
+        self.ode = ca.Function("minimal_ode", [x, *inputs], [xdot], ["x", *names], ["x_dot"])
         self.ode_jac = ca.Function(
-            "minimal_ode_jacobian", [x, tau], [ca.jacobian(xdot, x)], ["x", "tau"], ["jac"]
+            "minimal_ode_jacobian", [x, *inputs], [ca.jacobian(xdot, x)], ["x", *names], ["jac"]
         )
         self.state_map = ca.Function(
             "minimal_state_map",
-            [x, tau],
+            [x, *inputs],
             [q, M @ qdot, lam],
-            ["x", "tau"],
+            ["x", *names],
             ["q", "p", "lam"],
         )
+        self.configuration = ca.Function("minimal_configuration", [x], [q], ["x"], ["q"])
         self.theta_of_q = ca.Function(
             "minimal_coordinates",
             [chain_q := ca.SX.sym("q", chain.n_q)],
@@ -152,18 +176,23 @@ def replay(
     dt: float,
     rtol: float = 1e-11,
     atol: float = 1e-12,
+    muscles: list | None = None,
+    activations: np.ndarray | None = None,
 ) -> np.ndarray:
     """Configurations (N+1, 12K) of the continuous dynamics under piecewise-constant torques
     ``tau`` (N, n_dof) held on each interval of length dt: an accurate reference (DOP853 per
     interval, so no step straddles a torque jump) to check how physical a discrete optimum is.
+
+    With ``muscles``, their ``activations`` (N, n_muscles) are held on each interval too and
+    the Hill forces follow the continuous path length and velocity (:class:`MinimalDynamics`).
     """
-    md = MinimalDynamics(chain)
+    md = MinimalDynamics(chain, muscles)
     x = md.initial_state(q0, qdot0)
     states = [x]
     for n in range(tau.shape[0]):
-        tau_n = tau[n]
+        args = (tau[n],) if not muscles else (tau[n], activations[n])
         sol = solve_ivp(
-            lambda t, y, _tau=tau_n: np.asarray(md.ode(y, _tau)).ravel(),
+            lambda t, y, _args=args: np.asarray(md.ode(y, *_args)).ravel(),
             (0.0, dt),
             states[-1],
             method="DOP853",
@@ -175,5 +204,46 @@ def replay(
             raise SimulationError(msg)
         states.append(sol.y[:, -1])
     xs = np.array(states)
-    q, _, _ = md.state_map.map(xs.shape[0])(xs.T, np.zeros((chain.n_dof, xs.shape[0])))
-    return np.asarray(q).T
+    return np.asarray(md.configuration.map(xs.shape[0])(xs.T)).T
+
+
+def interval_defects(
+    chain: Chain,
+    q: np.ndarray,
+    p: np.ndarray,
+    tau: np.ndarray,
+    dt: float,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    muscles: list | None = None,
+    activations: np.ndarray | None = None,
+) -> np.ndarray:
+    """Configurations (N, 12K) reached by the continuous dynamics over one interval from each
+    node of a discrete trajectory: interval n starts at ``q[n]`` with the velocity of the node
+    momentum ``p[n]`` (``J^T M J theta' = J^T p``, the mass-weighted projection onto the
+    constraint manifold's tangent space, which removes the constraint-impulse part of the
+    discrete momentum) and holds ``tau[n]`` (and ``activations[n]``). Compared with ``q[n+1]``
+    this is the local error of the transcription, free of the open-loop amplification an
+    unstable motion adds to a replay from the start (multiple-shooting defects).
+    """
+    md = MinimalDynamics(chain, muscles)
+    M = chain.mass_matrix
+    ends = []
+    for n in range(tau.shape[0]):
+        th = np.asarray(md.theta_of_q(q[n])).ravel()
+        J = np.asarray(md.jacobian(th))
+        x0 = np.concatenate([th, np.linalg.solve(J.T @ M @ J, J.T @ p[n])])
+        args = (tau[n],) if not muscles else (tau[n], activations[n])
+        sol = solve_ivp(
+            lambda t, y, _args=args: np.asarray(md.ode(y, *_args)).ravel(),
+            (0.0, dt),
+            x0,
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+        )
+        if not sol.success:
+            msg = f"replay of interval {n} failed: {sol.message}"
+            raise SimulationError(msg)
+        ends.append(np.asarray(md.configuration(sol.y[:, -1])).ravel())
+    return np.array(ends)

@@ -15,14 +15,16 @@ model rebuilt from the resolved scenario the file stores, :func:`check_result` r
 and compares them with the stored diagnostics. Any difference or violation beyond round-off
 is a problem, reported on its own line.
 
-``--replay`` (:func:`replay_result`) re-simulates the stored controls from the stored initial
-state through the continuous equations of motion in minimal coordinates (DOP853, rtol 1e-10,
-the controls held constant over each interval as the discrete forcing assumes) and through
-the variational integrator at a 10 times finer step, and reports how far the replayed motion
-ends from the optimum: the transcription error of the mesh. It supports torque-driven optimal
-control results; muscle-driven results (the muscle forces depend on the path velocity, which
-the minimal-coordinate replay does not model) and forward simulations are reported as not
-replayed.
+``--replay`` (:func:`replay_result`) re-simulates the stored controls (and muscle
+activations) from the stored initial state through the continuous equations of motion in
+minimal coordinates (DOP853, rtol 1e-10, controls and activations held constant over each
+interval as the discrete forcing assumes, the Hill forces at the continuous path length and
+velocity) and through the variational integrator at a 10 times finer step, and reports how
+far the replayed motion ends from the optimum. An open-loop replay from the start also
+amplifies any instability of the motion (a fast throw diverges by decimetres from millimetre
+differences), so it further integrates one interval of the continuous dynamics from every
+node of the optimum and reports the largest end-effector defect: the local transcription
+error of the mesh. Forward simulations are reported as not replayed.
 """
 
 from __future__ import annotations
@@ -269,14 +271,12 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
     if replay:
         if problem is None:
             report.replay_note = "a forward simulation: nothing to replay"
-        elif problem.n_muscles:
-            report.replay_note = (
-                "muscle-driven result: --replay supports torque-driven optimal control only "
-                "(the minimal-coordinate replay has no muscle path velocities)"
-            )
         else:
+            acts = None
+            if problem.n_muscles:
+                acts = np.column_stack([s.activations[m.geometry.name] for m in problem.muscles])
             try:
-                report.replay = replay_result(problem, s.q, s.controls, s.dt)
+                report.replay = replay_result(problem, s.q, s.controls, s.dt, s.p, acts)
             except SimulationError as exc:  # the replay's integrator, not the file, failed
                 report.replay_note = f"the replay failed: {exc}"
     return report
@@ -412,47 +412,53 @@ def end_effector(problem) -> tuple[str, np.ndarray]:
 
 
 def replay_result(
-    problem, q: np.ndarray, controls: np.ndarray, dt: float
+    problem,
+    q: np.ndarray,
+    controls: np.ndarray,
+    dt: float,
+    p: np.ndarray | None = None,
+    activations: np.ndarray | None = None,
 ) -> dict[str, float | str]:
-    """Re-simulate stored controls from the stored initial state; deviations from ``q``.
+    """Re-simulate stored controls (and activations) from the stored initial state; deviations
+    from ``q``.
 
     Returns
     -------
     dict
         ``continuous_end_m`` / ``continuous_max_m``: distance of the end effector from the
         optimum's at the final node / over all nodes (m) under the continuous dynamics
-        (DOP853, rtol 1e-10, controls constant per interval); ``continuous_angle_rad``: the
-        largest joint-angle deviation at the final node (rad, the rotation between the
-        joint's relative orientations, :func:`joint_rotation_deviation`) and
-        ``continuous_angle_joint`` the joint it occurs at;
-        ``continuous_target_miss_m``
-        (when the problem has a final point): distance from the target; and the same with
-        ``fine_`` for the variational integrator at dt / 10.
+        (DOP853, rtol 1e-10, controls and activations constant per interval, muscle forces at
+        the continuous path velocity); ``continuous_angle_rad``: the largest joint-angle
+        deviation at the final node (rad, the rotation between the joint's relative
+        orientations, :func:`joint_rotation_deviation`) and ``continuous_angle_joint`` the
+        joint it occurs at; ``continuous_target_miss_m`` (when the problem has a final
+        point): distance from the target; the same with ``fine_`` for the variational
+        integrator at dt / 10 (for muscles, Newton on the forced DEL with the Hill forces,
+        :mod:`biooc.results.muscle_replay`; when it fails, ``fine_note`` says where instead);
+        with the node momenta ``p``: ``defect_max_m``, the largest distance of the end
+        effector after one interval of the continuous dynamics started from the optimum's node
+        state, from the optimum's next node, and ``defect_interval`` (0-based) where it
+        occurs (:func:`biooc.mechanics.minimal.interval_defects`).
     """
-    from biooc.mechanics.minimal import replay
+    from biooc.mechanics.minimal import interval_defects, replay
     from biooc.mechanics.simulate import simulate_variational
+    from biooc.results.muscle_replay import replay_muscle_driven
     from biooc.transcription.dmocc import body_point_numeric
 
     chain = problem.chain
     N = q.shape[0] - 1
     tau = controls @ problem.control_matrix().T
+    muscles = problem.muscles if problem.n_muscles else None
     if problem.p_init is None or not np.any(problem.p_init):
         qdot0 = np.zeros(chain.n_q)
     else:
         qdot0 = problem.p_init / np.diag(chain.mass_matrix)
-    q_cont = replay(chain, q[0], qdot0, tau, dt, rtol=REPLAY_RTOL, atol=REPLAY_ATOL)
-
-    def held(t: float) -> np.ndarray:
-        return tau[min(int(t / dt), N - 1)]
-
-    fine = simulate_variational(
-        chain, q[0], np.zeros(chain.n_dof), dt / REPLAY_REFINE, N * REPLAY_REFINE, held
-    )
-    q_fine = fine.q[::REPLAY_REFINE]
+    tol = {"rtol": REPLAY_RTOL, "atol": REPLAY_ATOL, "muscles": muscles, "activations": activations}
+    q_cont = replay(chain, q[0], qdot0, tau, dt, **tol)
     body, point = end_effector(problem)
+    x_opt = np.array([body_point_numeric(chain, qn, body, point) for qn in q])
 
     def deviation(q_other: np.ndarray, prefix: str) -> dict[str, float]:
-        x_opt = np.array([body_point_numeric(chain, qn, body, point) for qn in q])
         x_rep = np.array([body_point_numeric(chain, qn, body, point) for qn in q_other])
         dist = np.linalg.norm(x_rep - x_opt, axis=1)
         angle, joint = joint_rotation_deviation(chain, q[-1], q_other[-1])
@@ -467,7 +473,29 @@ def replay_result(
             out[f"{prefix}_target_miss_m"] = float(np.linalg.norm(x_rep[-1] - fp.target))
         return out
 
-    return {**deviation(q_cont, "continuous"), **deviation(q_fine, "fine")}
+    out = deviation(q_cont, "continuous")
+    if muscles:
+        try:
+            q_fine = replay_muscle_driven(problem, q, controls, activations, dt, REPLAY_REFINE)
+            out.update(deviation(q_fine, "fine"))
+        except SimulationError as exc:
+            out["fine_note"] = str(exc)
+    else:
+
+        def held(t: float) -> np.ndarray:
+            return tau[min(int(t / dt), N - 1)]
+
+        fine = simulate_variational(
+            chain, q[0], np.zeros(chain.n_dof), dt / REPLAY_REFINE, N * REPLAY_REFINE, held
+        )
+        out.update(deviation(fine.q[::REPLAY_REFINE], "fine"))
+    if p is not None:
+        ends = interval_defects(chain, q, p, tau, dt, **tol)
+        x_end = np.array([body_point_numeric(chain, qn, body, point) for qn in ends])
+        defects = np.linalg.norm(x_end - x_opt[1:], axis=1)
+        out["defect_max_m"] = float(defects.max())
+        out["defect_interval"] = int(np.argmax(defects))
+    return out
 
 
 def _rotation(q: np.ndarray, k: int | None) -> np.ndarray:
@@ -506,12 +534,24 @@ def _replay_line(path: Path, r: dict) -> str:
             text += f", {r[f'{prefix}_target_miss_m']:.3e} m off target"
         return text
 
-    return (
+    fine_label = f"variational at dt/{REPLAY_REFINE}"
+    if "fine_end_m" in r:
+        fine = part("fine", fine_label)
+    else:
+        fine = f"{fine_label}: not replayed, {r['fine_note']}"
+    text = (
         f"{path}: replay: "
         + part("continuous", f"continuous dynamics (DOP853, rtol {REPLAY_RTOL:g})")
         + "; "
-        + part("fine", f"variational at dt/{REPLAY_REFINE}")
+        + fine
     )
+    if "defect_max_m" in r:
+        text += (
+            f"; one interval of the continuous dynamics from each node: end effector at most "
+            f"{r['defect_max_m']:.3e} m from the optimum's next node (interval "
+            f"{r['defect_interval'] + 1})"
+        )
+    return text
 
 
 def run_check(paths: list[Path], replay: bool = False, echo=print) -> bool:

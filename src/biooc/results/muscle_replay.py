@@ -8,11 +8,11 @@ step (6.19) depending on the new configuration through the path velocity. The de
 the replayed motion from the optimum at the optimum's nodes is the transcription error of the
 coarse mesh, as for the torque-driven replay of :mod:`biooc.results.checks`.
 
-Status: not yet behind ``biooc check --replay``. At the optimum's own step the replay
-reproduces the stored optimum (throw, shotput: to 1e-8 m), and throw replays at dt/10 (6 cm,
-12.33 against 12.76 m/s); but Newton still fails on some steps (shotput at dt/2, throws
-solved with a 30-60 deg increment bound even at dt), which needs a better start or a
-continuation in the step before the replay can be trusted on every result.
+``biooc check --replay`` runs it next to the continuous replay (which is the robust one):
+at the optimum's own step it reproduces the stored optimum (throw, shotput: to 1e-8 m), and
+the shipped throw replays at dt/10 within 1 % of the continuous replay (8.95 against 8.87 cm
+at the worst node); but Newton still fails on some steps of some optima (the fastest steps of
+throws solved with a 30-60 deg increment bound, even at dt), and the check then says where.
 """
 
 from __future__ import annotations
