@@ -1,0 +1,97 @@
+"""The shapes of the optimal throw and shot put (Maas 2014, 9.2.4), on the shipped scenarios.
+
+Thesis, 9.2.4.1: "momentum is gained by taking the arm far back. Then, the arm is usually
+pulled fast forward like a pitch with the elbow ahead". 9.2.4.2: "The gaining of momentum,
+which is typical for long throw motions, is not observable anymore and [...] the heavy shot is
+held close to the neck during a long part of the motion. During the last steps of the motion,
+the arm pushes forward explosively." Each is measured here on the N = 15 optima of
+``scenarios/throw.yaml`` and ``scenarios/shotput.yaml``, with the shoulder (at the origin,
+next to the neck) as the reference point and the throw direction (e2 + e3)/sqrt(2) of (7.14).
+"""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+
+from biooc.scenario.build import build_chain
+from biooc.scenario.load import load_scenario
+from biooc.transcription.dmocc import body_point_numeric
+
+DIRECTION = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
+
+
+def _motion(path):
+    """(hand centre of mass, elbow centre, elbow flexion in deg) per node."""
+    with h5py.File(path, "r") as f:
+        q = np.asarray(f["q"])
+        hand = np.asarray(f["bodies/hand/com"])
+        flexion = np.degrees(np.asarray(f["joints/elbow/angle"])[:, 0])
+        resolved = str(f["scenario"].attrs["resolved"])
+    spec = load_scenario(f"{path}:scenario", text=resolved).spec
+    chain = build_chain(spec.model)
+    elbow_joint = next(j for j in spec.model.joints if j.name == "elbow")
+    elbow = np.array(
+        [body_point_numeric(chain, qn, "upper_arm", np.array(elbow_joint.point_parent)) for qn in q]
+    )
+    return hand, elbow, flexion
+
+
+@pytest.fixture(scope="module")
+def throw(shipped_results):
+    return _motion(shipped_results["throw"])
+
+
+@pytest.fixture(scope="module")
+def shot(shipped_results):
+    return _motion(shipped_results["shotput"])
+
+
+def _backswing(hand: np.ndarray) -> float:
+    """How far (m) the hand goes back along the throw direction before it is thrown."""
+    s = hand @ DIRECTION
+    return float(s[0] - s.min())
+
+
+def test_throw_takes_the_arm_far_back_then_forward(throw):
+    hand, _, _ = throw
+    s = hand @ DIRECTION
+    back = _backswing(hand)
+    k = int(np.argmin(s))
+    print(f"\nthrow: hand back {back:.3f} m along the throw direction (node {k}), "
+          f"then forward {s[-1] - s[k]:.3f} m")  # fmt: skip
+    # measured: 0.314 m back (node 10 of 15), then 0.620 m forward
+    assert back > 0.2
+    assert 0.3 * len(s) < k < len(s) - 2  # the backswing is a phase, not the last step
+    assert s[-1] - s[k] > 2 * back * 0.9
+
+
+def test_throw_elbow_leads_the_hand_into_the_last_steps(throw):
+    hand, elbow, _ = throw
+    lead = (elbow - hand) @ DIRECTION  # > 0: the elbow is ahead of the hand
+    print(f"\nthrow: elbow ahead of the hand along the throw direction by {lead.round(3)} m")
+    # measured: ahead at nodes 8-14 (by up to 0.19 m); the hand passes it in the last step
+    ahead = np.flatnonzero(lead > 0.05)
+    assert ahead.size >= 3
+    assert ahead.max() >= len(lead) - 3  # ahead during the final steps
+    assert lead[-1] < 0  # and the hand whips past at release
+
+
+def test_shot_is_held_near_the_neck_then_pushed(shot, throw):
+    hand, _, flexion = shot
+    r = np.linalg.norm(hand, axis=1)  # distance from the shoulder
+    k = int(np.argmin(r))
+    near = np.flatnonzero(r < 0.3)
+    print(f"\nshot: hand within 0.3 m of the shoulder at {near.size} of {len(r)} nodes, closest "
+          f"{r[k]:.3f} m (node {k}, elbow flexed {flexion[k]:.0f} deg); then pushed to "
+          f"{r[-1]:.3f} m, elbow extending to {flexion[-1]:.0f} deg; backswing "
+          f"{_backswing(hand):.3f} m (throw {_backswing(throw[0]):.3f} m)")  # fmt: skip
+    # measured: 9 of 16 nodes within 0.3 m, closest 0.099 m at node 12 with the elbow at
+    # 168 deg; then 0.295 m and 134 deg at the end; backswing 0.058 m against 0.313 m
+    assert near.size >= len(r) // 3  # close during a long part of the motion
+    assert r[k] < 0.15 and flexion[k] > 140
+    assert len(r) - 5 <= k < len(r) - 1  # the push takes the last steps
+    assert r[-1] - r[k] > 0.15 and flexion[k] - flexion[-1] > 20  # the elbow extends
+    # no gaining of momentum by a backswing
+    assert _backswing(hand) < 0.3 * _backswing(throw[0])
