@@ -92,3 +92,11 @@ problem:
     throw_distance: {weight: 1.0, body: hand, point: [0, 0, 0], direction: [0, 1, 1]}
 solver:
   tol: 1.0e-8
+variants:
+  # The same task on a mesh four times finer (N = 60 over the same range of durations) with
+  # the joint speed bound at 2571 deg/s (11.25 deg per 4.4-5.6 ms step, i.e. 45 deg per step
+  # of the N = 15 mesh). At N = 15 only 20 deg per step keeps every step accurate; on this
+  # mesh the faster release is resolved (one interval of the continuous dynamics from each
+  # node stays within 1 mm of the next node; README "How fast does the reference arm throw").
+  fine:
+    problem: {steps: 60, dt_range: [0.004375, 0.005625], max_increment_deg: 11.25}

@@ -32,13 +32,16 @@ def _solve(
     variant: str | None = None,
     muscle_path: str | None = None,
     solver: dict | None = None,
+    overrides: dict | None = None,
 ):
     from biooc.scenario.build import build_problem
     from biooc.scenario.load import load_scenario
     from biooc.solve.driver import solve_problem, solver_options
 
     start = time.perf_counter()
-    loaded = load_scenario(SCENARIOS / f"{name}.yaml", criterion=criterion, variant=variant)
+    loaded = load_scenario(
+        SCENARIOS / f"{name}.yaml", criterion=criterion, variant=variant, overrides=overrides
+    )
     if muscle_path is not None:
         loaded.spec.model.muscle_path = muscle_path
     if solver:
@@ -193,6 +196,73 @@ def simulation_speed() -> dict:
     }
 
 
+def throw_speed_row(name: str, variant: str | None = None, overrides: dict | None = None) -> dict:
+    """A throw's (7.14) optimum checked against the continuous dynamics: the final speed, the
+    final speed with the last interval integrated continuously from its start node, and the
+    largest one-interval hand defect (:func:`biooc.mechanics.minimal.interval_defects`)."""
+    from biooc.mechanics.minimal import interval_defects
+    from biooc.transcription.dmocc import body_point_numeric
+
+    direction = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
+    loaded, setup, motion, total = _solve(name, variant=variant, overrides=overrides)
+    problem, traj = setup.problem, motion.trajectory
+    acts = np.column_stack([motion.muscles[m.name]["activation"] for m in problem.muscles])
+    ends = interval_defects(
+        problem.chain, traj.q, traj.p, traj.tau, traj.dt, muscles=problem.muscles,
+        activations=acts,
+    )  # fmt: skip
+    hand = [
+        np.array([body_point_numeric(problem.chain, qn, "hand", np.zeros(3)) for qn in x])
+        for x in (traj.q, ends)
+    ]
+    return {
+        "scenario": name + (f" ({variant})" if variant else ""),
+        "steps": problem.n_steps,
+        "max_increment_deg": loaded.spec.problem.max_increment_deg or "none",
+        "status": motion.result.status,
+        "iterations": motion.result.iterations,
+        "total_wall_time_s": total,
+        "duration_s": traj.dt * problem.n_steps,
+        "final_speed_m_s": float(direction @ (hand[0][-1] - hand[0][-2]) / traj.dt),
+        "continuous_final_speed_m_s": float(direction @ (hand[1][-1] - hand[0][-2]) / traj.dt),
+        "max_interval_defect_m": float(np.linalg.norm(hand[1] - hand[0][1:], axis=1).max()),
+    }
+
+
+def throw_speed_study(
+    cases=(
+        ("throw", 15, 20.0),
+        ("throw", 15, 45.0),
+        ("throw", 15, None),
+        ("throw", 30, 20.0),
+        ("throw", 30, 45.0),
+        ("throw", 60, 45.0),
+        ("shotput", 15, 20.0),
+        ("shotput", 15, 45.0),
+        ("shotput", 15, None),
+        ("shotput", 30, 20.0),
+        ("shotput", 30, 45.0),
+        ("shotput", 30, None),
+    ),
+) -> list[dict]:
+    """How fast can the reference arm throw? throw and shotput at N steps over the same range
+    of durations (dt_range scaled by 15 / N) and with the per-step increment bound scaled to
+    the same joint speed (``cap`` deg per N = 15 step; None: no bound), each optimum checked
+    against the continuous dynamics (:func:`throw_speed_row`)."""
+    rows = []
+    for name, n, cap in cases:
+        f = n / 15
+        overrides = {
+            "problem.steps": n,
+            "problem.dt_range": [0.0175 / f, 0.0225 / f],
+            "problem.max_increment_deg": None if cap is None else cap / f,
+        }
+        row = throw_speed_row(name, overrides=overrides)
+        row["cap_deg_per_15_steps"] = "none" if cap is None else cap
+        rows.append(row)
+    return rows
+
+
 def _table(title: str, rows: list[dict], columns: tuple[str, ...]) -> Table:
     table = Table(title=title)
     for col in columns:
@@ -254,6 +324,16 @@ def main(argv: list[str] | None = None) -> None:
                 f"{r['scenario']}: final hand speed along the throw direction "
                 f"{r['final_hand_speed_along_throw_m_s']:.2f} m/s"
             )
+    console.print("throw and shot put speeds under refinement ...")
+    speeds = throw_speed_study()
+    speeds += [throw_speed_row(name, variant="fine") for name in ("throw", "shotput")]
+    for r in speeds[-2:]:
+        r["cap_deg_per_15_steps"] = 45.0
+    speed_cols = ("scenario", "steps", "max_increment_deg", "cap_deg_per_15_steps", "status",
+                  "iterations",
+                  "total_wall_time_s", "final_speed_m_s", "continuous_final_speed_m_s",
+                  "max_interval_defect_m")  # fmt: skip
+    console.print(_table("throw and shot put: speed, refinement, physics", speeds, speed_cols))
     console.print("muscle path modes (shelf, throw) ...")
     modes = path_modes()
     mode_cols = ("scenario", "path", "hessian", "status", "iterations", "total_wall_time_s")
@@ -273,6 +353,7 @@ def main(argv: list[str] | None = None) -> None:
         "muscle_scenarios": muscle_rows,
         "cylinder_wrap": wrap,
         "path_modes": modes,
+        "throw_speed_study": speeds,
         "report": report,
         "reach_refinement": refinement,
         "refinement_changes": changes,

@@ -95,3 +95,31 @@ def test_shot_is_held_near_the_neck_then_pushed(shot, throw):
     assert r[-1] - r[k] > 0.15 and flexion[k] - flexion[-1] > 20  # the elbow extends
     # no gaining of momentum by a backswing
     assert _backswing(hand) < 0.3 * _backswing(throw[0])
+
+
+# -- how fast, and is it physical ---------------------------------------------------------------
+def test_unbounded_shot_put_gains_speed_from_integrator_error():
+    """Without the per-step increment bound the N = 15 shot is 50 % faster, but one of its
+    steps is 15 cm away from what the continuous dynamics do over that interval; with the
+    shipped 20 deg bound every step is within 5 mm (tests/results/test_checks.py): the bound
+    keeps the optimum physical."""
+    from biooc.bench import throw_speed_study
+
+    [row] = throw_speed_study(cases=(("shotput", 15, None),))
+    print(f"\nshotput N=15 unbounded: {row}")
+    # measured: 8.57 m/s, worst step 0.152 m; bounded 5.65 m/s, 0.0049 m
+    assert row["status"] == "Solve_Succeeded"
+    assert row["final_speed_m_s"] > 8.0 and row["max_interval_defect_m"] > 0.1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "minimum"), [("throw", 17.0), ("shotput", 7.0)])
+def test_fine_variant_is_faster_and_physical(name, minimum):
+    """The shipped ``fine`` variants (N = 60 over the same durations, 2571 deg/s): measured
+    throw 18.15 m/s and shot 7.21 m/s, every step within 1 mm of the continuous dynamics."""
+    from biooc.bench import throw_speed_row
+
+    row = throw_speed_row(name, variant="fine")
+    print(f"\n{name} fine: {row}")
+    assert row["steps"] == 60 and row["status"] == "Solve_Succeeded"
+    assert row["final_speed_m_s"] > minimum and row["max_interval_defect_m"] < 2e-3

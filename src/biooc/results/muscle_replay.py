@@ -23,6 +23,7 @@ import numpy as np
 from biooc.errors import SimulationError
 
 NEWTON_TOL = 1e-12  # relative to the step's momentum scale
+NEWTON_FLOOR = 1e-13  # N s: round-off of the residual's terms, reached first on tiny substeps
 NEWTON_MAX_ITER = 50
 
 
@@ -70,7 +71,7 @@ def _newton(fn, u0: np.ndarray, args: tuple, scale: float, where: str):
     r, J, q_next, F = fn(u, *args)
     r = np.asarray(r).ravel()
     for _ in range(NEWTON_MAX_ITER):
-        if np.abs(r).max() <= NEWTON_TOL * scale:
+        if np.abs(r).max() <= max(NEWTON_TOL * scale, NEWTON_FLOOR):
             return u, np.asarray(q_next).ravel(), np.asarray(F).ravel()
         try:
             du = np.linalg.solve(np.asarray(J), r)
