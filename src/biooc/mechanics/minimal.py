@@ -187,24 +187,30 @@ def replay(
     the Hill forces follow the continuous path length and velocity (:class:`MinimalDynamics`).
     """
     md = MinimalDynamics(chain, muscles)
-    x = md.initial_state(q0, qdot0)
-    states = [x]
+    states = [md.initial_state(q0, qdot0)]
     for n in range(tau.shape[0]):
-        args = (tau[n],) if not muscles else (tau[n], activations[n])
-        sol = solve_ivp(
-            lambda t, y, _args=args: np.asarray(md.ode(y, *_args)).ravel(),
-            (0.0, dt),
-            states[-1],
-            method="DOP853",
-            rtol=rtol,
-            atol=atol,
-        )
-        if not sol.success:
-            msg = f"replay failed on interval {n}: {sol.message}"
-            raise SimulationError(msg)
-        states.append(sol.y[:, -1])
+        acts = activations if muscles else None
+        states.append(_interval(md, states[-1], n, tau, acts, dt, rtol, atol))
     xs = np.array(states)
     return np.asarray(md.configuration.map(xs.shape[0])(xs.T)).T
+
+
+def _interval(md: MinimalDynamics, x0, n: int, tau, activations, dt: float, rtol, atol):
+    """State at the end of interval n (DOP853 from ``x0``, ``tau[n]`` and, with muscles,
+    ``activations[n]`` held)."""
+    args = (tau[n], activations[n]) if activations is not None else (tau[n],)
+    sol = solve_ivp(
+        lambda t, y: np.asarray(md.ode(y, *args)).ravel(),
+        (0.0, dt),
+        x0,
+        method="DOP853",
+        rtol=rtol,
+        atol=atol,
+    )
+    if not sol.success:
+        msg = f"replay failed on interval {n}: {sol.message}"
+        raise SimulationError(msg)
+    return sol.y[:, -1]
 
 
 def interval_defects(
@@ -233,17 +239,6 @@ def interval_defects(
         th = np.asarray(md.theta_of_q(q[n])).ravel()
         J = np.asarray(md.jacobian(th))
         x0 = np.concatenate([th, np.linalg.solve(J.T @ M @ J, J.T @ p[n])])
-        args = (tau[n],) if not muscles else (tau[n], activations[n])
-        sol = solve_ivp(
-            lambda t, y, _args=args: np.asarray(md.ode(y, *_args)).ravel(),
-            (0.0, dt),
-            x0,
-            method="DOP853",
-            rtol=rtol,
-            atol=atol,
-        )
-        if not sol.success:
-            msg = f"replay of interval {n} failed: {sol.message}"
-            raise SimulationError(msg)
-        ends.append(np.asarray(md.configuration(sol.y[:, -1])).ravel())
+        x1 = _interval(md, x0, n, tau, activations if muscles else None, dt, rtol, atol)
+        ends.append(np.asarray(md.configuration(x1)).ravel())
     return np.array(ends)
