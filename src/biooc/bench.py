@@ -199,33 +199,30 @@ def simulation_speed() -> dict:
 def throw_speed_row(name: str, variant: str | None = None, overrides: dict | None = None) -> dict:
     """A throw's (7.14) optimum checked against the continuous dynamics: the final speed, the
     final speed with the last interval integrated continuously from its start node, and the
-    largest one-interval hand defect (:func:`biooc.mechanics.minimal.interval_defects`)."""
-    from biooc.mechanics.minimal import interval_defects
-    from biooc.transcription.dmocc import body_point_numeric
+    largest one-interval hand defect
+    (:func:`biooc.results.checks.end_effector_after_intervals`; the end effector of the throws
+    is the hand's centre of mass)."""
+    from biooc.results.checks import end_effector_after_intervals
 
     direction = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
     loaded, setup, motion, total = _solve(name, variant=variant, overrides=overrides)
     problem, traj = setup.problem, motion.trajectory
     acts = np.column_stack([motion.muscles[m.name]["activation"] for m in problem.muscles])
-    ends = interval_defects(
-        problem.chain, traj.q, traj.p, traj.tau, traj.dt, muscles=problem.muscles,
-        activations=acts,
-    )  # fmt: skip
-    hand = [
-        np.array([body_point_numeric(problem.chain, qn, "hand", np.zeros(3)) for qn in x])
-        for x in (traj.q, ends)
-    ]
+    nodes, ends = end_effector_after_intervals(problem, traj.q, traj.p, traj.tau, traj.dt, acts)
+    n = problem.n_steps
+    bound = loaded.spec.problem.max_increment_deg
     return {
         "scenario": name + (f" ({variant})" if variant else ""),
-        "steps": problem.n_steps,
-        "max_increment_deg": loaded.spec.problem.max_increment_deg or "none",
+        "steps": n,
+        "max_increment_deg": bound or "none",
+        "cap_deg_per_15_steps": bound * n / 15 if bound else "none",
         "status": motion.result.status,
         "iterations": motion.result.iterations,
         "total_wall_time_s": total,
-        "duration_s": traj.dt * problem.n_steps,
-        "final_speed_m_s": float(direction @ (hand[0][-1] - hand[0][-2]) / traj.dt),
-        "continuous_final_speed_m_s": float(direction @ (hand[1][-1] - hand[0][-2]) / traj.dt),
-        "max_interval_defect_m": float(np.linalg.norm(hand[1] - hand[0][1:], axis=1).max()),
+        "duration_s": traj.dt * n,
+        "final_speed_m_s": float(direction @ (nodes[-1] - nodes[-2]) / traj.dt),
+        "continuous_final_speed_m_s": float(direction @ (ends[-1] - nodes[-2]) / traj.dt),
+        "max_interval_defect_m": float(np.linalg.norm(ends - nodes[1:], axis=1).max()),
     }
 
 
@@ -257,9 +254,7 @@ def throw_speed_study(
             "problem.dt_range": [0.0175 / f, 0.0225 / f],
             "problem.max_increment_deg": None if cap is None else cap / f,
         }
-        row = throw_speed_row(name, overrides=overrides)
-        row["cap_deg_per_15_steps"] = "none" if cap is None else cap
-        rows.append(row)
+        rows.append(throw_speed_row(name, overrides=overrides))
     return rows
 
 
@@ -327,8 +322,6 @@ def main(argv: list[str] | None = None) -> None:
     console.print("throw and shot put speeds under refinement ...")
     speeds = throw_speed_study()
     speeds += [throw_speed_row(name, variant="fine") for name in ("throw", "shotput")]
-    for r in speeds[-2:]:
-        r["cap_deg_per_15_steps"] = 45.0
     speed_cols = ("scenario", "steps", "max_increment_deg", "cap_deg_per_15_steps", "status",
                   "iterations",
                   "total_wall_time_s", "final_speed_m_s", "continuous_final_speed_m_s",

@@ -440,7 +440,7 @@ def replay_result(
         state, from the optimum's next node, and ``defect_interval`` (0-based) where it
         occurs (:func:`biooc.mechanics.minimal.interval_defects`).
     """
-    from biooc.mechanics.minimal import interval_defects, replay
+    from biooc.mechanics.minimal import replay
     from biooc.mechanics.simulate import simulate_variational
     from biooc.results.muscle_replay import replay_muscle_driven
     from biooc.transcription.dmocc import body_point_numeric
@@ -453,8 +453,10 @@ def replay_result(
         qdot0 = np.zeros(chain.n_q)
     else:
         qdot0 = problem.p_init / np.diag(chain.mass_matrix)
-    tol = {"rtol": REPLAY_RTOL, "atol": REPLAY_ATOL, "muscles": muscles, "activations": activations}
-    q_cont = replay(chain, q[0], qdot0, tau, dt, **tol)
+    q_cont = replay(
+        chain, q[0], qdot0, tau, dt, REPLAY_RTOL, REPLAY_ATOL, muscles=muscles,
+        activations=activations,
+    )  # fmt: skip
     body, point = end_effector(problem)
     x_opt = np.array([body_point_numeric(chain, qn, body, point) for qn in q])
 
@@ -490,12 +492,33 @@ def replay_result(
         )
         out.update(deviation(fine.q[::REPLAY_REFINE], "fine"))
     if p is not None:
-        ends = interval_defects(chain, q, p, tau, dt, **tol)
-        x_end = np.array([body_point_numeric(chain, qn, body, point) for qn in ends])
+        _, x_end = end_effector_after_intervals(problem, q, p, tau, dt, activations)
         defects = np.linalg.norm(x_end - x_opt[1:], axis=1)
         out["defect_max_m"] = float(defects.max())
         out["defect_interval"] = int(np.argmax(defects))
     return out
+
+
+def end_effector_after_intervals(
+    problem, q: np.ndarray, p: np.ndarray, tau: np.ndarray, dt: float, activations=None
+) -> tuple[np.ndarray, np.ndarray]:
+    """End effector (:func:`end_effector`) at the optimum's nodes, (N+1, 3) m, and after one
+    interval of the continuous dynamics from each node, (N, 3) m
+    (:func:`biooc.mechanics.minimal.interval_defects`; row n is to be compared with node
+    n + 1)."""
+    from biooc.mechanics.minimal import interval_defects
+    from biooc.transcription.dmocc import body_point_numeric
+
+    chain = problem.chain
+    muscles = problem.muscles if problem.n_muscles else None
+    ends = interval_defects(
+        chain, q, p, tau, dt, REPLAY_RTOL, REPLAY_ATOL, muscles=muscles, activations=activations
+    )
+    body, point = end_effector(problem)
+    x_nodes, x_ends = (
+        np.array([body_point_numeric(chain, qn, body, point) for qn in x]) for x in (q, ends)
+    )
+    return x_nodes, x_ends
 
 
 def _rotation(q: np.ndarray, k: int | None) -> np.ndarray:
