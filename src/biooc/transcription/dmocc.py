@@ -32,10 +32,12 @@ import numpy as np
 
 from biooc.errors import BioocError
 from biooc.mechanics.bodies import body_vector
-from biooc.mechanics.discrete import DiscreteMechanics
 from biooc.transcription.criteria import CRITERIA
 from biooc.transcription.layout import DecisionLayout
+from biooc.transcription.nodes import NodeFunctions, as_dm, selected_nodes
 from biooc.transcription.problem import OptimalControlProblem
+
+DYNAMIC = -1.0  # marks the rows of the equations of motion in the scale list
 
 
 class TranscriptionError(BioocError):
@@ -70,8 +72,18 @@ class Transcription:
     ubx: np.ndarray
     terms: dict[str, ca.SX]
     blocks: list[ConstraintBlock] = field(default_factory=list)
-    g_scale: np.ndarray | None = None
-    xbar: ca.MX | None = None  # the linearisation point of frozen-path transcriptions
+    g_scale: np.ndarray | None = None  # numeric value of the scale (Ipopt sees g / g_scale)
+    p: ca.MX | None = None  # NLP parameters (:class:`ParameterLayout`)
+    params: ParameterLayout | None = None
+    p_value: np.ndarray | None = None  # the problem's own parameter values
+    objective: ca.MX | None = None  # f times p[objective_scale]: what Ipopt minimises
+    g_scaled: ca.MX | None = None  # g / g_scale with the scale a parameter: what Ipopt sees
+    nodes: NodeFunctions | None = None  # the node functions, reusable for the same model
+
+    def function(self, name: str, outputs: list) -> ca.Function:
+        """A Function of (x, p) with the given expressions of this transcription."""
+        names = [f"out{i}" for i in range(len(outputs))]
+        return ca.Function(name, [self.x, self.p], outputs, ["x", "p"], names)
 
     @property
     def n_steps(self) -> int:
@@ -93,21 +105,19 @@ class Transcription:
 
 
 class _Builder:
-    """Symbolic accessors shared by the constraints and the criteria (the criteria context)."""
+    """The symbolic NLP under construction and the criteria context: the decision variables
+    as matrices with one column per node (``Q``, ``U``, ``C``, ``A``, ``LAM``), the time step,
+    the muscle quantities of every node and interval, and the mapped node functions."""
 
     def __init__(
-        self,
-        problem: OptimalControlProblem,
-        with_multipliers: bool,
-        symbolic: str = "SX",
-        frozen_paths: bool = False,
+        self, problem: OptimalControlProblem, with_multipliers: bool, nodes: NodeFunctions
     ) -> None:
         self.problem = problem
         self.chain = chain = problem.chain
-        self.dm = DiscreteMechanics(chain)
-        self.n_steps = problem.n_steps
-        self.layout = DecisionLayout(
-            problem.n_steps,
+        self.fn = nodes
+        self.n_steps = N = problem.n_steps
+        self.layout = lay = DecisionLayout(
+            N,
             chain.n_q,
             chain.n_dof,
             problem.n_controls,
@@ -115,230 +125,163 @@ class _Builder:
             problem.free_time,
             problem.n_muscles,
         )
-        # SX inlines every node function into one expression graph (fastest to evaluate);
-        # MX keeps them as calls, so a large node function (wrapping muscle paths) is
-        # differentiated once instead of once per node
-        self.xs = (ca.MX if symbolic == "MX" else ca.SX).sym("x", self.layout.size)
-        # frozen paths: muscle lengths linearised and W = -(dl/dq)^T evaluated at a second
-        # point xbar (biooc.transcription.hessian)
-        self.xbar = (ca.MX if symbolic == "MX" else ca.SX).sym("xbar", self.layout.size)
-        self.frozen_paths = frozen_paths
-        self.dt = self.xs[self.layout.slice("dt")] if problem.free_time else ca.DM(problem.dt)
-        self.S = ca.DM(problem.control_matrix())
-        self._g: list[ca.SX] = []
+        self.xs = ca.MX.sym("x", lay.size)
+        self.params = ParameterLayout(problem)
+        self.ps = ca.MX.sym("p", self.params.size)
+        self.dt = (
+            self.xs[lay.slice("dt")] if problem.free_time else self.ps[self.params.slice("dt")]
+        )
+        self.Q = self._matrix("q")
+        self.U = self._matrix("u")
+        self.C = self._matrix("c") if problem.n_controls else ca.MX(0, N)
+        self.A = self._matrix("a") if problem.n_muscles else ca.MX(0, N)
+        self.LAM = self._matrix("lam") if lay.has_multipliers else None
+        S = ca.DM(problem.control_matrix())
+        self.TAU = S @ self.C if problem.n_controls else ca.MX(ca.DM.zeros(chain.n_dof, N))
+        n_m = problem.n_muscles
+        if n_m:
+            L, self.Wv = nodes.call_map(nodes.path, N + 1, self.Q)
+            self.L = L
+            self.F = nodes.call_map(nodes.forces, N, self.A, L[:, :N], L[:, 1:], self.dt)[0]
+        else:
+            self.L = ca.MX(0, N + 1)
+            self.Wv = ca.MX(0, N + 1)
+            self.F = ca.MX(0, N)
+        self._g: list = []
         self._lb: list[np.ndarray] = []
         self._ub: list[np.ndarray] = []
         self._scale: list[np.ndarray] = []
         self.blocks: list[ConstraintBlock] = []
         self._rows = 0
-        self._kinetic: dict[int, ca.SX] = {}
-        self._build_functions()
+        self._kinetic = None
 
-    # -- node functions (built once, inlined at every node) -----------------------------------
-    def _build_functions(self) -> None:
-        c, dm = self.chain, self.dm
-        qa, qb, qc = (ca.SX.sym(n, c.n_q) for n in ("qa", "qb", "qc"))
-        ta, tb = ca.SX.sym("ta", c.n_dof), ca.SX.sym("tb", c.n_dof)
-        u, h, p = ca.SX.sym("u", c.n_dof), ca.SX.sym("h"), ca.SX.sym("p", c.n_q)
-        lam = ca.SX.sym("lam", c.n_constraints)
-        fx = ca.SX.sym("fx", c.n_q)  # further discrete forces at the node (muscles), N s
-        self.f_reparam = ca.Function("reparam", [u, qa], [c.reparametrise(u, qa)])
-        self.f_del = ca.Function(
-            "reduced_del",
-            [qa, qb, qc, ta, tb, h, fx],
-            [c.null_space(qb).T @ (dm.del_residual(qa, qb, qc, ta, tb, h) + fx)],
-        )
-        self.f_del_full = ca.Function(
-            "full_del",
-            [qa, qb, qc, ta, tb, h, lam, fx],
-            [dm.del_residual(qa, qb, qc, ta, tb, h) + fx - h * c.constraint_jacobian(qb).T @ lam],
-        )
-        self.f_start = ca.Function(
-            "momentum_start",
-            [qa, qb, p, ta, h, fx],
-            [
-                c.null_space(qa).T
-                @ (p + dm.d1_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qa, ta) + fx)
-            ],
-        )
-        self.f_end = ca.Function(
-            "momentum_end",
-            [qa, qb, ta, h, fx],
-            [
-                c.null_space(qb).T
-                @ (dm.d2_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qb, ta) + fx)
-            ],
-        )
-        # kinetic energy of the projected momentum (7.8): with p = D2 Ld + f+, the hidden-
-        # constraint projection gives T = 1/2 (P^T p)^T (P^T M P)^-1 (P^T p)
-        P = c.null_space(qb)
-        pp = P.T @ (dm.d2_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qb, ta) + fx)
-        PMP = P.T @ ca.DM(c.mass_matrix) @ P
-        self.f_kinetic = ca.Function(
-            "kinetic_energy", [qa, qb, ta, h, fx], [0.5 * ca.dot(pp, ca.solve(PMP, pp))]
-        )
-        self._build_muscle_functions()
-        angles = c.joint_angles(qa)
-        self.f_angles = {
-            j.name: ca.Function(f"angles_{j.name}", [qa], [angles[j.name]]) for j in c.joints
-        }
-        rho = ca.SX.sym("rho", 3)
-        self.f_point = {
-            body.name: ca.Function(
-                f"point_{body.name}", [qa, rho], [c.body_point(qa, body.name, rho)]
+    def _matrix(self, name: str) -> ca.MX:
+        """Block ``name`` of every node, as a (size, n_nodes) matrix of x."""
+        lay = self.layout
+        nodes = lay.nodes(name)
+        idx = np.array([np.arange(lay.slice(name, n).start, lay.slice(name, n).stop) for n in nodes])
+        return ca.reshape(self.xs[idx.ravel().tolist()], idx.shape[1], idx.shape[0])
+
+    # -- criteria context: matrices ----------------------------------------------------------
+    def points(self, body: str, rho, nodes: slice = slice(None)) -> ca.MX:
+        """(3, n) positions (m) of a body point at the selected columns of Q."""
+        Q = self.Q[:, nodes]
+        return self.fn.call_map(self.fn.point[body], Q.shape[1], Q, as_dm(rho))
+
+    def kinetic_energies(self) -> ca.MX:
+        """(1, N) kinetic energies (J) of the projected momenta at nodes 1..N, (7.8)."""
+        if self._kinetic is None:
+            N = self.n_steps
+            self._kinetic = self.fn.call_map(
+                self.fn.kinetic,
+                N,
+                self.Q[:, :N],
+                self.Q[:, 1:],
+                self.TAU,
+                self.dt,
+                self.Wv[:, 1:],
+                self.F,
             )
-            for body in c.bodies
-        }
-        reac = c.reactions(qa, lam)
-        self._reaction_names = list(reac)
-        self.f_reactions = ca.Function(
-            "reactions",
-            [qa, lam],
-            [ca.vertcat(*[ca.vertcat(*reac[k]) for k in reac]) if reac else ca.SX.zeros(0)],
-        )
+        return self._kinetic
 
-    def _build_muscle_functions(self) -> None:
-        """Muscle lengths, the map W = -(dl/dq)^T of tensions to redundant forces, and the
-        Hill force of an interval, F_n = F(a_n, l(q_n), (l(q_n+1) - l(q_n))/dt), (6.19)."""
-        if not self.problem.muscles:
-            return
-        from biooc.muscles.actuation import MuscleSet
-
-        self.muscle_set = MuscleSet(self.chain, self.problem.muscles)
-        self.f_W = self.muscle_set.force_map
-        self._muscle_forces: dict[int, ca.SX] = {}
-        self._path_state: dict[int, tuple] = {}
-        # smooth paths: lengths and W once per node (shared subexpressions, half the Hessian);
-        # straight lines keep the per-interval evaluation (the same NLP, the same iterates)
-        self.share_paths = any(m.geometry.path == "smooth" for m in self.problem.muscles)
-
-    def path_state(self, n: int):
-        """Muscle lengths and force map W at node n, built once per node (so the path's
-        expression appears once per node in the NLP)."""
-        if n not in self._path_state:
-            self._path_state[n] = self.muscle_set.path_state(self.q(n))
-        return self._path_state[n]
-
-    def activations(self, n: int) -> ca.SX:
-        return self.xs[self.layout.slice("a", n)]
-
-    def muscle_forces(self, n: int) -> ca.SX:
-        """Muscle tensions (N) on interval n, zero outside 0..N-1."""
-        if not self.problem.n_muscles or n < 0 or n >= self.n_steps:
-            return ca.DM.zeros(self.problem.n_muscles)
-        if n not in self._muscle_forces:
-            if self.frozen_paths:
-                ms, qa, qb = self.muscle_set, self.qbar(n), self.qbar(n + 1)
-                self._muscle_forces[n] = ms.forces_frozen(
-                    self.activations(n), self.q(n), self.q(n + 1), self.dt, qa, qb,
-                    ms.lengths(qa), ms.lengths(qb), self.f_W(qa), self.f_W(qb),
-                )  # fmt: skip
-            elif self.share_paths:
-                self._muscle_forces[n] = self.muscle_set.forces_from_lengths(
-                    self.activations(n), self.path_state(n)[0], self.path_state(n + 1)[0], self.dt
-                )[0]
-            else:
-                self._muscle_forces[n] = self.muscle_set.forces(
-                    self.activations(n), self.q(n), self.q(n + 1), self.dt
-                )[0]
-        return self._muscle_forces[n]
-
-    def qbar(self, n: int):
-        return self.xbar[self.layout.slice("q", n)]
-
-    def muscle_impulse(self, n: int, before: bool = True, after: bool = True) -> ca.SX:
-        """Discrete muscle forces at node n: dt/2 W(q_n) (F_n-1 + F_n), (6.23)-(6.24)."""
-        if not self.problem.n_muscles:
-            return ca.DM.zeros(self.chain.n_q)
-        total = ca.DM.zeros(self.problem.n_muscles)
-        if before:
-            total += self.muscle_forces(n - 1)
-        if after:
-            total += self.muscle_forces(n)
-        if self.frozen_paths:
-            W = self.f_W(self.qbar(n))
-        elif self.share_paths:
-            W = self.path_state(n)[1]
-        else:
-            W = self.f_W(self.q(n))
-        return self.dt / 2 * (W @ total)
-
-    # -- symbolic accessors (criteria context) ------------------------------------------------
-    def q(self, n: int) -> ca.SX:
-        return self.xs[self.layout.slice("q", n)]
-
-    def u(self, n: int) -> ca.SX:
-        return self.xs[self.layout.slice("u", n)]
-
-    def controls(self, n: int) -> ca.SX:
-        if not self.problem.n_controls:
-            return ca.DM.zeros(0)
-        return self.xs[self.layout.slice("c", n)]
-
-    def tau(self, n: int) -> ca.SX:
-        """Chain torque vector on interval n (zero outside 0..N-1)."""
-        if n < 0 or n >= self.n_steps or not self.problem.n_controls:
-            return ca.DM.zeros(self.chain.n_dof)
-        return self.S @ self.controls(n)
+    def reaction_matrix(self) -> ca.MX:
+        """(6 per joint, N-1) joint reactions at the interior nodes, (5.40)."""
+        if self.LAM is None:
+            msg = "joint reactions need the lifted multipliers (criterion joint_reaction)"
+            raise TranscriptionError(msg)
+        N = self.n_steps
+        return self.fn.call_map(self.fn.reactions, N - 1, self.Q[:, 1:N], self.LAM)
 
     @property
     def starts_at_rest(self) -> bool:
         return self.problem.p_init is None or not np.any(self.problem.p_init)
 
-    def lam(self, n: int) -> ca.SX:
-        return self.xs[self.layout.slice("lam", n)]
+    # -- per-node accessors ------------------------------------------------------------------
+    def q(self, n: int) -> ca.MX:
+        return self.xs[self.layout.slice("q", n)]
 
-    def point(self, body: str, rho, n: int) -> ca.SX:
-        return self.f_point[body](self.q(n), ca.DM(np.asarray(rho, float)))
-
-    def kinetic_energy(self, n: int) -> ca.SX:
-        if n not in self._kinetic:
-            self._kinetic[n] = self.f_kinetic(
-                self.q(n - 1),
-                self.q(n),
-                self.tau(n - 1),
-                self.dt,
-                self.muscle_impulse(n, after=False),
-            )
-        return self._kinetic[n]
-
-    def reactions(self, n: int) -> dict[str, tuple[ca.SX, ca.SX]]:
-        if not self.layout.has_multipliers:
-            msg = "joint reactions need the lifted multipliers (criterion joint_reaction)"
-            raise TranscriptionError(msg)
-        flat = self.f_reactions(self.q(n), self.lam(n))
-        return {
-            name: (flat[6 * k : 6 * k + 3], flat[6 * k + 3 : 6 * k + 6])
-            for k, name in enumerate(self._reaction_names)
-        }
+    def point(self, body: str, rho, n: int) -> ca.MX:
+        return self.fn.point[body](self.q(n), as_dm(rho))
 
     # -- constraint assembly ------------------------------------------------------------------
     def add(
         self, name: str, expr, lower, upper, node: int | None = None, scale: float = 1.0
     ) -> None:
-        expr = ca.vec(expr if isinstance(expr, ca.SX | ca.MX) else ca.DM(expr))
-        size = expr.shape[0]
-        self._g.append(expr)
+        """Rows ``vec(expr)``; with ``node`` set and expr of several columns, one block per
+        column (nodes ``node``, ``node + 1``, ...), column-major as vec orders them."""
+        expr = expr if isinstance(expr, ca.MX) else ca.MX(ca.DM(expr))
+        rows, cols = expr.shape
+        flat = ca.vec(expr)
+        size = rows * cols
+        self._g.append(flat)
         self._scale.append(np.full(size, scale))
-        self._lb.append(np.broadcast_to(np.asarray(lower, float), (size,)).copy())
-        self._ub.append(np.broadcast_to(np.asarray(upper, float), (size,)).copy())
-        self.blocks.append(ConstraintBlock(name, self._rows, size, node))
+        lo = np.broadcast_to(np.asarray(lower, float), (rows,))
+        hi = np.broadcast_to(np.asarray(upper, float), (rows,))
+        self._lb.append(np.tile(lo, cols))
+        self._ub.append(np.tile(hi, cols))
+        for k in range(cols):
+            start = self._rows + k * rows
+            self.blocks.append(ConstraintBlock(name, start, rows, None if node is None else node + k))
         self._rows += size
 
-    def nodes(self, which: str) -> list[int]:
-        N = self.n_steps
-        return {"all": list(range(1, N + 1)), "final": [N], "interior": list(range(1, N))}[which]
+
+class ParameterLayout:
+    """The NLP parameters p: scenario numbers that do not change the structure, so that one
+    built solver serves every value of them.
+
+    ===================  ============  =======================================================
+    entry                size          meaning (unit)
+    ===================  ============  =======================================================
+    ``objective_scale``  1             the objective is multiplied by it, so that Ipopt sees
+                                       it of order one at the guess (1 / objective unit)
+    ``weights``          n_criteria    criterion weights in the order of ``problem.criteria``;
+                                       all zero for a feasibility solve (1)
+    ``dt``               1 (fixed dt)  the time step (s)
+    ``targets``          3 per point   final point targets (m)
+    ``momentum_scale``   1             the equations of motion are divided by it (N s)
+    ===================  ============  =======================================================
+    """
+
+    def __init__(self, problem: OptimalControlProblem) -> None:
+        entries = [("objective_scale", 1), ("weights", len(problem.criteria))]
+        if not problem.free_time:
+            entries.append(("dt", 1))
+        entries += [("targets", 3 * len(problem.final_points)), ("momentum_scale", 1)]
+        self._slices: dict[str, slice] = {}
+        start = 0
+        for name, size in entries:
+            self._slices[name] = slice(start, start + size)
+            start += size
+        self.size = start
+
+    def slice(self, name: str) -> slice:
+        return self._slices[name]
+
+    def has(self, name: str) -> bool:
+        return name in self._slices
+
+    def values(self, problem: OptimalControlProblem, objective_scale: float = 1.0) -> np.ndarray:
+        """The parameter vector of ``problem`` (of the same structure as this layout's)."""
+        p = np.zeros(self.size)
+        p[self.slice("objective_scale")] = objective_scale
+        p[self.slice("weights")] = [c.weight for c in problem.criteria]
+        if self.has("dt"):
+            p[self.slice("dt")] = problem.dt
+        if problem.final_points:
+            p[self.slice("targets")] = np.concatenate([fp.target for fp in problem.final_points])
+        p[self.slice("momentum_scale")] = momentum_scale(problem)
+        return p
 
 
 def transcribe(
-    problem: OptimalControlProblem, symbolic: str | None = None, frozen_paths: bool = False
+    problem: OptimalControlProblem, nodes: NodeFunctions | None = None
 ) -> Transcription:
     """Build the NLP of ``problem``; see the module docstring for the constraint table.
 
-    ``symbolic`` is "SX" (default) or "MX" (default when a muscle path wraps: its large node
-    functions stay calls instead of being inlined at every node). ``frozen_paths`` builds the
-    variant whose muscle lengths are linearised about ``Transcription.xbar`` (for the
-    Hessian of :mod:`biooc.transcription.hessian`).
+    Each block is a node function of :class:`~biooc.transcription.nodes.NodeFunctions`
+    mapped over its nodes: the MX graph has the same size for every N. ``nodes`` reuses the
+    node functions of a problem on the same model (they depend on the chain, the muscles and
+    whether multipliers are lifted, never on N or the scenario's numbers).
     """
     for crit in problem.criteria:
         if crit.name not in CRITERIA:
@@ -357,95 +300,90 @@ def transcribe(
         msg = f"at least 4 steps are needed, found {problem.n_steps}"
         raise TranscriptionError(msg)
     with_lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria)
-    if symbolic is None:
-        symbolic = "MX" if any(m.geometry.path == "wrap" for m in problem.muscles) else "SX"
-    b = _Builder(problem, with_lam, symbolic, frozen_paths)
-    chain, N, dt = problem.chain, problem.n_steps, b.dt
+    if nodes is None or (with_lam and nodes.del_full is None):
+        nodes = NodeFunctions(problem.chain, problem.muscles, with_lam)
+    b = _Builder(problem, with_lam, nodes)
+    fn, chain, N, dt = nodes, problem.chain, problem.n_steps, b.dt
+    Q, U, TAU, F, Wv = b.Q, b.U, b.TAU, b.F, b.Wv
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
-    ps = momentum_scale(problem)
+    pl = b.params
+    ps = b.ps[pl.slice("momentum_scale")]
 
-    for n in range(1, N + 1):
-        b.add("reparam", b.q(n) - b.f_reparam(b.u(n), b.q(n - 1)), 0, 0, n)
-    b.add(
-        "momentum_start",
-        b.f_start(b.q(0), b.q(1), ca.DM(p0), b.tau(0), dt, b.muscle_impulse(0, before=False)),
-        0,
-        0,
-        0,
-        ps,
-    )
-    for n in range(1, N):
-        args = (b.q(n - 1), b.q(n), b.q(n + 1), b.tau(n - 1), b.tau(n), dt)
-        if with_lam:
-            b.add("del", b.f_del_full(*args, b.lam(n), b.muscle_impulse(n)), 0, 0, n, ps)
-        else:
-            b.add("del", b.f_del(*args, b.muscle_impulse(n)), 0, 0, n, ps)
+    b.add("reparam", Q[:, 1:] - fn.call_map(fn.reparam, N, U, Q[:, :N]), 0, 0, 1)
+    start = fn.momentum_start(Q[:, 0], Q[:, 1], as_dm(p0), TAU[:, 0], dt, Wv[:, 0], F[:, 0])
+    b.add("momentum_start", start, 0, 0, 0, DYNAMIC)
+    args = (Q[:, : N - 1], Q[:, 1:N], Q[:, 2:], TAU[:, : N - 1], TAU[:, 1:N], dt, Wv[:, 1:N])
+    F_sum = F[:, : N - 1] + F[:, 1:N]
+    if with_lam:
+        b.add("del", fn.call_map(fn.del_full, N - 1, *args, F_sum, b.LAM), 0, 0, 1, DYNAMIC)
+    else:
+        b.add("del", fn.call_map(fn.del_reduced, N - 1, *args, F_sum), 0, 0, 1, DYNAMIC)
     if problem.final_rest:
-        b.add(
-            "momentum_end",
-            b.f_end(b.q(N - 1), b.q(N), b.tau(N - 1), dt, b.muscle_impulse(N, after=False)),
-            0,
-            0,
-            N,
-            ps,
-        )
-    for fp in problem.final_points:
-        b.add("final_point", b.point(fp.body, fp.point, N) - ca.DM(fp.target), 0, 0, N)
+        end = fn.momentum_end(Q[:, N - 1], Q[:, N], TAU[:, N - 1], dt, Wv[:, N], F[:, N - 1])
+        b.add("momentum_end", end, 0, 0, N, DYNAMIC)
+    targets = b.ps[pl.slice("targets")]
+    for k, fp in enumerate(problem.final_points):
+        x_end = b.point(fp.body, fp.point, N)
+        b.add("final_point", x_end - targets[3 * k : 3 * k + 3], 0, 0, N)
     for lim in problem.joint_limits:
         lo = np.where(np.isnan(lim.lower), -np.inf, lim.lower)
         hi = np.where(np.isnan(lim.upper), np.inf, lim.upper)
-        for n in range(1, N + 1):
-            b.add("joint_limit", b.f_angles[lim.joint](b.q(n)), lo, hi, n)
+        b.add("joint_limit", fn.call_map(fn.angles[lim.joint], N, Q[:, 1:]), lo, hi, 1)
     for circ in problem.circles:
-        for n in range(1, N + 1):
-            rel = b.point(circ.body, circ.point, n) - ca.DM(circ.center)
-            normal = ca.DM(circ.normal)
-            in_plane = rel - ca.dot(rel, normal) * normal
-            b.add(
-                "circle",
-                ca.vertcat(ca.dot(rel, normal), ca.sumsqr(in_plane) - circ.radius**2),
-                0,
-                0,
-                n,
-            )
+        X = b.points(circ.body, circ.point, slice(1, N + 1))
+        rel = X - ca.repmat(as_dm(circ.center), 1, N)
+        normal = as_dm(circ.normal)
+        along = normal.T @ rel
+        in_plane = rel - normal @ along
+        radial = ca.sum1(in_plane**2) - circ.radius**2
+        b.add("circle", ca.vertcat(along, radial), 0, 0, 1)
     for hs in problem.half_spaces:
-        for n in b.nodes(hs.nodes):
-            b.add(
-                "half_space",
-                ca.dot(ca.DM(hs.normal), b.point(hs.body, hs.point, n)),
-                hs.offset,
-                np.inf,
-                n,
-            )
+        cols = selected_nodes(hs.nodes, N)
+        X = b.points(hs.body, hs.point, slice(cols[0], cols[-1] + 1))
+        b.add("half_space", as_dm(hs.normal).T @ X, hs.offset, np.inf, cols[0])
     for db in problem.director_bounds:
-        for n in b.nodes(db.nodes):
-            k = chain.body_index[db.body]
-            b.add("director", db.value(b.q(n)[12 * k : 12 * k + 12]), db.lower, db.upper, n)
+        cols = selected_nodes(db.nodes, N)
+        k = chain.body_index[db.body]
+        qb = ca.SX.sym("q_body", 12)
+        value = ca.Function(f"director_{db.body}_{db.director}", [qb], [db.value(qb)])
+        Qb = Q[12 * k : 12 * k + 12, cols[0] : cols[-1] + 1]
+        b.add("director", fn.call_map(value, len(cols), Qb), db.lower, db.upper, cols[0])
     if problem.effort_max is not None:
         b.add("effort_max", CRITERIA["effort"].function(b), -np.inf, problem.effort_max)
 
     terms = {}
+    weights = b.ps[pl.slice("weights")]
     f = 0
-    for crit in problem.criteria:
+    for k, crit in enumerate(problem.criteria):
         value = CRITERIA[crit.name].function(b, **crit.options)
         terms[crit.name] = value
-        f += crit.weight * value
-
+        f += weights[k] * value
+    if not problem.criteria:
+        f = ca.MX(0)
+    g = ca.vertcat(*b._g)
+    dynamic = np.concatenate(b._scale) == DYNAMIC
+    # the equations of motion divided by the momentum scale (a parameter), the rest as is
+    g_scaled = g * (ca.DM(dynamic.astype(float)) / ps + ca.DM((~dynamic).astype(float)))
     lbx, ubx = _variable_bounds(problem, b.layout)
     return Transcription(
         problem=problem,
         layout=b.layout,
         x=b.xs,
         f=f,
-        g=ca.vertcat(*b._g),
+        g=g,
         lbg=np.concatenate(b._lb),
         ubg=np.concatenate(b._ub),
         lbx=lbx,
         ubx=ubx,
         terms=terms,
         blocks=b.blocks,
-        g_scale=np.concatenate(b._scale),
-        xbar=b.xbar if frozen_paths else None,
+        g_scale=np.where(dynamic, momentum_scale(problem), 1.0),
+        p=b.ps,
+        params=pl,
+        p_value=pl.values(problem),
+        objective=b.ps[pl.slice("objective_scale")] * f,
+        g_scaled=g_scaled,
+        nodes=nodes,
     )
 
 
@@ -494,8 +432,7 @@ def _variable_bounds(problem: OptimalControlProblem, layout: DecisionLayout):
 def evaluate(tr: Transcription, x: np.ndarray) -> dict[str, np.ndarray | float]:
     """Objective, each criterion term and the constraints at a numeric decision vector."""
     names = list(tr.terms)
-    fn = ca.Function("evaluate", [tr.x], [tr.f, tr.g, *[tr.terms[n] for n in names]])
-    out = fn(x)
+    out = tr.function("evaluate", [tr.f, tr.g, *[tr.terms[n] for n in names]])(x, tr.p_value)
     result: dict[str, np.ndarray | float] = {"f": float(out[0]), "g": np.asarray(out[1]).ravel()}
     for name, value in zip(names, out[2:], strict=True):
         result[f"term:{name}"] = float(value)
