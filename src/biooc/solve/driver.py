@@ -271,14 +271,16 @@ def solve_problem(
     report: Callable[[int, float, float], None] | None = None,
     perturb_seed: int | None = None,
     perturbation: float = 0.1,
+    transcription: Transcription | None = None,
 ) -> OptimalMotion:
     """Transcribe, guess, (optionally find a feasible point first) and solve.
 
     ``perturb_seed`` (multi-start) perturbs the initial guess with :func:`perturb_guess`
     at relative size ``perturbation``; None or 0 keeps the unperturbed guess.
+    ``transcription`` reuses a transcription of the same problem (and its built solvers).
     """
     problem = setup.problem
-    tr = transcribe(problem)
+    tr = transcription if transcription is not None else transcribe(problem)
     warm = warm_start_from_result(tr, init_file) if init_file is not None else None
     duals = None
     if warm is not None:
@@ -292,25 +294,11 @@ def solve_problem(
         origin += f", perturbed (seed {perturb_seed}, size {perturbation:g})"
     total_wall = 0.0
     if feasibility_first:
-        feasible = solve_nlp(tr, x0, options, objective=0 * tr.f, report=report)
+        feasible = solve_nlp(tr, x0, options, feasibility=True, report=report)
         total_wall += feasible.wall_time_s
         x0 = feasible.x
         origin += ", then a feasibility solve"
-    hess_lag = None
-    if options.hessian == "exact" and any(m.geometry.path == "wrap" for m in problem.muscles):
-        # the exact Hessian of wrapping paths is out of reach (third derivatives of the path
-        # lengths); this one is exact but for the path curvature
-        from biooc.transcription.hessian import frozen_path_hessian
-
-        hess_lag = frozen_path_hessian(tr)
-    result = solve_nlp(
-        tr,
-        x0,
-        options,
-        report=report,
-        duals=None if feasibility_first else duals,
-        hess_lag=hess_lag,
-    )
+    result = solve_nlp(tr, x0, options, report=report, duals=None if feasibility_first else duals)
     result.wall_time_s += total_wall
     traj, controls, dm, muscles = recover(problem, tr, result.x)
     traj.wall_time_s = result.wall_time_s
@@ -334,7 +322,7 @@ def solve_problem(
     x_rec = tr.layout.pack(values)
     if tr.layout.free_time:
         x_rec[tr.layout.slice("dt")] = traj.dt
-    g_rec = np.asarray(ca.Function("g", [tr.x], [tr.g])(x_rec))
+    g_rec = np.asarray(tr.function("g", [tr.g])(x_rec, tr.p_value))
     return OptimalMotion(
         problem=problem,
         transcription=tr,

@@ -141,13 +141,21 @@ class _IterationCallback(ca.Callback):
     """Reports (iteration, objective, infeasibility) after each Ipopt iteration, and asks
     Ipopt to stop (returns 1) once SIGINT was received inside :func:`stop_on_interrupt`."""
 
-    def __init__(self, nx: int, ng: int, lbg, ubg, report: Callable[[int, float, float], None]):
+    def __init__(self, nx: int, ng: int, report: Callable[[int, float, float], None] | None):
         ca.Callback.__init__(self)
         self.nx, self.ng = nx, ng
-        self.lbg, self.ubg = np.asarray(lbg), np.asarray(ubg)
+        self.lbg, self.ubg = np.zeros(ng), np.zeros(ng)
         self.report = report
         self.iteration = 0
         self.construct("biooc_iterations", {})
+
+    def start(self, lbg, ubg, report, objective_scale: float = 1.0) -> None:
+        """Reset for a new solve of the same built solver (the objective is reported
+        unscaled)."""
+        self.lbg, self.ubg = np.asarray(lbg), np.asarray(ubg)
+        self.report = report
+        self.iteration = 0
+        self.objective_scale = objective_scale
 
     def get_n_in(self):
         return ca.nlpsol_n_out()
@@ -173,7 +181,7 @@ class _IterationCallback(ca.Callback):
 
     def eval(self, arg):
         g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
-        f = float(arg[ca.nlpsol_out().index("f")])
+        f = float(arg[ca.nlpsol_out().index("f")]) / getattr(self, "objective_scale", 1.0)
         inf = float(np.max(np.maximum(0, np.maximum(self.lbg - g, g - self.ubg)), initial=0.0))
         if self.report is not None:
             self.report(self.iteration, f, inf)
@@ -181,29 +189,52 @@ class _IterationCallback(ca.Callback):
         return [1 if _interrupt.requested else 0]
 
 
+def build_solver(tr: Transcription, ipopt_opts: dict) -> tuple[ca.Function, _IterationCallback]:
+    """The Ipopt solver of a transcription for the given Ipopt options, built once and kept on
+    the transcription: every solve with the same options (the feasibility solve and the main
+    solve, every start of a multi-start, every value of the parameters) reuses it. Its
+    derivatives are the per-node ones of :class:`~biooc.transcription.separable.SeparableNLP`.
+    """
+    key = repr(sorted(ipopt_opts.items()))
+    cache = tr.__dict__.setdefault("_solvers", {})
+    if key not in cache:
+        callback = _IterationCallback(tr.x.shape[0], tr.g.shape[0], None)
+        opts: dict = {"ipopt": ipopt_opts, "print_time": False, "iteration_callback": callback}
+        opts.update(tr.nlp.functions())
+        nlp = {"x": tr.x, "p": tr.p, "f": tr.objective, "g": tr.g_scaled}
+        cache[key] = (ca.nlpsol("dmocc", "ipopt", nlp, opts), callback)
+    return cache[key]
+
+
 def solve_nlp(
     tr: Transcription,
     x0: np.ndarray,
     options: SolverOptions | None = None,
     *,
-    objective: ca.SX | None = None,
+    feasibility: bool = False,
     report: Callable[[int, float, float], None] | None = None,
     duals: tuple[np.ndarray, np.ndarray] | None = None,
-    hess_lag: ca.Function | None = None,
+    p: np.ndarray | None = None,
 ) -> SolverResult:
-    """Solve the transcription from ``x0``; ``objective`` replaces tr.f (feasibility mode);
-    ``duals`` = (lam_x, lam_g) of a previous solve of the same NLP warm-starts Ipopt;
-    ``hess_lag`` replaces CasADi's Hessian of the Lagrangian (of tr.f, so not together with
-    ``objective``; see :func:`biooc.transcription.hessian.frozen_path_hessian`)."""
+    """Solve the transcription from ``x0`` with parameters ``p`` (default the problem's own,
+    :class:`~biooc.transcription.dmocc.ParameterLayout`); ``feasibility`` sets every
+    criterion weight to zero (a feasibility solve, the same built solver); ``duals`` =
+    (lam_x, lam_g) of a previous solve of the same NLP warm-starts Ipopt. The multipliers
+    returned belong to the NLP with the unscaled objective and g / g_scale."""
     options = options or SolverOptions()
-    f = tr.f if objective is None else objective
-    scale = np.ones(tr.g.shape[0]) if tr.g_scale is None else tr.g_scale
-    nlp = {"x": tr.x, "f": f, "g": tr.g / ca.DM(scale)}
+    pl = tr.params
+    p = np.array(tr.p_value if p is None else p, float)
+    if feasibility:
+        p[pl.slice("weights")] = 0.0
     ipopt_opts = options.ipopt_options()
-    if "obj_scaling_factor" not in options.extra:
+    scale = np.asarray(tr.g_scale, float)
+    objective_scale = 1.0
+    if "obj_scaling_factor" not in options.extra and not feasibility:
         # objective of order one at the guess (criteria range from 1e-6 to 1e2 across models)
-        f0 = float(ca.Function("f0", [tr.x], [f])(x0))
-        ipopt_opts["obj_scaling_factor"] = 1.0 / abs(f0) if 1e-12 < abs(f0) < 1e12 else 1.0
+        p[pl.slice("objective_scale")] = 1.0
+        f0 = float(tr.function("f0", [tr.f])(x0, p))
+        objective_scale = 1.0 / abs(f0) if 1e-12 < abs(f0) < 1e12 else 1.0
+    p[pl.slice("objective_scale")] = objective_scale
     if duals is not None:
         ipopt_opts.update(
             {
@@ -214,58 +245,46 @@ def solve_nlp(
                 "warm_start_slack_bound_push": 1e-12,
             }
         )
-    opts: dict = {"ipopt": ipopt_opts, "print_time": False}
-    # always installed: it is also how Ctrl-C stops Ipopt cleanly
-    callback = _IterationCallback(
-        tr.x.shape[0], tr.g.shape[0], tr.lbg / scale, tr.ubg / scale, report
-    )
-    opts["iteration_callback"] = callback
-    if hess_lag is not None:
-        if objective is not None:
-            msg = "a custom Hessian of the Lagrangian needs the transcription's own objective"
-            raise ValueError(msg)
-        opts["hess_lag"] = hess_lag
-    solver = ca.nlpsol("dmocc", "ipopt", nlp, opts)
+    solver, callback = build_solver(tr, ipopt_opts)
+    lbg, ubg = tr.lbg / scale, tr.ubg / scale
+    callback.start(lbg, ubg, report, objective_scale)
     start = time.perf_counter()
     start_args = {}
     if duals is not None:
-        start_args = {"lam_x0": duals[0], "lam_g0": duals[1]}
+        start_args = {"lam_x0": duals[0] * objective_scale, "lam_g0": duals[1] * objective_scale}
     _interrupt.solving = True
     try:
-        sol = solver(
-            x0=x0, lbx=tr.lbx, ubx=tr.ubx, lbg=tr.lbg / scale, ubg=tr.ubg / scale, **start_args
-        )
+        sol = solver(x0=x0, p=p, lbx=tr.lbx, ubx=tr.ubx, lbg=lbg, ubg=ubg, **start_args)
     finally:
         _interrupt.solving = False
     wall = time.perf_counter() - start
     stats = solver.stats()
     x = np.asarray(sol["x"]).ravel()
     g = np.asarray(sol["g"]).ravel() * scale
-    term_fn = ca.Function("terms", [tr.x], list(tr.terms.values()) or [0 * tr.f])
-    values = term_fn(x)
+    names = list(tr.terms)
+    values = tr.function("terms", [tr.f, *[tr.terms[n] for n in names]])(x, p)
     values = values if isinstance(values, (list, tuple)) else [values]
-    terms = {n: float(v) for n, v in zip(tr.terms, values, strict=False)}
+    terms = {n: float(v) for n, v in zip(names, values[1:], strict=True)}
     nlp_time = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
     status = str(stats.get("return_status", "unknown"))
     if _interrupt.requested:
         status = INTERRUPTED
+    used = {**ipopt_opts, "obj_scaling_factor": objective_scale}
     return SolverResult(
         status=status,
         success=status in SUCCESS_STATUSES,
         x=x,
-        objective=float(sol["f"]),
+        objective=float(values[0]) if not feasibility else 0.0,
         terms=terms,
         constraint_violation=float(tr.violation(g).max(initial=0.0)),
         block_violations=tr.block_violations(g),
         iterations=int(stats.get("iter_count", 0)),
         wall_time_s=wall,
         nlp_function_time_s=float(nlp_time),
-        options=ipopt_opts
-        if hess_lag is None
-        else {**ipopt_opts, "hessian": "exact except the muscle path curvature (frozen paths)"},
+        options=used,
         g=g,
-        lam_x=np.asarray(sol["lam_x"]).ravel(),
-        lam_g=np.asarray(sol["lam_g"]).ravel(),
+        lam_x=np.asarray(sol["lam_x"]).ravel() / objective_scale,
+        lam_g=np.asarray(sol["lam_g"]).ravel() / objective_scale,
     )
 
 

@@ -1,10 +1,11 @@
 """Registry of the objective criteria, Maas (2014) eqs. (7.2)-(7.14).
 
-A criterion is a function ``(tr, **options) -> MX`` of the transcription's builder, which
-exposes the decision variables as matrices with one column per node (``Q``, ``U``, ``C``,
-``A``), the muscle tensions ``F`` of every interval, ``dt``, the body points of every node
-(``points``), the kinetic energies and the joint reactions; each criterion is a few matrix
-operations on them, so its graph does not grow with N. New criteria (the muscle criteria) register here with
+A criterion is a function ``(tr, **options) -> [(fn, inputs, n), ...]`` of the
+transcription's builder: the criterion is the sum over n instances of the SX node function
+``fn`` applied to ``inputs`` (index arrays ``tr.idx(block, nodes)`` of the decision variables,
+``tr.dt(n)``, or constants), so that its derivatives are built once per node function (see
+:mod:`biooc.transcription.separable`). Node functions are built once per model with
+``tr.cached``. New criteria (the muscle criteria) register here with
 :func:`criterion` and plug in without touching the transcription or the solver.
 """
 
@@ -54,37 +55,61 @@ def criterion(
     return wrap
 
 
-def _squares(v) -> ca.MX:
-    return ca.sumsqr(v)
+def _sym(name: str, size: int = 1) -> ca.SX:
+    return ca.SX.sym(name, size)
 
 
-def _rates(X, dt):
-    """First differences of the columns of X divided by dt."""
-    return (X[:, 1:] - X[:, :-1]) / dt
+def _fn(name: str, inputs: list, out) -> ca.Function:
+    return ca.Function(name, inputs, [out], {"cse": True})
+
+
+def _squares_of_block(tr, key: str, block: str, size: int):
+    """1/2 dt |v_n|^2 of one block (controls, activations) on every interval."""
+    N = tr.n_steps
+    v, h = _sym("v", size), _sym("dt")
+    f = tr.cached(key, lambda: _fn(key, [v, h], 0.5 * h * ca.sumsqr(v)))
+    return [(f, [tr.idx(block, range(N)), tr.dt(N)], N)]
+
+
+def _changes_of_block(tr, key: str, block: str, size: int):
+    """1/2 dt |(v_n+1 - v_n)/dt|^2 of one block on consecutive intervals."""
+    N = tr.n_steps
+    v0, v1, h = _sym("v_now", size), _sym("v_next", size), _sym("dt")
+    f = tr.cached(key, lambda: _fn(key, [v0, v1, h], 0.5 * h * ca.sumsqr((v1 - v0) / h)))
+    return [(f, [tr.idx(block, range(N - 1)), tr.idx(block, range(1, N)), tr.dt(N - 1)], N - 1)]
 
 
 @criterion("effort", unit="N^2 m^2 s")
-def effort(tr) -> ca.MX:
+def effort(tr):
     """Minimal control effort 1/2 dt sum |tau_n|^2, eq. (7.2)."""
-    return 0.5 * tr.dt * _squares(tr.C)
+    return _squares_of_block(tr, "effort", "c", tr.problem.n_controls)
 
 
 @criterion("torque_change", unit="N^2 m^2 / s")
-def torque_change(tr) -> ca.MX:
+def torque_change(tr):
     """Minimal torque change 1/2 dt sum |(tau_n+1 - tau_n)/dt|^2, eq. (7.6)."""
-    return 0.5 * tr.dt * _squares(_rates(tr.C, tr.dt))
+    return _changes_of_block(tr, "torque_change", "c", tr.problem.n_controls)
 
 
 @criterion("kinetic_energy", unit="J s")
-def kinetic_energy(tr) -> ca.MX:
+def kinetic_energy(tr):
     """Minimal kinetic energy 1/2 dt sum (Q p+_n)^T M^-1 (Q p+_n), eq. (7.8)."""
-    return tr.dt * ca.sum2(tr.kinetic_energies())
+    N, kin = tr.n_steps, tr.fn.kinetic
+
+    def build():
+        ins = [ca.SX.sym(kin.name_in(i), kin.sparsity_in(i)) for i in range(kin.n_in())]
+        return _fn("kinetic_energy_term", ins, ins[-1] * kin(*ins))
+
+    f = tr.cached("kinetic_energy", build)
+    nodes, prev = range(1, N + 1), range(N)
+    inputs = [tr.idx("q", prev), tr.idx("q", nodes), tr.idx("c", prev), tr.idx("a", prev)]
+    return [(f, [*inputs, tr.dt(N)], N)]
 
 
 @criterion(
     "jerk", unit="m^2/s^5 (body point) or rad^2/s^3 (coordinates)", options=("body", "point")
 )
-def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0)) -> ca.MX:
+def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0)):
     """Minimal jerk of a body point (7.9) or of the generalised coordinates (7.10).
 
     A motion that starts (ends) at rest is taken to be at rest before (after) it: the finite
@@ -92,41 +117,90 @@ def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0)) -> ca.MX:
     for (7.10)). Without them the discrete problem is degenerate: the torques of the first
     and last interval act as impulses that start and stop a jerk-free motion.
     """
+    N = tr.n_steps
     head = 2 if tr.starts_at_rest else 0
     tail = 2 if tr.problem.final_rest else 0
-    dt = tr.dt
     if body is None:
         n_dof = tr.chain.n_dof
-        u = ca.horzcat(ca.MX.zeros(n_dof, head), tr.U, ca.MX.zeros(n_dof, tail))
-        return 0.5 * dt * _squares((u[:, 2:] - 2 * u[:, 1:-1] + u[:, :-2]) / dt**2)
-    x = tr.points(body, point)
-    x = ca.horzcat(*([x[:, 0]] * head), x, *([x[:, -1]] * tail))
-    third = x[:, 3:] - 3 * x[:, 2:-1] + 3 * x[:, 1:-2] - x[:, :-3]
-    return 0.5 * dt * _squares(third / dt**3)
+        # the increments u_1..u_N with zero ghosts; windows of three, grouped by which of
+        # their entries are ghosts (each pattern one node function)
+        seq = [None] * head + list(range(1, N + 1)) + [None] * tail
+        groups: dict[tuple, list] = {}
+        for k in range(len(seq) - 2):
+            window = seq[k : k + 3]
+            groups.setdefault(tuple(w is not None for w in window), []).append(window)
+        out = []
+        for pattern, windows in groups.items():
+            key = "jerk_u_" + "".join("u" if real else "0" for real in pattern)
+
+            def build(pattern=pattern, key=key):
+                syms = [_sym(f"u{i}", n_dof) for i in range(3)]
+                h = _sym("dt")
+                u = [s if real else ca.SX.zeros(n_dof) for s, real in zip(syms, pattern, strict=True)]
+                value = 0.5 * h * ca.sumsqr((u[2] - 2 * u[1] + u[0]) / h**2)
+                return _fn(key, [s for s, real in zip(syms, pattern, strict=True) if real] + [h], value)
+
+            f = tr.cached(key, build)
+            inputs = [
+                tr.idx("u", [w[i] for w in windows]) for i in range(3) if pattern[i]
+            ]
+            out.append((f, [*inputs, tr.dt(len(windows))], len(windows)))
+        return out
+    seq = [0] * head + list(range(N + 1)) + [N] * tail
+    windows = [seq[k : k + 4] for k in range(len(seq) - 3)]
+    point_fn = tr.fn.point[body]
+
+    def build():
+        qs = [_sym(f"q{i}", tr.chain.n_q) for i in range(4)]
+        rho, h = _sym("rho", 3), _sym("dt")
+        x = [point_fn(qi, rho) for qi in qs]
+        third = x[3] - 3 * x[2] + 3 * x[1] - x[0]
+        return _fn(f"jerk_{body}", [*qs, rho, h], 0.5 * h * ca.sumsqr(third / h**3))
+
+    f = tr.cached(f"jerk:{body}", build)
+    inputs = [tr.idx("q", [w[i] for w in windows]) for i in range(4)]
+    rho = ca.DM(np.asarray(point, float))
+    return [(f, [*inputs, rho, tr.dt(len(windows))], len(windows))]
 
 
 @criterion("joint_reaction", unit="N^2 s", needs_multipliers=True)
-def joint_reaction(tr) -> ca.MX:
+def joint_reaction(tr):
     """Minimal joint reactions 1/2 dt sum (|F_phi|^2 + |T_theta|^2) over joints, eq. (7.11)."""
-    return 0.5 * tr.dt * _squares(tr.reaction_matrix())
+    N, reac = tr.n_steps, tr.fn.reactions
+
+    def build():
+        qn, lam, h = _sym("q", tr.chain.n_q), _sym("lam", tr.chain.n_constraints), _sym("dt")
+        return _fn("joint_reaction_term", [qn, lam, h], 0.5 * h * ca.sumsqr(reac(qn, lam)))
+
+    f = tr.cached("joint_reaction", build)
+    inner = range(1, N)
+    return [(f, [tr.idx("q", inner), tr.idx("lam", inner), tr.dt(N - 1)], N - 1)]
 
 
 @criterion("time", unit="s")
-def manoeuvre_time(tr) -> ca.MX:
+def manoeuvre_time(tr):
     """Minimal manoeuvre time N dt, eq. (7.12)."""
-    return tr.n_steps * tr.dt
+    h, steps = _sym("dt"), _sym("n_steps")
+    f = tr.cached("time", lambda: _fn("manoeuvre_time", [h, steps], steps * h))
+    return [(f, [tr.dt(1), ca.DM(tr.n_steps)], 1)]
 
 
 @criterion("throw_distance", unit="m/s", options=("body", "point", "direction"))
-def throw_distance(
-    tr, body: str = "hand", point=(0.0, 0.0, 0.0), direction=(0.0, 1.0, 1.0)
-) -> ca.MX:
+def throw_distance(tr, body: str = "hand", point=(0.0, 0.0, 0.0), direction=(0.0, 1.0, 1.0)):
     """Maximal throw: -r . (x_N - x_N-1)/dt of a body point, eq. (7.14)."""
     r = np.asarray(direction, float)
     r = r / np.linalg.norm(r)
-    N = tr.n_steps
-    v = (tr.point(body, point, N) - tr.point(body, point, N - 1)) / tr.dt
-    return -ca.dot(ca.DM(r), v)
+    N, point_fn = tr.n_steps, tr.fn.point[body]
+
+    def build():
+        q0, q1 = _sym("q_prev", tr.chain.n_q), _sym("q_now", tr.chain.n_q)
+        rho, rr, h = _sym("rho", 3), _sym("r", 3), _sym("dt")
+        v = (point_fn(q1, rho) - point_fn(q0, rho)) / h
+        return _fn(f"throw_{body}", [q0, q1, rho, rr, h], -ca.dot(rr, v))
+
+    f = tr.cached(f"throw:{body}", build)
+    inputs = [tr.idx("q", [N - 1]), tr.idx("q", [N]), ca.DM(np.asarray(point, float)), ca.DM(r)]
+    return [(f, [*inputs, tr.dt(1)], 1)]
 
 
 def _pcsa(parameters) -> float:
@@ -138,25 +212,39 @@ def _pcsa(parameters) -> float:
 
 
 @criterion("activation", unit="s", needs_muscles=True)
-def activation(tr) -> ca.MX:
+def activation(tr):
     """Minimal muscle activations 1/2 dt sum |A_n|^2, the muscle part of eq. (7.3)."""
-    return 0.5 * tr.dt * _squares(tr.A)
+    return _squares_of_block(tr, "activation", "a", tr.problem.n_muscles)
 
 
 @criterion("activation_change", unit="1/s", needs_muscles=True)
-def activation_change(tr) -> ca.MX:
+def activation_change(tr):
     """Minimal activation change 1/2 dt sum |(A_n+1 - A_n)/dt|^2, the muscle part of (7.7)."""
-    return 0.5 * tr.dt * _squares(_rates(tr.A, tr.dt))
+    return _changes_of_block(tr, "activation_change", "a", tr.problem.n_muscles)
+
+
+def _force_terms(tr, key: str, inverse_area):
+    """1/2 dt sum |D F_n|^2 over intervals with D = diag(inverse_area) (1 for forces)."""
+    N, force = tr.n_steps, tr.fn.muscle_force
+
+    def build():
+        ins = [ca.SX.sym(force.name_in(i), force.sparsity_in(i)) for i in range(force.n_in())]
+        scaled = ca.DM(inverse_area) * force(*ins)
+        return _fn(key, ins, 0.5 * ins[-1] * ca.sumsqr(scaled))
+
+    f = tr.cached(key, build)
+    inputs = [tr.idx("a", range(N)), tr.idx("q", range(N)), tr.idx("q", range(1, N + 1))]
+    return [(f, [*inputs, tr.dt(N)], N)]
 
 
 @criterion("muscle_force", unit="N^2 s", needs_muscles=True)
-def muscle_force(tr) -> ca.MX:
+def muscle_force(tr):
     """Minimal muscle forces 1/2 dt sum |F_n|^2, the muscle part of eq. (7.4)."""
-    return 0.5 * tr.dt * _squares(tr.F)
+    return _force_terms(tr, "muscle_force_term", np.ones(tr.problem.n_muscles))
 
 
 @criterion("muscle_stress", unit="Pa^2 s", needs_muscles=True)
-def muscle_stress(tr) -> ca.MX:
+def muscle_stress(tr):
     """Minimal muscle stress 1/2 dt sum |F_n,i / PCSA_i|^2, the muscle part of eq. (7.5)."""
-    inv = ca.DM([1.0 / _pcsa(m.parameters) for m in tr.problem.muscles])
-    return 0.5 * tr.dt * _squares(ca.diag(inv) @ tr.F)
+    inverse = np.array([1.0 / _pcsa(m.parameters) for m in tr.problem.muscles])
+    return _force_terms(tr, "muscle_stress_term", inverse)

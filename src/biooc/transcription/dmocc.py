@@ -35,9 +35,9 @@ from biooc.mechanics.bodies import body_vector
 from biooc.transcription.criteria import CRITERIA
 from biooc.transcription.layout import DecisionLayout
 from biooc.transcription.nodes import NodeFunctions, as_dm, selected_nodes
+from biooc.transcription.separable import Block, SeparableNLP, make_block
 from biooc.transcription.problem import OptimalControlProblem
 
-DYNAMIC = -1.0  # marks the rows of the equations of motion in the scale list
 
 
 class TranscriptionError(BioocError):
@@ -79,6 +79,7 @@ class Transcription:
     objective: ca.MX | None = None  # f times p[objective_scale]: what Ipopt minimises
     g_scaled: ca.MX | None = None  # g / g_scale with the scale a parameter: what Ipopt sees
     nodes: NodeFunctions | None = None  # the node functions, reusable for the same model
+    nlp: SeparableNLP | None = None  # the exact derivatives, assembled per node function
 
     def function(self, name: str, outputs: list) -> ca.Function:
         """A Function of (x, p) with the given expressions of this transcription."""
@@ -105,9 +106,8 @@ class Transcription:
 
 
 class _Builder:
-    """The symbolic NLP under construction and the criteria context: the decision variables
-    as matrices with one column per node (``Q``, ``U``, ``C``, ``A``, ``LAM``), the time step,
-    the muscle quantities of every node and interval, and the mapped node functions."""
+    """The NLP under construction and the criteria context: index arrays of the decision
+    variables per node, the time step input, the node functions, and the blocks added."""
 
     def __init__(
         self, problem: OptimalControlProblem, with_multipliers: bool, nodes: NodeFunctions
@@ -115,9 +115,9 @@ class _Builder:
         self.problem = problem
         self.chain = chain = problem.chain
         self.fn = nodes
-        self.n_steps = N = problem.n_steps
+        self.n_steps = problem.n_steps
         self.layout = lay = DecisionLayout(
-            N,
+            problem.n_steps,
             chain.n_q,
             chain.n_dof,
             problem.n_controls,
@@ -128,101 +128,59 @@ class _Builder:
         self.xs = ca.MX.sym("x", lay.size)
         self.params = ParameterLayout(problem)
         self.ps = ca.MX.sym("p", self.params.size)
-        self.dt = (
-            self.xs[lay.slice("dt")] if problem.free_time else self.ps[self.params.slice("dt")]
-        )
-        self.Q = self._matrix("q")
-        self.U = self._matrix("u")
-        self.C = self._matrix("c") if problem.n_controls else ca.MX(0, N)
-        self.A = self._matrix("a") if problem.n_muscles else ca.MX(0, N)
-        self.LAM = self._matrix("lam") if lay.has_multipliers else None
-        S = ca.DM(problem.control_matrix())
-        self.TAU = S @ self.C if problem.n_controls else ca.MX(ca.DM.zeros(chain.n_dof, N))
-        n_m = problem.n_muscles
-        if n_m:
-            L, self.Wv = nodes.call_map(nodes.path, N + 1, self.Q)
-            self.L = L
-            self.F = nodes.call_map(nodes.forces, N, self.A, L[:, :N], L[:, 1:], self.dt)[0]
-        else:
-            self.L = ca.MX(0, N + 1)
-            self.Wv = ca.MX(0, N + 1)
-            self.F = ca.MX(0, N)
-        self._g: list = []
+        self.blocks: list[ConstraintBlock] = []
+        self.constraint_blocks: list[Block] = []
         self._lb: list[np.ndarray] = []
         self._ub: list[np.ndarray] = []
-        self._scale: list[np.ndarray] = []
-        self.blocks: list[ConstraintBlock] = []
         self._rows = 0
-        self._kinetic = None
 
-    def _matrix(self, name: str) -> ca.MX:
-        """Block ``name`` of every node, as a (size, n_nodes) matrix of x."""
+    # -- criteria context ----------------------------------------------------------------
+    def idx(self, name: str, nodes) -> np.ndarray:
+        """(size, len(nodes)) indices into x of block ``name`` at ``nodes``; ``c`` and ``a``
+        are (0, n) without controls or muscles."""
+        nodes = list(nodes)
         lay = self.layout
-        nodes = lay.nodes(name)
-        idx = np.array([np.arange(lay.slice(name, n).start, lay.slice(name, n).stop) for n in nodes])
-        return ca.reshape(self.xs[idx.ravel().tolist()], idx.shape[1], idx.shape[0])
+        if not nodes or not lay.has(name, nodes[0]):
+            return np.zeros((0, len(nodes)), int)
+        return np.array([np.arange(lay.slice(name, n).start, lay.slice(name, n).stop) for n in nodes]).T
 
-    # -- criteria context: matrices ----------------------------------------------------------
-    def points(self, body: str, rho, nodes: slice = slice(None)) -> ca.MX:
-        """(3, n) positions (m) of a body point at the selected columns of Q."""
-        Q = self.Q[:, nodes]
-        return self.fn.call_map(self.fn.point[body], Q.shape[1], Q, as_dm(rho))
+    def dt(self, n: int):
+        """The time step input for n instances: x-part (free time) or the parameter."""
+        if self.problem.free_time:
+            return np.full((1, n), self.layout.slice("dt").start)
+        return self.ps[self.params.slice("dt")]
 
-    def kinetic_energies(self) -> ca.MX:
-        """(1, N) kinetic energies (J) of the projected momenta at nodes 1..N, (7.8)."""
-        if self._kinetic is None:
-            N = self.n_steps
-            self._kinetic = self.fn.call_map(
-                self.fn.kinetic,
-                N,
-                self.Q[:, :N],
-                self.Q[:, 1:],
-                self.TAU,
-                self.dt,
-                self.Wv[:, 1:],
-                self.F,
-            )
-        return self._kinetic
-
-    def reaction_matrix(self) -> ca.MX:
-        """(6 per joint, N-1) joint reactions at the interior nodes, (5.40)."""
-        if self.LAM is None:
-            msg = "joint reactions need the lifted multipliers (criterion joint_reaction)"
-            raise TranscriptionError(msg)
-        N = self.n_steps
-        return self.fn.call_map(self.fn.reactions, N - 1, self.Q[:, 1:N], self.LAM)
+    def cached(self, key: str, build):
+        """A node function built once per model (kept on the node functions)."""
+        store = self.fn.extra
+        if key not in store:
+            store[key] = build()
+        return store[key]
 
     @property
     def starts_at_rest(self) -> bool:
         return self.problem.p_init is None or not np.any(self.problem.p_init)
 
-    # -- per-node accessors ------------------------------------------------------------------
-    def q(self, n: int) -> ca.MX:
-        return self.xs[self.layout.slice("q", n)]
-
-    def point(self, body: str, rho, n: int) -> ca.MX:
-        return self.fn.point[body](self.q(n), as_dm(rho))
-
-    # -- constraint assembly ------------------------------------------------------------------
-    def add(
-        self, name: str, expr, lower, upper, node: int | None = None, scale: float = 1.0
-    ) -> None:
-        """Rows ``vec(expr)``; with ``node`` set and expr of several columns, one block per
-        column (nodes ``node``, ``node + 1``, ...), column-major as vec orders them."""
-        expr = expr if isinstance(expr, ca.MX) else ca.MX(ca.DM(expr))
-        rows, cols = expr.shape
-        flat = ca.vec(expr)
-        size = rows * cols
-        self._g.append(flat)
-        self._scale.append(np.full(size, scale))
+    # -- constraint assembly ----------------------------------------------------------------
+    def add(self, name, fn, inputs, n, lower, upper, node=None, dynamic=False, sum_rows=False):
+        """Rows of ``fn`` on n instances (node ``node + k`` for instance k), bounds per row of
+        one instance; ``sum_rows`` sums the instances into one set of rows."""
+        rows = fn.size1_out(0)
         lo = np.broadcast_to(np.asarray(lower, float), (rows,))
         hi = np.broadcast_to(np.asarray(upper, float), (rows,))
-        self._lb.append(np.tile(lo, cols))
-        self._ub.append(np.tile(hi, cols))
-        for k in range(cols):
-            start = self._rows + k * rows
-            self.blocks.append(ConstraintBlock(name, start, rows, None if node is None else node + k))
-        self._rows += size
+        if sum_rows:
+            index = np.repeat(np.arange(self._rows, self._rows + rows)[:, None], n, axis=1)
+            count = 1
+        else:
+            index = np.arange(self._rows, self._rows + rows * n).reshape(n, rows).T
+            count = n
+        self.constraint_blocks.append(make_block(name, fn, inputs, n, rows=index, dynamic=dynamic))
+        self._lb.append(np.tile(lo, count))
+        self._ub.append(np.tile(hi, count))
+        for k in range(count):
+            at = None if node is None else node + k
+            self.blocks.append(ConstraintBlock(name, self._rows + k * rows, rows, at))
+        self._rows += rows * count
 
 
 class ParameterLayout:
@@ -301,90 +259,128 @@ def transcribe(
         raise TranscriptionError(msg)
     with_lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria)
     if nodes is None or (with_lam and nodes.del_full is None):
-        nodes = NodeFunctions(problem.chain, problem.muscles, with_lam)
+        nodes = NodeFunctions(problem, with_lam)
     b = _Builder(problem, with_lam, nodes)
-    fn, chain, N, dt = nodes, problem.chain, problem.n_steps, b.dt
-    Q, U, TAU, F, Wv = b.Q, b.U, b.TAU, b.F, b.Wv
+    fn, chain, N = nodes, problem.chain, problem.n_steps
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
     pl = b.params
-    ps = b.ps[pl.slice("momentum_scale")]
+    all_nodes = range(1, N + 1)
+    q, c, a = (lambda nodes, k=k: b.idx(k, nodes) for k in ("q", "c", "a"))
 
-    b.add("reparam", Q[:, 1:] - fn.call_map(fn.reparam, N, U, Q[:, :N]), 0, 0, 1)
-    start = fn.momentum_start(Q[:, 0], Q[:, 1], as_dm(p0), TAU[:, 0], dt, Wv[:, 0], F[:, 0])
-    b.add("momentum_start", start, 0, 0, 0, DYNAMIC)
-    args = (Q[:, : N - 1], Q[:, 1:N], Q[:, 2:], TAU[:, : N - 1], TAU[:, 1:N], dt, Wv[:, 1:N])
-    F_sum = F[:, : N - 1] + F[:, 1:N]
+    b.add("reparam", fn.reparam, [b.idx("u", all_nodes), q(range(N)), q(all_nodes)], N, 0, 0, 1)
+    b.add(
+        "momentum_start", fn.momentum_start, [q([0]), q([1]), c([0]), a([0]), b.dt(1), as_dm(p0)],
+        1, 0, 0, 0, dynamic=True,
+    )  # fmt: skip
+    inner = range(1, N)
+    args = [q(range(N - 1)), q(inner), q(range(2, N + 1)), c(range(N - 1)), c(inner)]
+    args += [a(range(N - 1)), a(inner)]
     if with_lam:
-        b.add("del", fn.call_map(fn.del_full, N - 1, *args, F_sum, b.LAM), 0, 0, 1, DYNAMIC)
+        b.add("del", fn.del_full, [*args, b.idx("lam", inner), b.dt(N - 1)], N - 1, 0, 0, 1, True)
     else:
-        b.add("del", fn.call_map(fn.del_reduced, N - 1, *args, F_sum), 0, 0, 1, DYNAMIC)
+        b.add("del", fn.del_reduced, [*args, b.dt(N - 1)], N - 1, 0, 0, 1, True)
     if problem.final_rest:
-        end = fn.momentum_end(Q[:, N - 1], Q[:, N], TAU[:, N - 1], dt, Wv[:, N], F[:, N - 1])
-        b.add("momentum_end", end, 0, 0, N, DYNAMIC)
+        ends = [q([N - 1]), q([N]), c([N - 1]), a([N - 1]), b.dt(1)]
+        b.add("momentum_end", fn.momentum_end, ends, 1, 0, 0, N, True)
     targets = b.ps[pl.slice("targets")]
     for k, fp in enumerate(problem.final_points):
-        x_end = b.point(fp.body, fp.point, N)
-        b.add("final_point", x_end - targets[3 * k : 3 * k + 3], 0, 0, N)
+        f_point = b.cached(f"final_point:{fp.body}", lambda fp=fp: _offset(fn.point[fp.body]))
+        inputs = [q([N]), as_dm(fp.point), targets[3 * k : 3 * k + 3]]
+        b.add("final_point", f_point, inputs, 1, 0, 0, N)
     for lim in problem.joint_limits:
         lo = np.where(np.isnan(lim.lower), -np.inf, lim.lower)
         hi = np.where(np.isnan(lim.upper), np.inf, lim.upper)
-        b.add("joint_limit", fn.call_map(fn.angles[lim.joint], N, Q[:, 1:]), lo, hi, 1)
+        b.add("joint_limit", fn.angles[lim.joint], [q(all_nodes)], N, lo, hi, 1)
     for circ in problem.circles:
-        X = b.points(circ.body, circ.point, slice(1, N + 1))
-        rel = X - ca.repmat(as_dm(circ.center), 1, N)
-        normal = as_dm(circ.normal)
-        along = normal.T @ rel
-        in_plane = rel - normal @ along
-        radial = ca.sum1(in_plane**2) - circ.radius**2
-        b.add("circle", ca.vertcat(along, radial), 0, 0, 1)
+        f_circ = b.cached(f"circle:{circ.body}", lambda circ=circ: _circle(fn.point[circ.body]))
+        shared = [as_dm(circ.point), as_dm(circ.center), as_dm(circ.normal), as_dm(circ.radius)]
+        b.add("circle", f_circ, [q(all_nodes), *shared], N, 0, 0, 1)
     for hs in problem.half_spaces:
         cols = selected_nodes(hs.nodes, N)
-        X = b.points(hs.body, hs.point, slice(cols[0], cols[-1] + 1))
-        b.add("half_space", as_dm(hs.normal).T @ X, hs.offset, np.inf, cols[0])
+        f_hs = b.cached(f"half_space:{hs.body}", lambda hs=hs: _along(fn.point[hs.body]))
+        inputs = [q(cols), as_dm(hs.point), as_dm(hs.normal)]
+        b.add("half_space", f_hs, inputs, len(cols), hs.offset, np.inf, cols[0])
     for db in problem.director_bounds:
         cols = selected_nodes(db.nodes, N)
         k = chain.body_index[db.body]
-        qb = ca.SX.sym("q_body", 12)
-        value = ca.Function(f"director_{db.body}_{db.director}", [qb], [db.value(qb)])
-        Qb = Q[12 * k : 12 * k + 12, cols[0] : cols[-1] + 1]
-        b.add("director", fn.call_map(value, len(cols), Qb), db.lower, db.upper, cols[0])
+        f_dir = b.cached(f"director:{db.body}:{db.director}:{db.toward is not None}", lambda db=db: _director(db))
+        w = db.toward if db.toward is not None else db.direction
+        b.add("director", f_dir, [q(cols)[12 * k : 12 * k + 12], as_dm(w)], len(cols), db.lower, db.upper, cols[0])
     if problem.effort_max is not None:
-        b.add("effort_max", CRITERIA["effort"].function(b), -np.inf, problem.effort_max)
+        (f_eff, inputs, n), = CRITERIA["effort"].function(b)
+        b.add("effort_max", f_eff, inputs, n, -np.inf, problem.effort_max, sum_rows=True)
 
-    terms = {}
-    weights = b.ps[pl.slice("weights")]
-    f = 0
+    term_blocks = []
+    weights = {}
+    w_all = b.ps[pl.slice("weights")]
     for k, crit in enumerate(problem.criteria):
-        value = CRITERIA[crit.name].function(b, **crit.options)
-        terms[crit.name] = value
-        f += weights[k] * value
-    if not problem.criteria:
-        f = ca.MX(0)
-    g = ca.vertcat(*b._g)
-    dynamic = np.concatenate(b._scale) == DYNAMIC
-    # the equations of motion divided by the momentum scale (a parameter), the rest as is
-    g_scaled = g * (ca.DM(dynamic.astype(float)) / ps + ca.DM((~dynamic).astype(float)))
+        for f_term, inputs, n in CRITERIA[crit.name].function(b, **crit.options):
+            term_blocks.append(make_block(crit.name, f_term, inputs, n))
+        weights[crit.name] = w_all[k]
+    nlp = SeparableNLP(
+        b.xs,
+        b.ps,
+        b.constraint_blocks,
+        term_blocks,
+        b._rows,
+        weights,
+        b.ps[pl.slice("objective_scale")],
+        1.0 / b.ps[pl.slice("momentum_scale")],
+    )
     lbx, ubx = _variable_bounds(problem, b.layout)
     return Transcription(
         problem=problem,
         layout=b.layout,
         x=b.xs,
-        f=f,
-        g=g,
+        f=nlp.f,
+        g=nlp.g,
         lbg=np.concatenate(b._lb),
         ubg=np.concatenate(b._ub),
         lbx=lbx,
         ubx=ubx,
-        terms=terms,
+        terms=nlp.terms,
         blocks=b.blocks,
-        g_scale=np.where(dynamic, momentum_scale(problem), 1.0),
+        g_scale=np.where(nlp.dynamic_rows, momentum_scale(problem), 1.0),
         p=b.ps,
         params=pl,
         p_value=pl.values(problem),
-        objective=b.ps[pl.slice("objective_scale")] * f,
-        g_scaled=g_scaled,
+        objective=nlp.objective,
+        g_scaled=nlp.g_scaled,
         nodes=nodes,
+        nlp=nlp,
     )
+
+
+def _offset(point: ca.Function) -> ca.Function:
+    q, rho, target = ca.SX.sym("q", point.size1_in(0)), ca.SX.sym("rho", 3), ca.SX.sym("target", 3)
+    return ca.Function(f"{point.name()}_error", [q, rho, target], [point(q, rho) - target])
+
+
+def _circle(point: ca.Function) -> ca.Function:
+    q, rho = ca.SX.sym("q", point.size1_in(0)), ca.SX.sym("rho", 3)
+    centre, normal, radius = ca.SX.sym("centre", 3), ca.SX.sym("normal", 3), ca.SX.sym("radius")
+    rel = point(q, rho) - centre
+    along = ca.dot(rel, normal)
+    in_plane = rel - along * normal
+    out = ca.vertcat(along, ca.sumsqr(in_plane) - radius**2)
+    return ca.Function(f"{point.name()}_circle", [q, rho, centre, normal, radius], [out])
+
+
+def _along(point: ca.Function) -> ca.Function:
+    q, rho, normal = ca.SX.sym("q", point.size1_in(0)), ca.SX.sym("rho", 3), ca.SX.sym("normal", 3)
+    return ca.Function(f"{point.name()}_along", [q, rho, normal], [ca.dot(normal, point(q, rho))])
+
+
+def _director(db) -> ca.Function:
+    qb, w = ca.SX.sym("q_body", 12), ca.SX.sym("w", 3)
+    d = qb[3 * db.director : 3 * db.director + 3]
+    if db.toward is not None:
+        v = w - qb[0:3]
+        v = v / ca.norm_2(v)
+    else:
+        v = w
+    name = f"director_{db.body}_{db.director}_{'toward' if db.toward is not None else 'fixed'}"
+    return ca.Function(name, [qb, w], [ca.dot(d, v)])
 
 
 def momentum_scale(problem: OptimalControlProblem) -> float:

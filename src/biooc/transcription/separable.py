@@ -1,0 +1,298 @@
+"""A separable NLP assembled from node functions, with exact derivatives built per node.
+
+Every constraint block and every criterion term of the DMOCC transcription is one SX
+function of the decision variables of a few neighbouring nodes, applied to many instances
+(nodes or intervals). This module keeps them in that form:
+
+- the constraint values are ``g = A_g vec(phi_b(z_bk))`` over blocks b and instances k;
+- the Jacobian nonzeros are ``A_J vec(d phi_b / dz (z_bk))``;
+- the Hessian of the Lagrangian (upper triangle) is ``A_H vec(d^2 (mu_bk . phi_b) / dz^2)``
+  with ``mu_bk`` the multipliers of the rows of instance k (the objective weight for terms),
+
+where the ``A`` are constant sparse 0/1 matrices computed once from the index arrays (they
+place, and where an entry of x occurs in several instances, sum, the local values). The
+derivative functions of each node function are built once and applied to all instances with
+``Function.map``, so construction time and memory do not grow with the number of nodes, and
+the result is the exact Hessian with the banded structure of the transcription.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sps
+
+
+@dataclass
+class Block:
+    """One node function over its instances.
+
+    Attributes
+    ----------
+    name : constraint block name, or the criterion name for an objective term.
+    fn : SX Function; inputs are the x-parts (in the order of ``x_index``), then the shared
+        inputs; one output (rows per instance, a scalar for a term).
+    x_index : per x-part, an integer array (size, n_instances) of indices into x.
+    shared : the shared inputs, each a casadi expression of p or a constant (DM).
+    rows : (rows, n_instances) indices into g (repeated rows are summed); None for a term.
+    dynamic : the rows are equations of motion (divided by the momentum scale for Ipopt).
+    """
+
+    name: str
+    fn: ca.Function
+    x_index: list[np.ndarray]
+    shared: list
+    n_instances: int
+    rows: np.ndarray | None = None
+    dynamic: bool = False
+
+    @property
+    def z_index(self) -> np.ndarray:
+        """(n_z, n_instances): x index of every local input entry."""
+        if not self.x_index:
+            return np.zeros((0, self.n_instances), int)
+        return np.vstack(self.x_index)
+
+
+def make_block(name: str, fn: ca.Function, inputs: list, n: int, **kw) -> Block:
+    """A block of ``fn`` with ``inputs`` in fn's input order: an integer array (size, n) is an
+    x-part, anything else a shared input (a p-expression or a constant). The function is
+    wrapped once (cached on fn) so that its x-parts come first."""
+    is_x = tuple(isinstance(a, np.ndarray) for a in inputs)
+    cache = _WRAPPERS.setdefault(id(fn), (fn, {}))[1]
+    if is_x not in cache:
+        ins = fn.sx_in() if fn.is_a("SXFunction") else [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+        order = [i for i, x in enumerate(is_x) if x] + [i for i, x in enumerate(is_x) if not x]
+        tag = "".join("x" if x else "s" for x in is_x)
+        cache[is_x] = ca.Function(
+            f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins), _CSE
+        )
+    wrapped = cache[is_x]
+    xs = [np.asarray(a, int).reshape(-1, n) if np.asarray(a).size else np.zeros((0, n), int) for a, x in zip(inputs, is_x) if x]
+    shared = [a for a, x in zip(inputs, is_x, strict=True) if not x]
+    return Block(name, wrapped, xs, shared, n, **kw)
+
+
+_WRAPPERS: dict[int, tuple] = {}
+
+
+_CSE = {"cse": True}
+
+
+def _nonzeros(expr: ca.SX) -> ca.SX:
+    """The structural nonzeros of expr as a column (in column-major order)."""
+    return ca.vertcat(*expr.nonzeros()) if expr.nnz() else ca.SX(0, 1)
+
+
+class _Derivatives:
+    """The SX derivative functions of a node function: Jacobian and Lagrangian Hessian
+    nonzeros with respect to its x-parts, and their local (row, col) patterns."""
+
+    def __init__(self, fn: ca.Function, n_parts: int) -> None:
+        ins = fn.sx_in()
+        z_parts, shared = ins[:n_parts], ins[n_parts:]
+        z = ca.vertcat(*z_parts)
+        out = fn.call(ins)[0]
+        mu = ca.SX.sym("mu", out.shape[0])
+        jac = ca.jacobian(out, z)
+        hess = ca.hessian(ca.dot(mu, out), z)[0]
+        self.jac_sparsity, self.hess_sparsity = jac.sparsity(), hess.sparsity()
+        self.value = fn
+        self.jac = ca.Function(f"{fn.name()}_jac", [*z_parts, *shared], [_nonzeros(jac)], _CSE)
+        self.hess = ca.Function(
+            f"{fn.name()}_hess", [*z_parts, *shared, mu], [_nonzeros(hess)], _CSE
+        )
+        self.grad = None
+        if out.shape[0] == 1:
+            grad = ca.gradient(out, z)
+            self.grad_sparsity = grad.sparsity()
+            self.grad = ca.Function(
+                f"{fn.name()}_grad",
+                [*z_parts, *shared],
+                [_nonzeros(grad)],
+                _CSE,
+            )
+
+
+def _mapped(fn: ca.Function, n: int, args: list):
+    """fn on n instances: x-parts (size, n) column per instance, shared inputs broadcast."""
+    out = fn(*args) if n == 1 else fn.map(n, "serial")(*args)
+    return out[0] if isinstance(out, (list, tuple)) else out
+
+
+def _assembly(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray, upper=False):
+    """Sparsity of the global matrix with entries at (rows, cols) (duplicates summed) and the
+    0/1 matrix that maps the local values to its nonzeros; entries below the diagonal are
+    dropped when ``upper``."""
+    keep = np.ones(rows.size, bool) if not upper else rows <= cols
+    r, c = rows[keep], cols[keep]
+    local = np.flatnonzero(keep)
+    order = np.lexsort((r, c))  # column-major: by column, then row
+    rc = np.stack([c[order], r[order]])
+    if rc.shape[1]:
+        new = np.r_[True, np.any(rc[:, 1:] != rc[:, :-1], axis=0)]
+    else:
+        new = np.zeros(0, bool)
+    slot = np.cumsum(new) - 1
+    n_nz = int(new.sum())
+    u_c, u_r = rc[0, new], rc[1, new]
+    sparsity = ca.Sparsity.triplet(n_rows, n_cols, u_r.tolist(), u_c.tolist())
+    A = sps.csc_matrix(
+        (np.ones(order.size), (slot, local[order])), shape=(n_nz, rows.size)
+    )
+    return sparsity, _dm(A)
+
+
+def _dm(A: sps.spmatrix) -> ca.DM:
+    A = sps.csc_matrix(A)
+    A.sort_indices()
+    sp = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
+    return ca.DM(sp, A.data.tolist())
+
+
+class SeparableNLP:
+    """The NLP functions of constraint blocks and objective terms (see the module docstring).
+
+    ``weights`` gives, for each term block name, the p-expression of its weight;
+    ``objective_scale`` multiplies the objective; ``dynamic_factor`` multiplies the dynamic
+    rows in Ipopt's scaled view. All functions take (x, p). The values are assembled at
+    construction; the derivative functions when :meth:`functions` is first called.
+    """
+
+    def __init__(
+        self,
+        x: ca.MX,
+        p: ca.MX,
+        constraints: list[Block],
+        terms: list[Block],
+        n_g: int,
+        weights: dict[str, ca.MX],
+        objective_scale: ca.MX,
+        dynamic_factor: ca.MX,
+    ) -> None:
+        self.x, self.p, self.n_g = x, p, n_g
+        self.constraints, self.term_blocks = constraints, terms
+        self.weights, self.objective_scale = weights, objective_scale
+        values, g_rows = [], []
+        dyn_rows = np.zeros(n_g, bool)
+        for blk in constraints:
+            values.append(ca.vec(_mapped(blk.fn, blk.n_instances, self._args(blk))))
+            g_rows.append(blk.rows.ravel(order="F"))
+            if blk.dynamic:
+                dyn_rows[blk.rows.ravel()] = True
+        rows = np.concatenate(g_rows)
+        A_g = sps.csc_matrix((np.ones(rows.size), (rows, np.arange(rows.size))), shape=(n_g, rows.size))
+        self.g = ca.mtimes(_dm(A_g), ca.vertcat(*values))
+        self.dynamic_rows = dyn_rows
+        self.factor = ca.DM(dyn_rows.astype(float)) * dynamic_factor + ca.DM((~dyn_rows).astype(float))
+        self._dynamic_factor = dynamic_factor
+        self.g_scaled = self.g * self.factor
+        term_values: dict[str, ca.MX] = {}
+        for blk in terms:
+            total = ca.sum2(_mapped(blk.fn, blk.n_instances, self._args(blk)))
+            term_values[blk.name] = term_values.get(blk.name, 0) + total
+        self.terms = term_values
+        f = 0
+        for name, value in term_values.items():
+            f += weights[name] * value
+        self.f = f if term_values else ca.MX(0)
+        self.objective = objective_scale * self.f
+        self._functions: dict | None = None
+
+    def _args(self, blk: Block) -> list:
+        x = self.x
+        xs = [
+            ca.reshape(x[ix.ravel(order="F").tolist()], ix.shape[0], ix.shape[1])
+            if ix.shape[0]
+            else ca.MX(0, ix.shape[1])
+            for ix in blk.x_index
+        ]
+        return xs + list(blk.shared)
+
+    def functions(self) -> dict[str, ca.Function]:
+        """The functions Ipopt needs (CasADi's ``nlpsol`` option names): ``grad_f``,
+        ``jac_g`` and ``hess_lag``, for the scaled NLP (objective times its scale, the
+        dynamic rows of g times the dynamic factor). Built once."""
+        if self._functions is None:
+            self._functions = self._build_derivatives()
+        return self._functions
+
+    def _build_derivatives(self) -> dict[str, ca.Function]:
+        x, p, n_g = self.x, self.p, self.n_g
+        n_x = x.shape[0]
+        derivs: dict[str, _Derivatives] = {}
+
+        def deriv(blk: Block) -> _Derivatives:
+            key = blk.fn.name()
+            if key not in derivs:
+                derivs[key] = _Derivatives(blk.fn, len(blk.x_index))
+            return derivs[key]
+
+        lam_g = ca.MX.sym("lam_g", n_g)
+        lam_f = ca.MX.sym("lam_f")
+        jac_vals, j_rows, j_cols = [], [], []
+        h_vals, h_rows, h_cols = [], [], []
+        for blk in self.constraints:
+            d, a, n, Z = deriv(blk), self._args(blk), blk.n_instances, blk.z_index
+            jr, jc = d.jac_sparsity.get_triplet()
+            if len(jr):
+                jac_vals.append(ca.vec(_mapped(d.jac, n, a)))
+                j_rows.append(blk.rows[np.asarray(jr)].ravel(order="F"))
+                j_cols.append(Z[np.asarray(jc)].ravel(order="F"))
+            hr, hc = d.hess_sparsity.get_triplet()
+            if len(hr):
+                mu = ca.reshape(lam_g[blk.rows.ravel(order="F").tolist()], *blk.rows.shape)
+                h_vals.append(ca.vec(_mapped(d.hess, n, [*a, mu])))
+                h_rows.append(Z[np.asarray(hr)].ravel(order="F"))
+                h_cols.append(Z[np.asarray(hc)].ravel(order="F"))
+        grad_vals, grad_cols = [], []
+        for blk in self.term_blocks:
+            d, a, n, Z = deriv(blk), self._args(blk), blk.n_instances, blk.z_index
+            w = self.weights[blk.name] * self.objective_scale
+            gr, _ = d.grad_sparsity.get_triplet()
+            if len(gr):
+                grad_vals.append(w * ca.vec(_mapped(d.grad, n, a)))
+                grad_cols.append(Z[np.asarray(gr)].ravel(order="F"))
+            hr, hc = d.hess_sparsity.get_triplet()
+            if len(hr):
+                mu = ca.repmat(lam_f * w, 1, n)
+                h_vals.append(ca.vec(_mapped(d.hess, n, [*a, mu])))
+                h_rows.append(Z[np.asarray(hr)].ravel(order="F"))
+                h_cols.append(Z[np.asarray(hc)].ravel(order="F"))
+
+        def cat(parts):
+            return np.concatenate(parts) if parts else np.zeros(0, int)
+
+        jac_sp, A_J = _assembly(n_g, n_x, cat(j_rows), cat(j_cols))
+        jac_nz = ca.mtimes(A_J, ca.vertcat(*jac_vals)) if jac_vals else ca.MX(0, 1)
+        row_of_nz = np.array(jac_sp.get_triplet()[0], int)
+        dyn_nz = self.dynamic_rows[row_of_nz] if row_of_nz.size else np.zeros(0, bool)
+        nz_factor = ca.DM(dyn_nz.astype(float)) * self._dynamic_factor + ca.DM((~dyn_nz).astype(float))
+        jac = ca.MX(jac_sp, jac_nz * nz_factor)
+        gc = cat(grad_cols)
+        grad_sp, A_grad = _assembly(n_x, 1, gc, np.zeros(gc.size, int))
+        grad_nz = ca.mtimes(A_grad, ca.vertcat(*grad_vals)) if grad_vals else ca.MX(0, 1)
+        grad = ca.densify(ca.MX(grad_sp, grad_nz))
+        # local Hessians are full (symmetric): keep the global upper triangle
+        hess_sp, A_H = _assembly(n_x, n_x, cat(h_rows), cat(h_cols), upper=True)
+        h_nz = ca.mtimes(A_H, ca.vertcat(*h_vals)) if h_vals else ca.MX(0, 1)
+        hess = ca.Function("hess_unscaled", [x, p, lam_f, lam_g], [ca.MX(hess_sp, h_nz)])
+        lam_s = ca.MX.sym("lam_g", n_g)
+        return {
+            "grad_f": ca.Function(
+                "nlp_grad_f", [x, p], [self.objective, grad], ["x", "p"], ["f", "grad_f_x"]
+            ),
+            "jac_g": ca.Function(
+                "nlp_jac_g", [x, p], [self.g_scaled, jac], ["x", "p"], ["g", "jac_g_x"]
+            ),
+            # the multipliers of the scaled rows act on the unscaled rows times the factor
+            "hess_lag": ca.Function(
+                "nlp_hess_l",
+                [x, p, lam_f, lam_s],
+                [hess(x, p, lam_f, lam_s * self.factor)],
+                ["x", "p", "lam_f", "lam_g"],
+                ["triu_hess_gamma_x_x"],
+            ),
+        }
