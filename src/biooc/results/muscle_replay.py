@@ -29,11 +29,11 @@ NEWTON_MAX_ITER = 50
 
 def _step_functions(problem):
     """(first, step) residual functions of the unknown increment and their Jacobians."""
+    from biooc.mechanics.discrete import DiscreteMechanics
     from biooc.muscles.actuation import MuscleSet
-    from biooc.transcription.dmocc import _Builder
 
-    b = _Builder(problem, False, "SX")
     chain = problem.chain
+    dm = DiscreteMechanics(chain)
     ms = MuscleSet(chain, problem.muscles)
     n_m, n_q, n_u = len(problem.muscles), chain.n_q, chain.n_dof
     u = ca.SX.sym("u", n_u)
@@ -41,11 +41,16 @@ def _step_functions(problem):
     t_prev, t_now = ca.SX.sym("tau_prev", n_u), ca.SX.sym("tau_now", n_u)
     act, F_prev, h = ca.SX.sym("act", n_m), ca.SX.sym("F_prev", n_m), ca.SX.sym("h")
     p0 = ca.SX.sym("p0", n_q)
-    q_next = b.f_reparam(u, q_now)
+    q_next = chain.reparametrise(u, q_now)
     F_now = ms.forces(act, q_now, q_next, h)[0]
     impulse = h / 2 * (ms.force_map(q_now) @ (F_prev + F_now))
-    r_step = b.f_del(q_prev, q_now, q_next, t_prev, t_now, h, impulse)
-    r_first = b.f_start(q_now, q_next, p0, t_now, h, h / 2 * (ms.force_map(q_now) @ F_now))
+    P = chain.null_space(q_now)
+    r_step = P.T @ (dm.del_residual(q_prev, q_now, q_next, t_prev, t_now, h) + impulse)
+    first_impulse = h / 2 * (ms.force_map(q_now) @ F_now)
+    r_first = P.T @ (
+        p0 + dm.d1_lagrangian(q_now, q_next, h) + h / 2 * chain.joint_forces(q_now, t_now)
+        + first_impulse
+    )  # fmt: skip
     outs = ["residual", "jacobian", "q_next", "force"]
     step = ca.Function(
         "muscle_step",
