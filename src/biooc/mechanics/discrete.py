@@ -16,6 +16,9 @@ import numpy as np
 
 from biooc.mechanics.chain import Chain
 
+EVALUATION_BLOCK = 32
+"""Nodes per call in :meth:`DiscreteMechanics.evaluate` (the last block is padded)."""
+
 
 class DiscreteMechanics:
     """The discrete equations of a :class:`Chain` as CasADi expressions and functions."""
@@ -33,6 +36,7 @@ class DiscreteMechanics:
         self.sym_p = ca.SX.sym("p", n_q)
         self.M = ca.DM(chain.mass_matrix)
         self._functions: dict[str, ca.Function] = {}
+        self._blocks: dict[str, ca.Function] = {}
 
     # -- expressions --------------------------------------------------------------------------
     def lagrangian(self, q_now, q_next, dt):
@@ -100,6 +104,59 @@ class DiscreteMechanics:
             self._functions[name] = self._build(name)
         return self._functions[name]
 
+    def evaluate(self, name: str, *args) -> list[np.ndarray]:
+        """Evaluate :meth:`function` ``name`` at every node, with no DM conversions.
+
+        The function runs over blocks of :data:`EVALUATION_BLOCK` nodes through a
+        ``casadi.FunctionBuffer`` that reads and writes numpy memory directly: a DM
+        conversion costs about 75 ns per element, more than most of these functions.
+
+        Parameters
+        ----------
+        args : per input, an (n, size) array (row k is the input at node k) or a scalar or
+            (size,) array shared by all nodes.
+
+        Returns
+        -------
+        Per output, an (n, size) array for a vector, (n, rows, cols) for a matrix; dense.
+        """
+        fn = self.function(name)
+        if name not in self._blocks:
+            ins = fn.sx_in() if fn.is_a("SXFunction") else fn.mx_in()
+            # transposed: CasADi stores columns first, numpy rows first
+            outs = [ca.densify(o.T) for o in fn.call(ins)]
+            dense = ca.Function(f"{fn.name()}_dense", ins, outs, fn.name_in(), fn.name_out())
+            self._blocks[name] = dense.map(EVALUATION_BLOCK)
+        block = self._blocks[name]
+        n = max((np.shape(a)[0] for a in args if np.ndim(a) == 2), default=1)
+        n_pad = -(-n // EVALUATION_BLOCK) * EVALUATION_BLOCK
+        padded = []
+        for i, a in enumerate(args):
+            a = np.asarray(a, float)
+            size = fn.nnz_in(i)
+            rows = np.empty((n_pad, size))
+            if a.ndim == 2:
+                rows[:n] = a.reshape(n, size)
+                if n < n_pad:
+                    rows[n:] = rows[n - 1]  # padding: any valid input will do
+            else:
+                rows[:] = a.reshape(size)
+            padded.append(rows)
+        outs = [np.empty((n_pad, fn.numel_out(i))) for i in range(fn.n_out())]
+        buf, trigger = block.buffer()
+        for b in range(0, n_pad, EVALUATION_BLOCK):
+            sl = slice(b, b + EVALUATION_BLOCK)
+            for i, rows in enumerate(padded):
+                buf.set_arg(i, memoryview(rows[sl]))
+            for i, out in enumerate(outs):
+                buf.set_res(i, memoryview(out[sl]))
+            trigger()
+        shapes = [fn.size_out(i) for i in range(fn.n_out())]
+        return [
+            out[:n] if 1 in shape else out[:n].reshape(n, *shape)
+            for out, shape in zip(outs, shapes, strict=True)
+        ]
+
     def _build(self, name: str) -> ca.Function:
         c = self.chain
         qp, qn, qx, u = self.sym_q_prev, self.sym_q_now, self.sym_q_next, self.sym_u
@@ -143,6 +200,14 @@ class DiscreteMechanics:
                 [c.constraints(qn), c.constraint_jacobian(qn), c.null_space(qn)],
                 ["q"],
                 ["g", "G", "P"],
+            )
+        if name == "constraints":  # geometry without the null space, cheaper to build and run
+            return ca.Function(
+                "constraints",
+                [qn],
+                [c.constraints(qn), c.constraint_jacobian(qn)],
+                ["q"],
+                ["g", "G"],
             )
         if name == "velocity":
             nu = ca.SX.sym("nu", c.n_dof)
@@ -217,28 +282,24 @@ def node_multipliers(
     N = n_nodes - 1
     n_u = dm.chain.n_dof
     Minv = np.diag(1.0 / np.diag(dm.chain.mass_matrix))
-    geo = dm.function("geometry").map(n_nodes)
-    _, G_all, _ = geo(q.T)
-    G_all = np.asarray(G_all)  # (m, 12K * n_nodes)
+    _, G = dm.evaluate("constraints", q)  # (n_nodes, m, 12K)
     m = dm.chain.n_constraints
-    G = [G_all[:, k * dm.chain.n_q : (k + 1) * dm.chain.n_q] for k in range(n_nodes)]
     zero_tau = np.zeros((1, n_u))
     tau_prev = np.vstack([zero_tau, tau])  # tau_(n-1) at node n, zero before the start
     tau_now = np.vstack([tau, zero_tau])  # tau_n at node n, zero after the end
     q_prev = np.vstack([q[:1], q[:-1]])
     q_next = np.vstack([q[1:], q[-1:]])
-    terms = dm.function("node_terms").map(n_nodes)
-    d2, d1, fp, fm = (
-        np.asarray(x).T for x in terms(q_prev.T, q.T, q_next.T, tau_prev.T, tau_now.T, dt)
-    )
+    d2, d1, fp, fm = dm.evaluate("node_terms", q_prev, q, q_next, tau_prev, tau_now, dt)
     if extra is not None:  # further discrete forces (muscles): f+_(n-1) and f-_n per node
         fp, fm = fp + extra[0], fm + extra[1]
     lam = np.zeros((n_nodes, m))
     p = np.zeros_like(q)
-    for n in range(1, N):
-        r = d2[n] + d1[n] + fp[n] + fm[n]
-        lam[n] = np.linalg.lstsq(G[n].T * dt, r, rcond=None)[0]
-        p[n] = -d1[n] + dt / 2 * G[n].T @ lam[n] - fm[n]
+    if N > 1:
+        inner = slice(1, N)
+        r = d2[inner] + d1[inner] + fp[inner] + fm[inner]
+        lam[inner] = _least_squares(G[inner].transpose(0, 2, 1) * dt, r)
+        Gt_half = G[inner].transpose(0, 2, 1) * (dt / 2)
+        p[inner] = -d1[inner] + (Gt_half @ lam[inner, :, None])[..., 0] - fm[inner]
     lam[0] = np.linalg.lstsq(G[0].T * (dt / 2), p0 + d1[0] + fm[0], rcond=None)[0]
     p[0] = p0
     a = d2[N] + fp[N]
@@ -248,8 +309,29 @@ def node_multipliers(
     return lam, p
 
 
+def _least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x_k minimising |A_k x_k - b_k| for a stack of full column rank A_k (n, rows, cols).
+
+    By the normal equations in one batched solve; one ``numpy.linalg.lstsq`` per node costs
+    ten times more. Their cond(A)^2 is harmless here: A = dt G^T of director constraints has
+    cond(A) of order 10 (unit directors, joint points of the bodies' size). A singular
+    A_k^T A_k (a q far from the constraints) falls back to ``lstsq``'s minimum-norm solutions.
+    """
+    At = A.transpose(0, 2, 1)
+    try:
+        return np.linalg.solve(At @ A, At @ b[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        return np.array([np.linalg.lstsq(a, r, rcond=None)[0] for a, r in zip(A, b, strict=True)])
+
+
 def hidden_projection(chain: Chain, G: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Project a momentum onto the hidden constraint ``G M^-1 p = 0`` (M^-1-orthogonally)."""
+    """Project a momentum onto the hidden constraint ``G M^-1 p = 0`` (M^-1-orthogonally).
+
+    G : (m, 12K) and p : (12K,), or stacks of them, (n, m, 12K) and (n, 12K).
+    """
     Minv = 1.0 / np.diag(chain.mass_matrix)
     GM = G * Minv
-    return p - G.T @ np.linalg.solve(GM @ G.T, GM @ p)
+    if G.ndim == 2:
+        return p - G.T @ np.linalg.solve(GM @ G.T, GM @ p)
+    Gt = G.transpose(0, 2, 1)
+    return p - (Gt @ np.linalg.solve(GM @ Gt, GM @ p[..., None]))[..., 0]

@@ -14,7 +14,7 @@ import numpy as np
 from biooc.errors import SimulationError
 from biooc.mechanics.chain import Chain
 from biooc.mechanics.discrete import DiscreteMechanics, hidden_projection, node_multipliers
-from biooc.mechanics.minimal import MinimalDynamics
+from biooc.mechanics.newton import NewtonChunks, newton, residual_levels
 
 INTEGRATORS = ("variational", "rk4", "dop853", "radau")
 
@@ -73,6 +73,8 @@ def simulate_variational(
     max_iter: int = 30,
     progress: Callable[[int], None] | None = None,
     dm: DiscreteMechanics | None = None,
+    *,
+    python_loop: bool = False,
 ) -> Trajectory:
     """Integrate with the symplectic-momentum scheme, Maas (2014) eqs. (4.14), (A.12).
 
@@ -82,6 +84,15 @@ def simulate_variational(
     step, so the tolerance is relative; or when Newton stalls within 1e3 times the round-off
     level ``eps |M| |q| / dt`` of the residual (small dt).
 
+    The steps after the first run in chunks, one CasADi call each
+    (:class:`~biooc.mechanics.newton.NewtonChunks`), sized to take about 20 ms so that
+    Ctrl-C, handled between chunks, stops the loop at once; ``progress(n)`` is called after
+    every chunk with the number of steps done. A step that needs damping or many iterations
+    is redone by the plain Python loop (:func:`~biooc.mechanics.newton.newton`), which also
+    raises the errors. ``python_loop=True`` runs every step in that loop: the reference the
+    chunks are tested against, bit for bit, and many times slower. Runs of up to 50 steps
+    use it too, unless ``dm`` has built the chunks already: building them costs more.
+
     Raises
     ------
     SimulationError
@@ -90,76 +101,52 @@ def simulate_variational(
     dm = dm or DiscreteMechanics(chain)
     start = _time.perf_counter()
     times = dt * np.arange(n_steps + 1)
-    tau = sample_torques(torque, times, chain.n_dof)
+    tau = np.ascontiguousarray(sample_torques(torque, times, chain.n_dof))
     p0 = initial_momentum(dm, q0, nu0)
-    step, first = dm.function("step"), dm.function("first_step")
     q = np.zeros((n_steps + 1, chain.n_q))
     u = np.zeros((n_steps, chain.n_dof))
     iters = np.zeros(n_steps, int)
     q[0] = q0
-    u_guess = np.zeros(chain.n_dof)
-    M = chain.mass_matrix
-    gravity_level = chain.total_mass * np.abs(chain.gravity).max()
-    mass_level = np.abs(np.diag(M)).max()
-    for n in range(n_steps):
-        if n == 0:
+    # every function built before the loop starts (see NewtonChunks.prepare)
+    step, first = dm.function("step"), dm.function("first_step")
+    chunks = None
+    if not python_loop and NewtonChunks.worth_it(dm, n_steps):
+        chunks = NewtonChunks.of(dm).prepare(n_steps)
+    if n_steps:
 
-            def eval_at(x, _n=n):
-                return first(x, q[0], p0, tau[0], dt)
+        def eval_first(x):
+            return first(x, q[0], p0, tau[0], dt)
 
-            scale = np.abs(p0).max()
-            tau_level = np.abs(tau[0]).max()
-        else:
-            tau_prev, tau_now = tau[n - 1], tau[n]
-
-            def eval_at(x, _n=n, _tp=tau_prev, _tn=tau_now):
-                return step(x, q[_n - 1], q[_n], _tp, _tn, dt)
-
-            scale = np.abs(M @ (q[n] - q[n - 1])).max() / dt
-            tau_level = max(np.abs(tau_prev).max(), np.abs(tau_now).max())
-        # the residual is a momentum (N s): compare it with the momentum and the impulses
-        # of one step, so that the tolerance is relative whatever the units and size
-        threshold = tol * max(scale, dt * gravity_level, dt * tau_level, 1e-300)
-        # round-off level of the residual: the differences q_n+1 - q_n are known to eps |q|
-        floor = np.finfo(float).eps * mass_level * (np.abs(q[n]).max() + 1.0) / dt
-        x = u_guess.copy()
-        R, J, qn = eval_at(x)
-        R = np.asarray(R).ravel()
-        norm = np.abs(R).max()
-        k = 0
-        while not norm <= threshold:
-            if k >= max_iter or not np.isfinite(norm):
-                msg = (
-                    f"Newton did not converge at step {n + 1} (t = {times[n + 1]:.6g} s): "
-                    f"residual {norm:.3e} > {threshold:.3e} after {k} iterations; "
-                    "try a smaller dt"
-                )
-                raise SimulationError(msg)
-            delta = np.linalg.solve(np.asarray(J), -R)
-            R_try, J_try, q_try = eval_at(x + delta)
-            R_try = np.asarray(R_try).ravel()
-            norm_try = np.abs(R_try).max()
-            # damped Newton far from the solution: halve the step while the residual grows
-            halvings = 0
-            while not norm_try < norm and norm > 1e3 * floor and halvings < 8:
-                delta *= 0.5
-                R_try, J_try, q_try = eval_at(x + delta)
-                R_try = np.asarray(R_try).ravel()
-                norm_try = np.abs(R_try).max()
-                halvings += 1
-            x = x + delta
-            R, J, qn = R_try, J_try, q_try
-            stalled = norm_try > 0.5 * norm and norm_try <= 1e3 * floor
-            norm = norm_try
-            k += 1
-            if stalled:  # converged to round-off: no further digits to gain
-                break
-        q[n + 1] = np.asarray(qn).ravel()
-        u[n] = x
-        iters[n] = k
-        u_guess = x
+        threshold, floor = residual_levels(
+            chain, dt, tol, np.abs(p0).max(), np.abs(tau[0]).max(), np.abs(q[0]).max()
+        )
+        u[0], q[1], iters[0] = newton(
+            eval_first, np.zeros(chain.n_dof), threshold, floor, max_iter, 1, times[1]
+        )
         if progress is not None:
-            progress(n + 1)
+            progress(1)
+
+    def python_step(n: int) -> None:
+        """Step n (q_n+1 from q_n-1, q_n) by the reference Newton loop."""
+        tau_prev, tau_now = tau[n - 1], tau[n]
+
+        def eval_at(x):
+            return step(x, q[n - 1], q[n], tau_prev, tau_now, dt)
+
+        scale = np.abs(chain.mass_matrix @ (q[n] - q[n - 1])).max() / dt
+        tau_level = max(np.abs(tau_prev).max(), np.abs(tau_now).max())
+        threshold, floor = residual_levels(chain, dt, tol, scale, tau_level, np.abs(q[n]).max())
+        u[n], q[n + 1], iters[n] = newton(
+            eval_at, u[n - 1].copy(), threshold, floor, max_iter, n + 1, times[n + 1]
+        )
+
+    if chunks is None:
+        for n in range(1, n_steps):
+            python_step(n)
+            if progress is not None:
+                progress(n + 1)
+    else:
+        chunks.run(q, u, iters, tau, dt, tol, max_iter, python_step, progress)
     lam, p = node_multipliers(dm, q, tau, dt, p0)
     return Trajectory(
         time=times,
@@ -193,6 +180,8 @@ def simulate_minimal(
     the same nodes. ``p`` is the continuous momentum M q-dot and ``lam`` the continuous
     multipliers, from the accelerations.
     """
+    from biooc.mechanics.minimal import MinimalDynamics  # scipy.integrate: 0.5 s to import
+
     dm = dm or DiscreteMechanics(chain)
     start = _time.perf_counter()
     md = MinimalDynamics(chain)
@@ -251,25 +240,18 @@ def diagnose(chain: Chain, traj: Trajectory, dm: DiscreteMechanics | None = None
     The kinetic energy uses the node momentum projected onto the hidden constraint.
     """
     dm = dm or DiscreteMechanics(chain)
-    n_nodes = traj.q.shape[0]
-    g, G_all, _ = dm.function("geometry").map(n_nodes)(traj.q.T)
-    g, G_all = np.asarray(g).T, np.asarray(G_all)
-    obs = dm.function("observables").map(n_nodes)
-    out = obs(traj.q.T, traj.p.T, traj.lam.T)
+    g, G = dm.evaluate("constraints", traj.q)
+    out = dm.evaluate("observables", traj.q, traj.p, traj.lam)
     names = dm.function("observables").name_out()
-    res = {nm: np.asarray(v).T for nm, v in zip(names, out, strict=True)}
+    res = dict(zip(names, out, strict=True))
     Minv = 1.0 / np.diag(chain.mass_matrix)
-    T = np.zeros(n_nodes)
-    for n in range(n_nodes):
-        G = G_all[:, n * chain.n_q : (n + 1) * chain.n_q]
-        pt = hidden_projection(chain, G, traj.p[n])
-        T[n] = 0.5 * np.sum(pt * pt * Minv)
+    pt = hidden_projection(chain, G, traj.p)
+    T = 0.5 * np.sum(pt * pt * Minv, axis=1)
     V = res["V"].ravel()
     L = res["L"]
-    applied = dm.function("applied_moment").map(2 * traj.n_steps)
     q_pairs = np.vstack([traj.q[:-1], traj.q[1:]])
     tau_pairs = np.vstack([traj.tau, traj.tau])
-    mom_applied = np.asarray(applied(q_pairs.T, tau_pairs.T)).T
+    (mom_applied,) = dm.evaluate("applied_moment", q_pairs, tau_pairs)
     n = traj.n_steps
     passive = res["moment_passive"]
     impulse = traj.dt / 2 * (passive[:-1] + passive[1:] + mom_applied[:n] + mom_applied[n:])
