@@ -2,7 +2,9 @@
 refinement study of reach, the replay of the reach optimum through accurate continuous
 dynamics, and the forward simulation speed. Prints a table, writes results/bench.json.
 
-Run as ``python -m biooc.bench [--out results/bench.json]``.
+Run as ``python -m biooc.bench [--out results/bench.json]``. ``python -m biooc.bench
+--multistart 13`` instead solves each of :data:`COARSE_PROBLEMS` from 13 starts: the
+best-known objectives behind the tests' bounds (results/multistart.json).
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ def _solve(
     muscle_path: str | None = None,
     solver: dict | None = None,
     overrides: dict | None = None,
+    perturb_seed: int | None = None,
+    perturbation: float = 0.1,
 ):
     from biooc.scenario.build import build_problem
     from biooc.scenario.load import load_scenario
@@ -52,6 +56,8 @@ def _solve(
         solver_options(loaded.spec),
         guess=loaded.spec.solver.initial_guess,
         feasibility_first=loaded.spec.solver.feasibility_first,
+        perturb_seed=perturb_seed,
+        perturbation=perturbation,
     )
     return loaded, setup, motion, time.perf_counter() - start
 
@@ -92,10 +98,9 @@ def path_modes(
     """The muscle path modes side by side on the same problems: success, iterations, wall time,
     objective. ``line`` and ``smooth`` (:mod:`biooc.muscles.smooth_path`, what the
     scenarios ship with) run with the exact Hessian. ``wrap`` (Table 6.2) runs twice: with the
-    frozen-path Hessian (exact but for the path curvature, :mod:`biooc.transcription.hessian`;
-    the exact one needs third derivatives of its case-switching paths, which CasADi builds in
-    about a minute and 7 GB for 8 steps of shelf) and with Ipopt's limited-memory Hessian,
-    each capped at ``max_cpu_time_s``."""
+    exact Hessian (built per node function, :mod:`biooc.transcription.separable`; on the whole
+    expanded graph it took about a minute and 7 GB for 8 steps of shelf) and with Ipopt's
+    limited-memory Hessian, each capped at ``max_cpu_time_s``."""
     rows = []
     for name in scenarios:
         for mode in modes:
@@ -258,6 +263,100 @@ def throw_speed_study(
     return rows
 
 
+# The coarse problems whose best-known objectives the tests use as bounds
+# (tests/solve/test_solve.py, tests/muscles/test_muscle_oc.py, tests/muscles/test_throw_shape.py):
+# name -> keyword arguments of _solve.
+COARSE_PROBLEMS = {
+    "reach": {"name": "reach", "steps": 10},
+    "reach_mintime": {"name": "reach_mintime", "steps": 10},
+    "finger_grasp": {"name": "finger_grasp", "steps": 8},
+    "steering": {"name": "steering", "steps": 10},
+    "arm_lift-line": {"name": "arm_lift", "steps": 10, "muscle_path": "line"},
+    "weight_lift-line": {"name": "weight_lift", "steps": 10, "muscle_path": "line"},
+    "weight_lift-mass_10-line": {
+        "name": "weight_lift",
+        "variant": "mass_10",
+        "steps": 16,
+        "muscle_path": "line",
+    },
+    "shelf-line": {"name": "shelf", "steps": 10, "muscle_path": "line"},
+    "throw-line": {"name": "throw", "steps": 10, "muscle_path": "line"},
+    "shotput-line": {"name": "shotput", "steps": 12, "muscle_path": "line"},
+    "throw": {"name": "throw", "steps": 15},
+    "shotput": {"name": "shotput", "steps": 15},
+    "shotput-unbounded": {
+        "name": "shotput",
+        "steps": 15,
+        "overrides": {"problem.max_increment_deg": None},
+    },
+}
+
+
+def multistart(problem: str, seeds=range(13), perturbation: float = 0.1, measure=None) -> dict:
+    """Best-known objective of one of :data:`COARSE_PROBLEMS` by multi-start.
+
+    The problem is solved from the scenario's own guess (seed 0) and from seeded
+    perturbations of it (:func:`biooc.solve.driver.perturb_guess`; a seed gives the same
+    guess on every machine), each with its first-order conditions recomputed
+    (:func:`biooc.solve.optimality.first_order_optimality`). Size 0.1 explores other local
+    optima; a size near round-off (1e-9) instead samples where the unperturbed start can end
+    on other machines, whose BLAS kernels change Ipopt's path by round-off.
+
+    Parameters
+    ----------
+    problem
+        A key of :data:`COARSE_PROBLEMS`.
+    seeds
+        The starts; 0 is the unperturbed guess.
+    perturbation
+        Size of the perturbations (fraction of the ranges, see ``perturb_guess``).
+    measure
+        Optional ``measure(motion) -> dict`` whose items are added to each start's row.
+
+    Returns
+    -------
+    dict
+        ``starts``: one row per seed (status, iterations, objective, stationarity,
+        complementarity, primal infeasibility, wall time); ``best`` and ``best_seed``: the
+        lowest objective of the starts that end in ``Solve_Succeeded``; ``spread``: the lowest
+        and highest of those.
+    """
+    from biooc.solve.optimality import first_order_optimality
+
+    rows = []
+    for seed in seeds:
+        _, _, motion, total = _solve(
+            **COARSE_PROBLEMS[problem], perturb_seed=seed, perturbation=perturbation
+        )
+        res = motion.result
+        kkt = first_order_optimality(motion.transcription, res)
+        rows.append(
+            {
+                "seed": seed,
+                "status": res.status,
+                "iterations": res.iterations,
+                "objective": res.objective,
+                "stationarity": kkt.stationarity,
+                "complementarity": kkt.complementarity,
+                "primal_infeasibility": kkt.primal_infeasibility,
+                "total_wall_time_s": total,
+                **(measure(motion) if measure else {}),
+            }
+        )
+    ok = [r for r in rows if r["status"] == "Solve_Succeeded"]
+    best = min(ok, key=lambda r: r["objective"], default=None)
+    objectives = [r["objective"] for r in ok]
+    return {
+        "problem": problem,
+        "seeds": list(seeds),
+        "perturbation": perturbation,
+        "starts": rows,
+        "best": best["objective"] if best else float("nan"),
+        "best_seed": best["seed"] if best else None,
+        "spread": [min(objectives), max(objectives)] if ok else [],
+    }
+
+
 def _table(title: str, rows: list[dict], columns: tuple[str, ...]) -> Table:
     table = Table(title=title)
     for col in columns:
@@ -267,11 +366,75 @@ def _table(title: str, rows: list[dict], columns: tuple[str, ...]) -> Table:
     return table
 
 
+def _multistart_main(
+    console: Console, seeds: int, problems: str | None, perturbation: float, out: Path
+) -> None:
+    names = problems.split(",") if problems else list(COARSE_PROBLEMS)
+    unknown = sorted(set(names) - set(COARSE_PROBLEMS))
+    if unknown:
+        raise SystemExit(f"unknown problems {unknown}; known: {', '.join(COARSE_PROBLEMS)}")
+    rows = []
+    for name in names:
+        console.print(f"multi-start {name} ...")
+        r = multistart(name, range(seeds), perturbation)
+        starts = [s for s in r["starts"] if s["status"] == "Solve_Succeeded"]
+        plain = r["starts"][0]
+        rows.append(
+            {
+                "problem": name,
+                "succeeded": f"{len(starts)}/{len(r['starts'])}",
+                "best": r["best"],
+                "best_seed": r["best_seed"],
+                "worst": r["spread"][1] if r["spread"] else float("nan"),
+                "seed_0": plain["objective"],
+                "seed_0_status": plain["status"],
+                "max_stationarity": max((s["stationarity"] for s in starts), default=0.0),
+                "detail": r,
+            }
+        )
+    cols = ("problem", "succeeded", "best", "best_seed", "worst", "seed_0", "seed_0_status",
+            "max_stationarity")  # fmt: skip
+    title = f"multi-start, seeds 0-{seeds - 1}, perturbation {perturbation:g}"
+    console.print(_table(title, rows, cols))
+    from biooc import __version__
+
+    meta = {
+        "biooc": __version__,
+        "python": platform.python_version(),
+        "seeds": seeds,
+        "perturbation": perturbation,
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    payload = json.dumps({"machine": meta, "problems": rows}, indent=2)
+    write_atomically(out, lambda tmp: tmp.write_text(payload))
+    console.print(f"wrote {out}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="results/bench.json")
+    parser.add_argument("--out", help="JSON file (results/bench.json, results/multistart.json)")
+    parser.add_argument(
+        "--multistart",
+        type=int,
+        metavar="SEEDS",
+        help="only the multi-start of the coarse test problems (seeds 0..SEEDS-1) behind the "
+        "tests' best-known objectives; --out defaults to results/multistart.json",
+    )
+    parser.add_argument(
+        "--problems", help="with --multistart: comma-separated keys of COARSE_PROBLEMS"
+    )
+    parser.add_argument(
+        "--perturbation",
+        type=float,
+        default=0.1,
+        help="with --multistart: size of the perturbed starts (1e-9: round-off)",
+    )
     args = parser.parse_args(argv)
     console = Console(width=160)
+    if args.multistart is not None:
+        out = Path(args.out or "results/multistart.json")
+        _multistart_main(console, args.multistart, args.problems, args.perturbation, out)
+        return
     rows = []
     for name in TORQUE_SCENARIOS:
         console.print(f"solving {name} ...")
@@ -352,7 +515,7 @@ def main(argv: list[str] | None = None) -> None:
         "refinement_changes": changes,
         "simulation": speed,
     }
-    path = Path(args.out)
+    path = Path(args.out or "results/bench.json")
     path.parent.mkdir(parents=True, exist_ok=True)
     write_atomically(path, lambda tmp: tmp.write_text(json.dumps(out, indent=2)))
     console.print(f"wrote {path}")

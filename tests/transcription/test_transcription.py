@@ -55,13 +55,11 @@ def test_derivatives_are_finite_at_the_initial_guess(name, criterion):
     tr = transcribe(setup.problem)
     x0, _ = initial_guess(setup, tr, loaded.spec.solver.initial_guess)
     assert np.isfinite(x0).all()
-    lam = type(tr.x).sym("lam_g", tr.g.shape[0])  # SX or MX, as the transcription builds x
-    hess, _ = ca.hessian(tr.f + ca.dot(lam, tr.g), tr.x)
-    fn = ca.Function(
-        "derivatives", [tr.x, lam], [ca.jacobian(tr.g, tr.x), hess], ["x", "lam_g"], ["J", "H"]
-    )
+    # the derivative functions Ipopt gets (assembled per node function)
+    fns = tr.nlp.functions()
     lam_value = np.random.default_rng(3).normal(size=tr.g.shape[0])
-    J, H = fn(x0, lam_value)
+    _, J = fns["jac_g"](x0, tr.p_value)
+    H = fns["hess_lag"](x0, tr.p_value, 1.0, lam_value)
     assert np.isfinite(np.asarray(J.nonzeros())).all()
     assert np.isfinite(np.asarray(H.nonzeros())).all()
     assert np.isfinite(evaluate(tr, x0)["g"]).all()
