@@ -84,36 +84,15 @@ def test_progress_is_reported_after_every_chunk():
     assert np.all(np.diff(done) > 0)
 
 
-@pytest.fixture(scope="module")
-def pendulum_dm():
-    """pendulum3 and a DiscreteMechanics whose chunks are built (by a long run)."""
-    setup = setup_of("pendulum3.yaml")
-    dm = DiscreteMechanics(setup.chain)
-    assert newton.NewtonChunks.worth_it(dm, newton.SHORT_RUN + 1)
-    simulate_variational(
-        setup.chain, setup.q0, setup.nu0, setup.dt, newton.SHORT_RUN + 1, setup.torque, dm=dm
-    )
-    return setup, dm
-
-
 @pytest.mark.parametrize("n_steps", [1, 2, 3, 17, 70])
-def test_short_runs_and_chunk_tails(pendulum_dm, n_steps):
-    """Short runs, once the chunks are built, and a run made of every chunk size."""
-    setup, dm = pendulum_dm
-    assert newton.NewtonChunks.worth_it(dm, n_steps) == (n_steps > 1)
+def test_short_runs_and_chunk_tails(n_steps):
+    """A first step only, one chunk step, and runs that end in smaller chunks."""
+    setup = setup_of("pendulum3.yaml")
     args = (setup.chain, setup.q0, setup.nu0, setup.dt, n_steps, setup.torque)
-    chunked = simulate_variational(*args, dm=dm)
+    chunked = simulate_variational(*args)
     plain = simulate_variational(*args, python_loop=True)
     assert chunked.q.shape == (n_steps + 1, setup.chain.n_q)
     assert_same(chunked, plain)
-
-
-def test_short_runs_with_a_new_model_use_the_python_loop():
-    setup = setup_of("pendulum3.yaml")
-    dm = DiscreteMechanics(setup.chain)
-    assert not newton.NewtonChunks.worth_it(dm, newton.SHORT_RUN)
-    simulate_variational(setup.chain, setup.q0, setup.nu0, setup.dt, 20, setup.torque, dm=dm)
-    assert not newton.NewtonChunks.worth_it(dm, newton.SHORT_RUN)
 
 
 def test_newton_failure_in_a_chunk_names_the_step_as_the_python_loop_does():

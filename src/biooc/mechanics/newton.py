@@ -44,9 +44,6 @@ CHUNK_SIZES = (1, 4, 16, 64, 256)
 """Steps in one chunk: few sizes, since every size is a function to build."""
 FIRST_CHUNK = 4
 """Steps of the first chunk, which measures the time per step."""
-SHORT_RUN = 50
-"""Runs of at most this many steps use the Python loop unless the chunks are built: building
-them (40 ms) costs more than 50 steps of the loop."""
 
 RUNNING, CONVERGED, HAND_BACK = 0, 1, 2
 """Status of a step inside a chunk: iterating, converged, or for :func:`newton` to redo."""
@@ -174,11 +171,6 @@ class NewtonChunks:
     _cache: ClassVar[weakref.WeakKeyDictionary] = weakref.WeakKeyDictionary()
 
     @classmethod
-    def worth_it(cls, dm: DiscreteMechanics, n_steps: int) -> bool:
-        """Whether a run of ``n_steps`` should use the chunks (see :data:`SHORT_RUN`)."""
-        return n_steps > 1 and (n_steps > SHORT_RUN or dm in cls._cache)
-
-    @classmethod
     def of(cls, dm: DiscreteMechanics, compile: Compile | None = None) -> NewtonChunks:
         """The chunks of ``dm``, built on first use (``compile`` applies then)."""
         if dm not in cls._cache:
@@ -200,9 +192,8 @@ class NewtonChunks:
         n_u = chain.n_dof
         step = dm.function("step")
         u, qp, qn, tp, tn, dt = step.sx_in()
-        R, J, _ = step.call([u, qp, qn, tp, tn, dt])
+        R, J, q_next = step.call([u, qp, qn, tp, tn, dt])
         (R_w, J_w), w, w_value = _parametric_split([R, J], [qp, qn, tp, tn, dt])
-        opts = {"cse": True}
 
         # the first evaluation, at u = u_prev, the parametric part w and the tolerances
         tol = ca.SX.sym("tol")
@@ -225,7 +216,6 @@ class NewtonChunks:
             ],
             ["u_guess", "q_prev", "q_now", "tau_prev", "tau_now", "dt", "tol"],
             ["w", "threshold", "floor", "residual", "jacobian", "norm", "status"],
-            opts,
         )
         start = compile(start)
 
@@ -247,7 +237,6 @@ class NewtonChunks:
             [R_w, J_w, norm, k + 1, status],
             ["u", "w", "norm_prev", "k", "threshold", "floor", "max_iter"],
             ["residual", "jacobian", "norm", "k_next", "status"],
-            opts,
         )
         trial = compile(trial)
 
@@ -292,7 +281,9 @@ class NewtonChunks:
         x, _, _, _, k_m, status_m = iterate(
             status0, u_m, R0, J0, norm0, 0, status0, w_m, thr_m, floor_m, settings[2]
         )
-        q_next = dm.function("reparametrise")(x, qn_m)
+        # the configuration of the step function, F(u_n+1, q_n), as in the Python loop
+        reparametrise = ca.Function("q_next", [u, qn], [q_next], ["u_next", "q_now"], ["q_next"])
+        q_next = reparametrise(x, qn_m)
         return ca.Function(
             "newton_step",
             [qp_m, qn_m, u_m, tp_m, tn_m, settings],

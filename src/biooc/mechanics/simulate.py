@@ -90,8 +90,7 @@ def simulate_variational(
     every chunk with the number of steps done. A step that needs damping or many iterations
     is redone by the plain Python loop (:func:`~biooc.mechanics.newton.newton`), which also
     raises the errors. ``python_loop=True`` runs every step in that loop: the reference the
-    chunks are tested against, bit for bit, and many times slower. Runs of up to 50 steps
-    use it too, unless ``dm`` has built the chunks already: building them costs more.
+    chunks are tested against, bit for bit, and many times slower.
 
     Raises
     ------
@@ -109,9 +108,7 @@ def simulate_variational(
     q[0] = q0
     # every function built before the loop starts (see NewtonChunks.prepare)
     step, first = dm.function("step"), dm.function("first_step")
-    chunks = None
-    if not python_loop and NewtonChunks.worth_it(dm, n_steps):
-        chunks = NewtonChunks.of(dm).prepare(n_steps)
+    chunks = None if python_loop or n_steps < 2 else NewtonChunks.of(dm).prepare(n_steps)
     if n_steps:
 
         def eval_first(x):
