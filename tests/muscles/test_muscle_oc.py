@@ -360,15 +360,21 @@ def test_muscle_force_is_internal(arm):
 # arm_lift at 8 nodes (0.16 s), weight_lift mass_10 below 14 nodes and shotput below 12 end
 # infeasible (or at the iteration limit); mass_10 at 14 nodes needs 580 iterations, at 16 about 280.
 COARSE = {
-    # (scenario, variant): (nodes, objective, unit)
-    ("arm_lift", None): (10, 17.865917753408795, "N^2 m^2 s + s"),
-    ("weight_lift", None): (10, 110.07165878288183, "N^2 m^2 s + s"),
-    ("weight_lift", "mass_10"): (16, 257.5175934572052, "N^2 m^2 s + s"),
-    ("shelf", None): (10, 5.958833190778163, "N^2 m^2 s + s"),
-    ("throw", None): (10, -11.970900047548888, "m/s"),
-    ("shotput", None): (12, -4.229040051801193, "m/s"),
+    # (scenario, variant): (nodes, best known objective, unit, margin). Best known: the
+    # lowest objective of the plain start over the runs recorded so far (flat SX
+    # transcription at 8cf5843 on this machine and on an AMD EPYC machine of the same image,
+    # and the mapped transcription at 757d652 here); not yet a multi-start value. The muscle
+    # problems have many local optima and round-off decides which one a run finds: found so
+    # far weight_lift 110.07 / 110.83, mass_10 257.52 / 227.45 / 227.87, shelf 5.9588 /
+    # 6.1122 / 6.0667. So the objective is held to "no worse than best known + margin", the
+    # margin wide enough for every local optimum seen (mass_10: 257.5 is 13 % above 227.45).
+    ("arm_lift", None): (10, 17.865917753408795, "N^2 m^2 s + s", 0.03),
+    ("weight_lift", None): (10, 110.07165878288183, "N^2 m^2 s + s", 0.03),
+    ("weight_lift", "mass_10"): (16, 227.4467, "N^2 m^2 s + s", 0.15),
+    ("shelf", None): (10, 5.958833190778163, "N^2 m^2 s + s", 0.05),
+    ("throw", None): (10, -11.970900047548888, "m/s", 0.03),
+    ("shotput", None): (12, -4.229040051801193, "m/s", 0.03),
 }
-OBJECTIVE_RTOL = 1e-4
 
 
 @cache
@@ -397,10 +403,10 @@ def test_ipopt_succeeds(solved):
     assert motion.result.status in SUCCESS, key
 
 
-def test_objective_is_the_coarse_grid_optimum(solved):
+def test_objective_is_no_worse_than_the_best_known(solved):
     key, _, _, motion = solved
-    _, expected, _ = COARSE[key]
-    assert motion.result.objective == pytest.approx(expected, rel=OBJECTIVE_RTOL)
+    _, best, _, margin = COARSE[key]
+    assert motion.result.objective <= best + margin * abs(best), key
     weights = {c.name: c.weight for c in motion.problem.criteria}
     total = sum(weights[k] * v for k, v in motion.result.terms.items())
     assert total == pytest.approx(motion.result.objective, rel=1e-12)
