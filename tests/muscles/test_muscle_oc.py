@@ -1,6 +1,8 @@
 """Muscle-driven optimal control, Maas (2014) ch. 6, 7 and sec. 9.2: the muscle criteria on a
 hand-computable decision vector, the discrete muscle force -F dl/dq, the muscle quantities
-of a solved arm_lift against a recomputation, and coarse solves of every muscle scenario.
+of a solved arm_lift against a recomputation, and coarse solves of every muscle scenario
+(success, the first-order conditions, the structure, the objective within a margin of the
+best known).
 
 Every independent computation uses the plain numpy geometry below, read from the scenario
 document itself (not from the model objects built from it): the straight line between the
@@ -28,6 +30,7 @@ from biooc.solve.driver import solve_problem, solver_options
 from biooc.transcription.dmocc import evaluate, transcribe
 from biooc.transcription.guess import increments_from_configurations
 from biooc.transcription.problem import Criterion
+from tests.optimum import assert_first_order_conditions, assert_no_worse_than_best_known
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 ARM_LIFT = SCENARIOS / "arm_lift.yaml"
@@ -353,27 +356,44 @@ def test_muscle_force_is_internal(arm):
 
 
 # -- coarse solves -----------------------------------------------------------------------------
-# Coarse-grid optima: the objective at Ipopt's solution (tol 1e-8, the scenario's criterion) at
-# the node counts below; regression values of these coarse grids, not converged in N. Obtained
-# by running this module once (biooc 0.1.0 at 73d9a8d + working tree, casadi 3.8.2, Ipopt
-# 3.14.19, MUMPS). A fixed dt is kept under --nodes, so fewer nodes mean a shorter motion:
-# arm_lift at 8 nodes (0.16 s), weight_lift mass_10 below 14 nodes and shotput below 12 end
-# infeasible (or at the iteration limit); mass_10 at 14 nodes needs 580 iterations, at 16 about 280.
+# Coarse grids (straight-line paths) and the best-known objective of each; not converged in N.
+# A fixed dt is kept under --nodes, so fewer nodes mean a shorter motion: arm_lift at 8 nodes
+# (0.16 s), weight_lift mass_10 below 14 nodes and shotput below 12 end infeasible (or at the
+# iteration limit).
+#
+# The muscle problems have many local optima, and round-off (CPU, BLAS kernel, package
+# versions) decides which one Ipopt reaches from the scenario's own guess: no golden optimum.
+# The tests assert success, the first-order conditions, the structure, and an objective no
+# worse than best + margin * |best|.
+#
+# Best known: the lowest objective of `python -m biooc.bench --multistart 13` (seed 0 the
+# scenario's guess, seeds 1-12 perturbed by 0.1; biooc.bench.multistart) and of
+# `python -m biooc.bench --multistart 13 --perturbation 1e-9` (seeds 1-12 perturbed at about
+# round-off, standing in for other machines; a pessimistic stand-in: they take other paths
+# far more often than the BLAS kernels do), run on 2026-12-17 at 8cf5843 (flat SX
+# transcription; casadi 3.8.2, Ipopt 3.14.19, MUMPS; AMD EPYC, the casadi wheel's OpenBLAS).
+# The guess alone (seed 0) was also solved with OPENBLAS_CORETYPE=Prescott and with the mapped
+# transcription at 757d652 (both kernels), and these tests recorded it at 4291bd6 on another
+# machine. The margin admits, with room, every objective the guess led to in these runs and
+# the 12 round-off starts ("the guess" below); the scenario's guess lands far from the best
+# for arm_lift and shelf, which only the 0.1 perturbations found.
 COARSE = {
-    # (scenario, variant): (nodes, best known objective, unit, margin). Best known: the
-    # lowest objective of the plain start over the runs recorded so far (flat SX
-    # transcription at 8cf5843 on this machine and on an AMD EPYC machine of the same image,
-    # and the mapped transcription at 757d652 here); not yet a multi-start value. The muscle
-    # problems have many local optima and round-off decides which one a run finds: found so
-    # far weight_lift 110.07 / 110.83, mass_10 257.52 / 227.45 / 227.87, shelf 5.9588 /
-    # 6.1122 / 6.0667. So the objective is held to "no worse than best known + margin", the
-    # margin wide enough for every local optimum seen (mass_10: 257.5 is 13 % above 227.45).
-    ("arm_lift", None): (10, 17.865917753408795, "N^2 m^2 s + s", 0.03),
-    ("weight_lift", None): (10, 110.07165878288183, "N^2 m^2 s + s", 0.03),
-    ("weight_lift", "mass_10"): (16, 227.4467, "N^2 m^2 s + s", 0.15),
-    ("shelf", None): (10, 5.958833190778163, "N^2 m^2 s + s", 0.05),
-    ("throw", None): (10, -11.970900047548888, "m/s", 0.03),
-    ("shotput", None): (12, -4.229040051801193, "m/s", 0.03),
+    # (scenario, variant): (nodes, best-known objective, unit, margin)
+    # 13 starts 11.699-17.866 (best: seed 10); the guess 17.865918 always (+53 %)
+    ("arm_lift", None): (10, 11.698745425844352, "N^2 m^2 s + s", 0.60),
+    # 110.07-194.91 (round-off seeds 1, 7, 9, 10, 11, as recorded at 4291bd6); the guess
+    # 110.0717-111.4515 (+1.3 %)
+    ("weight_lift", None): (10, 110.07165878288161, "N^2 m^2 s + s", 0.05),
+    # 212.95-313.63 (seed 12); the guess 214.05-257.52 (+21 %: 257.5 recorded at 4291bd6,
+    # 227.45 and 227.58 with the two kernels here, 257.11 from a round-off start)
+    ("weight_lift", "mass_10"): (16, 212.95043646844547, "N^2 m^2 s + s", 0.30),
+    # 2.783-12.086 (seed 7); the guess 5.751-6.112 (+120 %)
+    ("shelf", None): (10, 2.783492204136298, "N^2 m^2 s + s", 1.30),
+    # -14.156 to -9.048 m/s (seeds 7, 8); the guess -11.971 (both kernels, both
+    # transcriptions, 9 of 12 round-off starts) to -9.316 (+34 %)
+    ("throw", None): (10, -14.156044552440992, "m/s", 0.40),
+    # -4.452 to -3.162 m/s (seed 10; seeds 1, 3, 6, 8 fail); the guess -4.377 to -3.045 (+32 %)
+    ("shotput", None): (12, -4.45187642266993, "m/s", 0.40),
 }
 
 
@@ -403,10 +423,15 @@ def test_ipopt_succeeds(solved):
     assert motion.result.status in SUCCESS, key
 
 
+def test_first_order_conditions_hold(solved):
+    key, _, _, motion = solved
+    assert_first_order_conditions(motion, "-".join(x for x in key if x))
+
+
 def test_objective_is_no_worse_than_the_best_known(solved):
     key, _, _, motion = solved
     _, best, _, margin = COARSE[key]
-    assert motion.result.objective <= best + margin * abs(best), key
+    assert_no_worse_than_best_known(motion.result.objective, best, margin, str(key))
     weights = {c.name: c.weight for c in motion.problem.criteria}
     total = sum(weights[k] * v for k, v in motion.result.terms.items())
     assert total == pytest.approx(motion.result.objective, rel=1e-12)

@@ -1,6 +1,7 @@
 """Coarse-grid solves of every shipped optimal control scenario: Ipopt's status, the
-structure the optimum preserves on the stored (re-projected) trajectory, and the optimal
-objective as a golden scalar. Also warm starts, the feasibility-first mode and
+first-order optimality conditions recomputed independently of Ipopt, the structure the
+optimum preserves on the stored (re-projected) trajectory, and the objective no worse than
+the best known one plus a stated margin. Also warm starts, the feasibility-first mode and
 non-convergence as a result."""
 
 from __future__ import annotations
@@ -16,25 +17,38 @@ from biooc.run import write_motion
 from biooc.scenario.build import build_problem
 from biooc.scenario.load import load_scenario
 from biooc.solve.driver import solve_problem, solver_options
+from tests.optimum import assert_first_order_conditions, assert_no_worse_than_best_known
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
-# Coarse-grid optima: the objective at Ipopt's solution (tol 1e-8, the scenario's own
-# criterion) at the node counts below. Regression values of these coarse grids, not
-# converged-in-N values; obtained by running this module once (biooc 0.1.0 at 4d917d2,
-# casadi 3.8.2, Ipopt 3.14.19 with MUMPS 5.8.2). reach_mintime is the most sensitive: before
-# constr_viol_tol and bound_relax_factor were tightened it found 0.101416 s.
+# Coarse grids and the best-known objective of each (not converged-in-N values).
+#
+# These NLPs are not convex: from 13 starts each finds several local optima (the spreads
+# below), and which one Ipopt reaches from the scenario's own guess depends on round-off, so
+# on the CPU, the BLAS kernel and the package versions. So no golden optimum: the tests
+# assert success, the first-order conditions, the structure, and an objective no worse than
+# best + margin * |best|.
+#
+# Best known: the lowest objective of `python -m biooc.bench --multistart 13` (seed 0 the
+# scenario's guess, seeds 1-12 perturbed by 0.1; biooc.bench.multistart) and of
+# `python -m biooc.bench --multistart 13 --perturbation 1e-9` (seeds 1-12 perturbed at
+# round-off level, standing in for other machines), run on 2026-12-17 at 8cf5843 (flat SX
+# transcription; casadi 3.8.2, Ipopt 3.14.19, MUMPS; AMD EPYC, the casadi wheel's OpenBLAS,
+# seed 0 also with OPENBLAS_CORETYPE=Prescott). The margin admits, with room, every
+# objective the scenario's own guess led to: both kernels, the 12 round-off starts, the
+# golden values recorded here at 4d917d2 and the mapped transcription at 757d652; most of
+# the seeds perturbed by 0.1 end in optima beyond it.
 COARSE = {
-    # name: (nodes, best known objective, unit, margin). Best known: the lowest objective
-    # of the plain start over the runs recorded so far (flat SX transcription at 8cf5843 and
-    # the mapped one at 757d652, this machine's default BLAS path); not yet a multi-start
-    # value. Non-convex problems: another machine may land in another local optimum, so the
-    # objective is held to "no worse than best known + margin" (reach_mintime: 0.101416 and
-    # 0.101474 were found; finger_grasp: 8.5432e-06 and 8.5449e-06).
-    "reach": (10, 1.5795526523532393, "N^2 m^2 s", 0.01),
-    "reach_mintime": (10, 0.10141626795551242, "s", 0.01),
-    "finger_grasp": (8, 8.543194872642174e-06, "N^2 m^2 s", 0.01),
-    "steering": (10, 11.121324977656077, "N^2 m^2 s", 0.01),
+    # name: (nodes, best-known objective, unit, margin)
+    # 13 starts 1.57820-1.96609 (best: seeds 3 and 7); the guess 1.5795527 always (+0.09 %)
+    "reach": (10, 1.5781955400864205, "N^2 m^2 s", 0.01),
+    # 0.1-0.11367 (seeds 5, 9: the 0.1 s lower bound of the duration, the global optimum);
+    # the guess 0.1014163-0.1014931 (+1.5 %)
+    "reach_mintime": (10, 0.10000000000511783, "s", 0.03),
+    # 8.52693e-06-1.20331e-05 (seeds 5, 9); the guess 8.54136e-06-8.55140e-06 (+0.29 %)
+    "finger_grasp": (8, 8.526932810516128e-06, "N^2 m^2 s", 0.01),
+    # 11.121325 from 11 seeds, 240.1 from seed 11 (seeds 2, 12 fail); the guess 11.121325
+    "steering": (10, 11.121324977652172, "N^2 m^2 s", 0.01),
 }
 
 
@@ -78,12 +92,18 @@ def test_structure_is_preserved_on_the_stored_trajectory(solved):
         assert motion.recovered_violations["circle"] <= 1e-8
 
 
+def test_first_order_conditions_hold(solved):
+    name, _, _, motion = solved
+    assert_first_order_conditions(motion, name)
+
+
 def test_objective_is_no_worse_than_the_best_known(solved):
     name, _, _, motion = solved
     _, best, _, margin = COARSE[name]
-    assert motion.result.objective <= best + margin * abs(best)
+    objective = motion.result.objective
+    assert_no_worse_than_best_known(objective, best, margin, name)
     # the objective is the weighted sum of the criterion terms (one term each here)
-    assert sum(motion.result.terms.values()) == pytest.approx(motion.result.objective, rel=1e-12)
+    assert sum(motion.result.terms.values()) == pytest.approx(objective, rel=1e-12)
 
 
 def test_minimal_time_respects_the_duration_range():
@@ -122,11 +142,14 @@ def test_warm_start_from_a_previous_result_returns_to_the_optimum(warm_reach):
 
 
 def test_feasibility_first():
+    """A feasibility solve, then the optimisation from its point: another path to an optimum
+    of the same NLP, held to the same conditions and bound."""
     nodes, best, _, margin = COARSE["finger_grasp"]
     _, _, motion = solve("finger_grasp", nodes, feasibility_first=True)
     assert motion.result.success, motion.result.status
     assert "feasibility" in motion.guess
-    assert motion.result.objective <= best + margin * abs(best)
+    assert_first_order_conditions(motion, "finger_grasp, feasibility first")
+    assert_no_worse_than_best_known(motion.result.objective, best, margin, "feasibility first")
 
 
 def test_non_convergence_is_a_result():
