@@ -143,7 +143,8 @@ def test_warm_start_from_a_previous_result_returns_to_the_optimum(warm_reach):
 
 def test_feasibility_first():
     """A feasibility solve, then the optimisation from its point: another path to an optimum
-    of the same NLP, held to the same conditions and bound."""
+    of the same NLP, held to the same conditions and bound (at 757d652 from the guess and 8
+    round-off starts: 8.5432e-06 to 8.5514e-06)."""
     nodes, best, _, margin = COARSE["finger_grasp"]
     _, _, motion = solve("finger_grasp", nodes, feasibility_first=True)
     assert motion.result.success, motion.result.status
