@@ -37,6 +37,7 @@ def _solve(
     overrides: dict | None = None,
     perturb_seed: int | None = None,
     perturbation: float = 0.1,
+    ipopt: dict | None = None,
 ):
     from biooc.scenario.build import build_problem
     from biooc.scenario.load import load_scenario
@@ -50,6 +51,9 @@ def _solve(
         loaded.spec.model.muscle_path = muscle_path
     if solver:
         loaded.spec.solver = loaded.spec.solver.model_copy(update=solver)
+    if ipopt:  # further Ipopt options, kept with the scenario's own
+        options = {**loaded.spec.solver.options, **ipopt}
+        loaded.spec.solver = loaded.spec.solver.model_copy(update={"options": options})
     setup = build_problem(loaded.spec, steps=steps)
     motion = solve_problem(
         setup,
@@ -300,7 +304,11 @@ def multistart(problem: str, seeds=range(13), perturbation: float = 0.1, measure
     guess on every machine), each with its first-order conditions recomputed
     (:func:`biooc.solve.optimality.first_order_optimality`). Size 0.1 explores other local
     optima; a size near round-off (1e-9) instead samples where the unperturbed start can end
-    on other machines, whose BLAS kernels change Ipopt's path by round-off.
+    on other machines, whose BLAS kernels change Ipopt's path by round-off. Starts perturbed
+    by less than 1e-6 keep the objective scaling of the unperturbed one
+    (``obj_scaling_factor`` = 1 / |f(x0)|): an objective that vanishes at the guess (the
+    throws' final speed from rest) would otherwise be scaled by 1e8 and more, a different
+    path for another reason than round-off.
 
     Parameters
     ----------
@@ -323,10 +331,18 @@ def multistart(problem: str, seeds=range(13), perturbation: float = 0.1, measure
     """
     from biooc.solve.optimality import first_order_optimality
 
+    ipopt = None
+    if perturbation < 1e-6:
+        # the scaling solve_nlp derives from the unperturbed guess, found without iterating
+        _, _, guess, _ = _solve(**COARSE_PROBLEMS[problem], ipopt={"max_iter": 0})
+        ipopt = {"obj_scaling_factor": guess.result.options["obj_scaling_factor"]}
     rows = []
     for seed in seeds:
         _, _, motion, total = _solve(
-            **COARSE_PROBLEMS[problem], perturb_seed=seed, perturbation=perturbation
+            **COARSE_PROBLEMS[problem],
+            perturb_seed=seed,
+            perturbation=perturbation,
+            ipopt=ipopt if seed else None,
         )
         res = motion.result
         kkt = first_order_optimality(motion.transcription, res)

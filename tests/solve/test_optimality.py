@@ -81,9 +81,10 @@ def test_multipliers_are_those_of_the_objective_casadi_gives_ipopt(convex, obj_s
     assert np.allclose(res.lam_x, LAM_X, rtol=1e-6, atol=1e-9)
     kkt = first_order_optimality(convex, res)
     assert kkt.holds(1e-8, feasibility_tol=1e-11), kkt
-    # the unit of the complementarity: 1 / obj_scaling_factor, without one max(1, |f(x)|)
+    # the unit of the complementarity: the larger of 1 / obj_scaling_factor and |f(x*)|,
+    # without a factor max(1, |f(x*)|)
     f_star = 0.75**2 + 1.25**2 + 0.75**2
-    expected = 1.0 / obj_scaling if obj_scaling else f_star
+    expected = max(1.0 / obj_scaling, f_star) if obj_scaling else max(1.0, f_star)
     assert kkt.objective_scale == pytest.approx(expected, rel=1e-6)
 
 

@@ -17,9 +17,11 @@ objective it gives Ipopt, whatever ``obj_scaling_factor`` Ipopt applies inside
 Each condition is one dimensionless worst case (see :class:`Optimality`), comparable across
 scenarios whose objectives range from 1e-6 to 1e2. Two of them are Ipopt's own termination
 measures: ``primal_infeasibility`` is its unscaled constraint violation (bounded by
-``constr_viol_tol``) and ``complementarity`` its scaled complementarity whenever its
-gradient-based scaling leaves the objective alone and the weight ``s_c`` of Wächter and
-Biegler (2006), eq. (5), is one (mean multiplier below 100): 2.35e-9 both for weight_lift.
+``constr_viol_tol``) and ``complementarity`` at most its scaled complementarity whenever
+its gradient-based scaling leaves the objective alone and the weight ``s_c`` of Wächter and
+Biegler (2006), eq. (5), is one (mean multiplier below 100), and equal to it when the
+objective at the solution is no larger than at the start (weight_lift at N = 10, whose
+objective grows from 4.8 at the guess to 110.8: Ipopt 2.35e-9, here 1.0e-10).
 ``stationarity`` is relative to the terms that cancel in the gradient of the Lagrangian,
 not Ipopt's scaled dual infeasibility; it is the smaller of the two whenever the largest
 such term of the scaled problem exceeds one.
@@ -92,8 +94,11 @@ class Optimality:
         ``max_j (|df/dx_j| + sum_i |J_ij lam_i| + |lam_x_j|)``, objective units per unit of
         x; at least the smallest normal float, so that the ratios stay finite.
     objective_scale : float
-        The objective unit of ``complementarity``: ``1 / obj_scaling_factor`` when Ipopt was
-        given one (biooc sets it to ``1 / |f(x0)|``), otherwise ``max(1, |f(x)|)``.
+        The objective unit of ``complementarity``: the larger of ``1 / obj_scaling_factor``
+        (biooc sets the factor to ``1 / |f(x0)|``, the objective at the start) and ``|f(x)|``
+        at the solution; ``max(1, |f(x)|)`` without a factor. The larger one, because an
+        objective that nearly vanishes at the start (a throw's speed from a perturbed rest)
+        gives a factor of 1e8 and more, which Ipopt's gradient-based scaling then undoes.
     worst_variable : int
         Index into x of the largest gradient-of-the-Lagrangian component.
     worst_row : int
@@ -162,8 +167,9 @@ def first_order_optimality(
         the objective ``f`` and of the rows ``g / g_scale`` (as
         :class:`~biooc.solve.ipopt.SolverResult` has them), and the Ipopt ``options`` used.
     objective_scale
-        Objective unit of the complementarity; by default ``1 / obj_scaling_factor`` from
-        ``res.options``, else ``max(1, |f(x)|)``.
+        Objective unit of the complementarity; by default the larger of
+        ``1 / obj_scaling_factor`` from ``res.options`` and ``|f(x)|``, without a factor
+        ``max(1, |f(x)|)``.
 
     Returns
     -------
@@ -227,7 +233,7 @@ def first_order_optimality(
 
     if objective_scale is None:
         factor = (res.options or {}).get("obj_scaling_factor")
-        objective_scale = 1.0 / factor if factor else max(1.0, abs(f))
+        objective_scale = max(1.0 / factor, abs(f)) if factor else max(1.0, abs(f))
     slack_g, wrong_g = _slacks(g, lbg, ubg, lam)
     slack_x, wrong_x = _slacks(x, lbx, ubx, lam_x)
     products = np.concatenate([np.abs(lam) * slack_g, np.abs(lam_x) * slack_x])
