@@ -374,9 +374,11 @@ def test_muscle_force_is_internal(arm):
 # transcription; casadi 3.8.2, Ipopt 3.14.19, MUMPS; AMD EPYC, the casadi wheel's OpenBLAS).
 # The guess alone (seed 0) was also solved with OPENBLAS_CORETYPE=Prescott and with the mapped
 # transcription at 757d652 (both kernels), and these tests recorded it at 4291bd6 on another
-# machine. The margin admits, with room, every objective the guess led to in these runs and
-# the 12 round-off starts ("the guess" below); the scenario's guess lands far from the best
-# for arm_lift and shelf, which only the 0.1 perturbations found.
+# machine. The throws' round-off starts were run at 757d652 with the guess's objective
+# scaling (as the bench keeps it for round-off starts: their speed vanishes at the guess).
+# The margin admits, with room, every objective the guess led to in these runs and the 12
+# round-off starts ("the guess" below); the scenario's guess lands far from the best for
+# arm_lift and shelf, which only the 0.1 perturbations found.
 COARSE = {
     # (scenario, variant): (nodes, best-known objective, unit, margin)
     # 13 starts 11.699-17.866 (best: seed 10); the guess 17.865918 always (+53 %)
@@ -390,10 +392,10 @@ COARSE = {
     # 2.783-12.086 (seed 7); the guess 5.751-6.112 (+120 %)
     ("shelf", None): (10, 2.783492204136298, "N^2 m^2 s + s", 1.30),
     # -14.156 to -9.048 m/s (seeds 7, 8); the guess -11.971 (both kernels, both
-    # transcriptions, 9 of 12 round-off starts) to -9.316 (+34 %)
-    ("throw", None): (10, -14.156044552440992, "m/s", 0.40),
-    # -4.452 to -3.162 m/s (seed 10; seeds 1, 3, 6, 8 fail); the guess -4.377 to -3.045 (+32 %)
-    ("shotput", None): (12, -4.45187642266993, "m/s", 0.40),
+    # transcriptions, 7 of 12 round-off starts), -14.156 (4) and -10.993 (+22 %)
+    ("throw", None): (10, -14.156044552440992, "m/s", 0.30),
+    # -4.452 to -3.162 m/s (seed 10; seeds 1, 3, 6, 8 fail); the guess -4.364 to -4.221 (+5 %)
+    ("shotput", None): (12, -4.45187642266993, "m/s", 0.10),
 }
 
 

@@ -7,6 +7,11 @@ held close to the neck during a long part of the motion. During the last steps o
 the arm pushes forward explosively." Each is measured here on the N = 15 optima of
 ``scenarios/throw.yaml`` and ``scenarios/shotput.yaml``, with the shoulder (at the origin,
 next to the neck) as the reference point and the throw direction (e2 + e3)/sqrt(2) of (7.14).
+
+These problems have several local optima, and round-off decides which one the scenario's
+guess leads to, so each shape is asserted in a form that holds on every optimum the guess
+reached in the runs below (and, for most, on every optimum found at all), and the shipped
+optimum's objective is held to the best known plus a margin.
 """
 
 from __future__ import annotations
@@ -18,8 +23,21 @@ import pytest
 from biooc.scenario.build import build_chain
 from biooc.scenario.load import load_scenario
 from biooc.transcription.dmocc import body_point_numeric
+from tests.optimum import assert_no_worse_than_best_known
 
 DIRECTION = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
+
+# Best-known objectives (minus the final hand speed along DIRECTION, m/s) at N = 15 and the
+# margin that admits every optimum the guess reached. From `python -m biooc.bench
+# --multistart 13 --problems throw,shotput` (seeds 1-12 perturbed by 0.1) and 12 round-off
+# starts (`--perturbation 1e-9`), at 757d652 on 2026-12-17 (casadi 3.8.2, Ipopt 3.14.19,
+# MUMPS; AMD EPYC, the casadi wheel's OpenBLAS); the guess alone also with
+# OPENBLAS_CORETYPE=Prescott and with the flat transcription at 8cf5843.
+#   throw: 0.1 starts -13.462 (seed 1), -12.778, -12.324, -11.781; the guess -12.778
+#   (both kernels, both transcriptions, 10 of 12 round-off starts), -12.774 and -11.781 (+12 %)
+#   shotput: 0.1 starts -5.761 (seeds 2, 4, 5), -5.726, -5.725, -5.498; the guess -5.653
+#   (both kernels, both transcriptions, 8 of 12 round-off starts), -5.662 and -5.725 (+2 %)
+BEST_KNOWN = {"throw": (-13.462, 0.15), "shotput": (-5.761, 0.05)}
 
 
 def _motion(path):
@@ -48,6 +66,15 @@ def shot(shipped_results):
     return _motion(shipped_results["shotput"])
 
 
+@pytest.mark.parametrize("name", sorted(BEST_KNOWN))
+def test_shipped_optimum_is_no_worse_than_the_best_known(shipped_results, name):
+    with h5py.File(shipped_results[name], "r") as f:
+        assert f["solver"].attrs["status"] == "Solve_Succeeded"
+        objective = float(f["solver"].attrs["objective"])
+    best, margin = BEST_KNOWN[name]
+    assert_no_worse_than_best_known(objective, best, margin, name)
+
+
 def _backswing(hand: np.ndarray) -> float:
     """How far (m) the hand goes back along the throw direction before it is thrown."""
     s = hand @ DIRECTION
@@ -61,20 +88,24 @@ def test_throw_takes_the_arm_far_back_then_forward(throw):
     k = int(np.argmin(s))
     print(f"\nthrow: hand back {back:.3f} m along the throw direction (node {k}), "
           f"then forward {s[-1] - s[k]:.3f} m")  # fmt: skip
-    # measured: 0.314 m back (node 10 of 15), then 0.620 m forward
-    assert back > 0.2
+    # measured on the optima of the guess: 0.314 m back at node 10 of 15, then 0.620 m
+    # forward (-12.778); 0.312 and 0.668 (-11.781); on the other optima found 0.200-0.225 back
+    # at node 10 or 12, then 0.476-0.581
+    assert back > 0.15
     assert 0.3 * len(s) < k < len(s) - 2  # the backswing is a phase, not the last step
     assert s[-1] - s[k] > 2 * back * 0.9
 
 
-def test_throw_elbow_leads_the_hand_into_the_last_steps(throw):
+def test_throw_elbow_leads_the_hand_forward(throw):
     hand, elbow, _ = throw
     lead = (elbow - hand) @ DIRECTION  # > 0: the elbow is ahead of the hand
+    k = int(np.argmin(hand @ DIRECTION))  # the end of the backswing
     print(f"\nthrow: elbow ahead of the hand along the throw direction by {lead.round(3)} m")
-    # measured: ahead at nodes 8-14 (by up to 0.19 m); the hand passes it in the last step
-    ahead = np.flatnonzero(lead > 0.05)
-    assert ahead.size >= 3
-    assert ahead.max() >= len(lead) - 3  # ahead during the final steps
+    # measured: ahead at nodes 8-14, by up to 0.19 m (-12.778, the guess's usual optimum); at
+    # nodes 9-12, by up to 0.075 m (-11.781, which the guess also reached); the hand passes
+    # the elbow in the last step or three
+    assert lead.max() > 0.05
+    assert (lead[k : k + 3] > 0).all()  # the elbow leads as the forward swing starts
     assert lead[-1] < 0  # and the hand whips past at release
 
 
@@ -88,13 +119,16 @@ def test_shot_is_held_near_the_neck_then_pushed(shot, throw):
           f"{r[-1]:.3f} m, elbow extending to {flexion[-1]:.0f} deg; backswing "
           f"{_backswing(hand):.3f} m (throw {_backswing(throw[0]):.3f} m)")  # fmt: skip
     # measured: 9 of 16 nodes within 0.3 m, closest 0.099 m at node 12 with the elbow at
-    # 168 deg; then 0.295 m and 134 deg at the end; backswing 0.058 m against 0.313 m
+    # 168 deg; then 0.295 m and 134 deg at the end; backswing 0.058 m against 0.313 m (-5.653).
+    # On every shot put optimum found: 7-9 nodes within 0.3 m, closest 0.099-0.115 m at node
+    # 11 or 12 with the elbow at 159-168 deg, then out by 0.19-0.31 m and 33-59 deg; backswing
+    # 0.045-0.068 m against the throws' 0.200-0.314 m
     assert near.size >= len(r) // 3  # close during a long part of the motion
     assert r[k] < 0.15 and flexion[k] > 140
     assert len(r) - 5 <= k < len(r) - 1  # the push takes the last steps
     assert r[-1] - r[k] > 0.15 and flexion[k] - flexion[-1] > 20  # the elbow extends
     # no gaining of momentum by a backswing
-    assert _backswing(hand) < 0.3 * _backswing(throw[0])
+    assert _backswing(hand) < 0.5 * _backswing(throw[0])
 
 
 # -- how fast, and is it physical ---------------------------------------------------------------
@@ -107,7 +141,10 @@ def test_unbounded_shot_put_gains_speed_from_integrator_error():
 
     [row] = throw_speed_study(cases=(("shotput", 15, None),))
     print(f"\nshotput N=15 unbounded: {row}")
-    # measured: 8.57 m/s, worst step 0.152 m; bounded 5.65 m/s, 0.0049 m
+    # measured: 8.57 m/s, worst step 0.152 m; bounded 5.65 m/s, 0.0049 m. The bounds admit
+    # every optimum found (best known 10.742 m/s): from the guess (both kernels, both
+    # transcriptions) and 8 round-off starts 8.568-10.721 m/s, worst steps 0.133-0.205 m;
+    # from seeds 2-7 perturbed by 0.1 (as for BEST_KNOWN) 8.409-10.742 m/s, 0.131-0.212 m
     assert row["status"] == "Solve_Succeeded"
     assert row["final_speed_m_s"] > 8.0 and row["max_interval_defect_m"] > 0.1
 

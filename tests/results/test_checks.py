@@ -166,10 +166,13 @@ def test_muscle_driven_replay_continuous_and_variational_agree(shipped_results):
     print("\n" + result.stdout)
     report = check_result(shipped_results["throw"], replay=True)
     r = report.replay
-    # measured: continuous 3.31e-2 m at the end (max 8.87e-2), variational 3.43e-2 (8.95e-2)
+    # measured: continuous 3.31e-2 m at the end (max 8.87e-2), variational 3.43e-2 (8.95e-2);
+    # on the other optima the guess reached (tests/muscles/test_throw_shape.py) max 9.0e-2
+    # both. (On the best-known throw, -13.462 m/s, which only perturbed starts found, the
+    # variational replay's Newton fails at step 117 of 150, and so would this test.)
     assert r["continuous_max_m"] == pytest.approx(r["fine_max_m"], rel=0.1)
     assert r["continuous_max_m"] < 0.2
-    # measured 3.19e-2 m, in the last interval (the fastest)
+    # measured 3.19e-2 m, in the last interval (the fastest); 0.9e-2 to 3.2e-2 on the others
     assert r["defect_max_m"] < 0.05
     assert "one interval of the continuous dynamics from each node" in result.stdout
 

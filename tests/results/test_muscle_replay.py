@@ -26,7 +26,10 @@ def _replay(path, refine):
 
 @pytest.mark.parametrize("name", ["throw", "shotput"])
 def test_replay_at_the_optimum_step_reproduces_the_optimum(shipped_results, name):
-    # the optimum solves the same discrete equations: an independent forward solve finds it
+    # the optimum solves the same discrete equations: an independent forward solve finds it.
+    # Not yet on every optimum: on the shot put's -5.662 m/s, which 3 of 12 round-off starts
+    # of its guess reach, the replay's Newton stalls at step 8 (|R| 0.79), so a machine whose
+    # round-off leads there fails this test (Newton's robustness, not the optimum)
     deviation, (v_opt, v_rep) = _replay(shipped_results[name], 1)
     assert deviation <= 1e-6
     assert v_rep == pytest.approx(v_opt, rel=1e-6)
@@ -40,5 +43,6 @@ def test_throw_replayed_at_a_tenth_of_the_step(shipped_results):
     )
     assert deviation < 0.2  # m
     # the coarse optimum overstates the final speed: 10.70 against 12.78 m/s measured for the
-    # shipped throw (N = 15), the transcription error of its 20 deg steps
+    # shipped throw (N = 15), the transcription error of its 20 deg steps (10.08 against 11.78
+    # on the other optimum its guess reaches after round-off)
     assert v_rep == pytest.approx(v_opt, rel=0.2)
