@@ -156,6 +156,8 @@ def test_compare_writes_one_result_per_criterion_and_a_table(tmp_path):
         assert float(by[crit][f"value:{crit}"]) == pytest.approx(
             float(by[crit]["objective"]), rel=1e-9
         )
-    # ... and no other optimum does better on it
+    # ... and no other optimum does better on it. Not one run's numbers: measured effort
+    # 8.54e-06 against the jerk optimum's 1.74e-05 and jerk 12.4 against 2.9e+04, while the
+    # effort optima from 13 starts at N = 8 span 8.53e-06 to 1.20e-05 (tests/solve/test_solve.py)
     assert float(by["effort"]["value:effort"]) <= float(by["jerk"]["value:effort"])
     assert float(by["jerk"]["value:jerk"]) <= float(by["effort"]["value:jerk"])

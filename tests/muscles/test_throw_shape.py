@@ -150,10 +150,16 @@ def test_unbounded_shot_put_gains_speed_from_integrator_error():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "minimum"), [("throw", 17.0), ("shotput", 7.0)])
+@pytest.mark.parametrize(("name", "minimum"), [("throw", 15.0), ("shotput", 6.5)])
 def test_fine_variant_is_faster_and_physical(name, minimum):
-    """The shipped ``fine`` variants (N = 60 over the same durations, 2571 deg/s): measured
-    throw 18.15 m/s and shot 7.21 m/s, every step within 1 mm of the continuous dynamics."""
+    """The shipped ``fine`` variants (N = 60 over the same durations, 2571 deg/s) are faster
+    than every N = 15 optimum found (BEST_KNOWN: 13.46 and 5.76 m/s) and physical, every step
+    within about 1 mm of the continuous dynamics.
+
+    Measured at 757d652 (2026-12-17): throw 16.78 m/s from the guess (both OpenBLAS kernels,
+    6 of 8 round-off starts), 17.79 and 18.15 m/s (the optimum the guess reached at 8cf5843);
+    shot 7.15 m/s from the guess, 7.09-7.28 over 8 round-off starts; worst steps 0.4-1.1 mm.
+    So the minimum is a bound that every one of them meets, not one run's speed."""
     from biooc.bench import throw_speed_row
 
     row = throw_speed_row(name, variant="fine")

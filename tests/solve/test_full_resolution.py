@@ -45,6 +45,8 @@ def test_reach_refinement_changes_shrink(tmp_path):
         efforts.append(motion.result.objective)
     changes = np.abs(np.diff(efforts))
     print(f"\nreach effort N=26, 52, 104: {efforts}; changes {changes}")
+    # measured at 757d652: 1.834575, 1.842602, 1.842687 from the guess and from 4 round-off
+    # starts each (equal to 1e-10): changes 8.0e-3 then 8.5e-5
     assert changes[1] < changes[0]
 
 
@@ -63,6 +65,7 @@ def test_finger_grasp_compare_effort_least_spiral_like(tmp_path):
         print(f"\n{r['criterion']}: {r['status']}, spiral RMS {float(r['log_spiral_rms_m']):.4f} m")
         assert r["success"] == "True"
     rms = {r["criterion"]: float(r["log_spiral_rms_m"]) for r in rows}
+    # measured at 757d652: effort 0.044 m, the others 0.0027-0.0037 m, a tenfold gap
     assert max(rms, key=rms.get) == "effort"
 
 
