@@ -269,7 +269,9 @@ def solve_nlp(
     status = str(stats.get("return_status", "unknown"))
     if _interrupt.requested:
         status = INTERRUPTED
-    used = {**ipopt_opts, "obj_scaling_factor": objective_scale}
+    used = dict(ipopt_opts)
+    if "obj_scaling_factor" not in used:
+        used["obj_scaling_factor"] = objective_scale  # applied through p, as Ipopt would
     return SolverResult(
         status=status,
         success=status in SUCCESS_STATUSES,
