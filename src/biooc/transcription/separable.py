@@ -152,6 +152,11 @@ def _dm(A: sps.spmatrix) -> ca.DM:
     return ca.DM(sp, A.data.tolist())
 
 
+def _mask_factor(mask: np.ndarray, factor) -> ca.MX:
+    """Per entry: ``factor`` where ``mask`` is set, 1 elsewhere."""
+    return ca.DM(mask.astype(float)) * factor + ca.DM((~mask).astype(float))
+
+
 class SeparableNLP:
     """The NLP functions of constraint blocks and objective terms (see the module docstring).
 
@@ -186,7 +191,7 @@ class SeparableNLP:
         A_g = sps.csc_matrix((np.ones(rows.size), (rows, np.arange(rows.size))), shape=(n_g, rows.size))
         self.g = ca.mtimes(_dm(A_g), ca.vertcat(*values))
         self.dynamic_rows = dyn_rows
-        self.factor = ca.DM(dyn_rows.astype(float)) * dynamic_factor + ca.DM((~dyn_rows).astype(float))
+        self.factor = _mask_factor(dyn_rows, dynamic_factor)
         self._dynamic_factor = dynamic_factor
         self.g_scaled = self.g * self.factor
         term_values: dict[str, ca.MX] = {}
@@ -269,7 +274,7 @@ class SeparableNLP:
         jac_nz = ca.mtimes(A_J, ca.vertcat(*jac_vals)) if jac_vals else ca.MX(0, 1)
         row_of_nz = np.array(jac_sp.get_triplet()[0], int)
         dyn_nz = self.dynamic_rows[row_of_nz] if row_of_nz.size else np.zeros(0, bool)
-        nz_factor = ca.DM(dyn_nz.astype(float)) * self._dynamic_factor + ca.DM((~dyn_nz).astype(float))
+        nz_factor = _mask_factor(dyn_nz, self._dynamic_factor)
         jac = ca.MX(jac_sp, jac_nz * nz_factor)
         gc = cat(grad_cols)
         grad_sp, A_grad = _assembly(n_x, 1, gc, np.zeros(gc.size, int))
