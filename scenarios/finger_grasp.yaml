@@ -43,7 +43,11 @@ problem:
     dip: {min_deg: [0], max_deg: [70]}
   criteria: {effort: 1.0}
   criterion_options:
-    jerk: {body: distal, point: [0, 0.0135, 0]}
+    # the fingertip's jerk leaves the planar three-joint finger's self-motion free (a 2-D
+    # tip path, three flexion angles): its optimum is not unique and Ipopt's multipliers
+    # diverge (Restoration_Failed on some CPUs). effort_weight 1 / (N^2 s^6) picks the
+    # least-effort motion among the minimal-jerk ones; it adds ~2e-5 to a jerk of ~22.6
+    jerk: {body: distal, point: [0, 0.0135, 0], effort_weight: 1.0}
   log_spiral: {body: distal, point: [0, 0.0135, 0], center: [0, 0, 0], normal: [1, 0, 0]}
 solver:
   tol: 1.0e-8

@@ -192,6 +192,22 @@ def test_jerk_of_a_body_point_with_ghost_nodes(evaluated):
     assert out["term:jerk"] == pytest.approx(expected, rel=RTOL)
 
 
+def test_jerk_effort_tie_break_is_a_term_of_its_own():
+    weight = 3.5
+    problem = pendulum_problem([Criterion("jerk", 2.0, {"body": "rod", "point": TIP,
+                                                         "effort_weight": weight})])
+    tr = transcribe(problem)
+    q = np.array([configuration(t) for t in THETA])
+    x = tr.layout.pack({"q": q, "u": np.diff(THETA)[:, None], "c": CONTROLS})
+    out = evaluate(tr, x)
+    tie = weight * 0.5 * DT * np.sum(CONTROLS**2)
+    assert out["term:jerk_effort_tie_break"] == pytest.approx(tie, rel=RTOL)
+    # the jerk term stays the pure jerk; both carry the criterion's weight
+    plain = transcribe(pendulum_problem([Criterion("jerk", 1.0, {"body": "rod", "point": TIP})]))
+    assert out["term:jerk"] == pytest.approx(evaluate(plain, x)["term:jerk"], rel=RTOL)
+    assert out["f"] == pytest.approx(2.0 * (out["term:jerk"] + tie), rel=1e-14)
+
+
 def test_jerk_of_the_coordinates_with_ghost_nodes():
     problem = pendulum_problem([Criterion("jerk")])
     tr = transcribe(problem)

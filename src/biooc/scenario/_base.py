@@ -19,6 +19,7 @@ Vec3 = tuple[float, float, float]
 
 Name = Annotated[str, StringConstraints(min_length=1, pattern=r"^[A-Za-z0-9_-]+$")]
 Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 

@@ -10,7 +10,7 @@ from typing import Any, Literal
 
 from pydantic import Field, model_validator
 
-from biooc.scenario._base import Name, Positive, Spec, Vec3, field_error
+from biooc.scenario._base import Name, NonNegative, Positive, Spec, Vec3, field_error
 from biooc.scenario.limits import MAX_STEPS
 
 NodeSet = Literal["all", "final", "interior"]
@@ -98,13 +98,20 @@ class CriterionSpec(Spec):
     body: Name | None = None
     point: Vec3 | None = None
     direction: Vec3 | None = None
+    effort_weight: NonNegative | None = Field(
+        None,
+        description="jerk of a body point: weight of the control effort added as a tie-break, "
+        "(m^2/s^5) / (N^2 m^2 s) = 1 / (N^2 s^6); see the jerk criterion.",
+    )
 
     def options(self) -> dict[str, Any]:
-        return {
-            k: v
-            for k, v in (("body", self.body), ("point", self.point), ("direction", self.direction))
-            if v is not None
-        }
+        pairs = (
+            ("body", self.body),
+            ("point", self.point),
+            ("direction", self.direction),
+            ("effort_weight", self.effort_weight),
+        )
+        return {k: v for k, v in pairs if v is not None}
 
 
 class LogSpiralSpec(BodyPointSpec):

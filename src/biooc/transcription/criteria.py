@@ -1,9 +1,10 @@
 """Registry of the objective criteria, Maas (2014) eqs. (7.2)-(7.14).
 
-A criterion is a function ``(tr, **options) -> [(fn, inputs, n), ...]`` of the
+A criterion is a function ``(tr, **options) -> [(fn, inputs, n[, label]), ...]`` of the
 transcription's builder: the criterion is the sum over n instances of the SX node function
 ``fn`` applied to ``inputs`` (index arrays ``tr.idx(block, nodes)`` of the decision variables,
-``tr.dt(n)``, or constants), so that its derivatives are built once per node function (see
+``tr.dt(n)``, or constants; a ``label`` makes the instances a term of their own, reported as
+``<criterion>_<label>``), so that its derivatives are built once per node function (see
 :mod:`biooc.transcription.separable`). Node functions are built once per model with
 ``tr.cached``. New criteria (the muscle criteria) register here with
 :func:`criterion` and plug in without touching the transcription or the solver.
@@ -107,15 +108,23 @@ def kinetic_energy(tr):
 
 
 @criterion(
-    "jerk", unit="m^2/s^5 (body point) or rad^2/s^3 (coordinates)", options=("body", "point")
+    "jerk",
+    unit="m^2/s^5 (body point) or rad^2/s^3 (coordinates)",
+    options=("body", "point", "effort_weight"),
 )
-def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0)):
+def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0), effort_weight: float = 0.0):
     """Minimal jerk of a body point (7.9) or of the generalised coordinates (7.10).
 
     A motion that starts (ends) at rest is taken to be at rest before (after) it: the finite
     differences run over ghost nodes repeating the first and last positions (zero increments
     for (7.10)). Without them the discrete problem is degenerate: the torques of the first
     and last interval act as impulses that start and stop a jerk-free motion.
+
+    The jerk of one point leaves a redundant chain's self-motion free (the finger's three
+    flexion joints move a fingertip in a plane): the optimal motion is not unique, the
+    reduced Hessian is singular and Ipopt's multipliers diverge. ``effort_weight`` (1 /
+    (N^2 s^6)) adds that multiple of the effort (7.2) as a tie-break: the least-effort motion
+    among the minimal-jerk ones, at a cost of order weight x effort in the objective.
     """
     N = tr.n_steps
     head = 2 if tr.starts_at_rest else 0
@@ -160,7 +169,16 @@ def jerk(tr, body: str | None = None, point=(0.0, 0.0, 0.0)):
     f = tr.cached(f"jerk:{body}", build)
     inputs = [tr.idx("q", [w[i] for w in windows]) for i in range(4)]
     rho = ca.DM(np.asarray(point, float))
-    return [(f, [*inputs, rho, tr.dt(len(windows))], len(windows))]
+    terms = [(f, [*inputs, rho, tr.dt(len(windows))], len(windows))]
+    if effort_weight and tr.problem.n_controls:
+        v, h, w = _sym("v", tr.problem.n_controls), _sym("dt"), _sym("weight")
+        tie = tr.cached(
+            "effort_tie_break", lambda: _fn("effort_tie_break", [v, h, w], 0.5 * w * h * ca.sumsqr(v))
+        )
+        N = tr.n_steps
+        inputs = [tr.idx("c", range(N)), tr.dt(N), ca.DM(effort_weight)]
+        terms.append((tie, inputs, N, "effort_tie_break"))
+    return terms
 
 
 @criterion("joint_reaction", unit="N^2 s", needs_multipliers=True)

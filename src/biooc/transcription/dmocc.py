@@ -314,9 +314,11 @@ def transcribe(
     weights = {}
     w_all = b.ps[pl.slice("weights")]
     for k, crit in enumerate(problem.criteria):
-        for f_term, inputs, n in CRITERIA[crit.name].function(b, **crit.options):
-            term_blocks.append(make_block(crit.name, f_term, inputs, n))
-        weights[crit.name] = w_all[k]
+        for f_term, inputs, n, *label in CRITERIA[crit.name].function(b, **crit.options):
+            # a labelled instance is a term of its own (a tie-break, reported apart)
+            name = "_".join([crit.name, *label])
+            term_blocks.append(make_block(name, f_term, inputs, n))
+            weights[name] = w_all[k]
     nlp = SeparableNLP(
         b.xs,
         b.ps,
