@@ -2,9 +2,22 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# The suite uses a cache of its own (never the user's) and never compiles in the background:
+# the tests of the compiled cache compile on purpose (tests/transcription/test_cache.py).
+_CACHE = tempfile.mkdtemp(prefix="biooc-test-cache-")
+os.environ["BIOOC_CACHE_DIR"] = _CACHE
+os.environ["BIOOC_COMPILE"] = "off"
+
+
+def pytest_sessionfinish(session, exitstatus):
+    shutil.rmtree(_CACHE, ignore_errors=True)
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 

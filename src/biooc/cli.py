@@ -338,6 +338,31 @@ def check(
         raise typer.Exit(1)
 
 
+cache_app = typer.Typer(
+    help="The cache of built and compiled node functions (BIOOC_CACHE_DIR moves it).",
+    no_args_is_help=True,
+)
+app.add_typer(cache_app, name="cache")
+
+
+@cache_app.command("info")
+def cache_info() -> None:
+    """Show where the cache is, its entries (node function, compiled or not, size) and the
+    compiler used."""
+    from biooc.run import show_cache
+
+    show_cache()
+
+
+@cache_app.command("clear")
+def cache_clear() -> None:
+    """Delete every cache entry; the next solve of each structure builds it again."""
+    from biooc.transcription.cache import cache_dir, clear
+
+    n = clear()
+    typer.echo(f"removed {n} entries from {cache_dir()}")
+
+
 def _interrupt(signum, frame) -> None:
     raise InterruptError("interrupted (SIGINT)")
 

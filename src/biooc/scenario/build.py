@@ -373,6 +373,7 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
         muscles=_screen_smooth_paths(chain, build_muscles(spec.model), limits),
         activation_bounds=tuple(ps.activation_bounds),
         max_increment=None if ps.max_increment_deg is None else np.radians(ps.max_increment_deg),
+        activation_dynamics=_activation_dynamics(spec.model, tuple(ps.activation_bounds)),
     )
     theta_ref = _theta_from_angles(chain, ps.initial.angles_deg)
     theta_start = theta_ref
@@ -387,3 +388,26 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
     conf = ca.Function("configuration", [th], [chain.configuration(th)])
     problem.q_init = np.asarray(conf(theta_start)).ravel()
     return ProblemSetup(problem=problem, theta_start=theta_start, theta_reference=theta_ref)
+
+def _activation_dynamics(model: ModelSpec, bounds: tuple[float, float]):
+    """The model's :class:`~biooc.muscles.activation.ActivationDynamics`, or None."""
+    dyn = model.activation_dynamics
+    if dyn is None or not model.muscles:
+        return None
+    from biooc.errors import ScenarioError
+    from biooc.muscles.activation import ActivationDynamics
+
+    values = np.array([dyn.resolved(m.name) for m in model.muscles], dtype=object)
+    initial = np.array([bounds[0] if v is None else v for v in values[:, 2]], float)
+    lo, hi = bounds
+    for m, a0 in zip(model.muscles, initial, strict=True):
+        if not lo <= a0 <= hi:
+            where = f".muscles.{m.name}" if m.name in dyn.muscles else ""
+            msg = (
+                f"initial activation {a0:g} of muscle {m.name!r} outside the activation "
+                f"bounds [{lo:g}, {hi:g}]"
+            )
+            raise ScenarioError(msg, path=f"model.activation_dynamics{where}.initial")
+    return ActivationDynamics(
+        np.array(values[:, 0], float), np.array(values[:, 1], float), initial
+    )

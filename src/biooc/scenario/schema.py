@@ -36,6 +36,7 @@ from biooc.scenario._base import (
     field_path,
     unknown_name,
 )
+from biooc.scenario.activation import ActivationDynamicsSpec
 from biooc.scenario.limits import MAX_BODIES, MAX_MUSCLES, MAX_SIMULATION_STEPS
 from biooc.scenario.loads import ConstantLoad, HarmonicLoad, LoadSpec, TableLoad
 from biooc.scenario.muscle import MuscleSpec
@@ -276,6 +277,11 @@ class ModelSpec(Spec):
     muscle_path: Literal["line", "wrap", "smooth"] | None = Field(
         None, description="Path mode of every muscle, overriding each muscle's `path`."
     )
+    activation_dynamics: ActivationDynamicsSpec | None = Field(
+        None,
+        description="Excitation-driven muscles: activations follow first-order dynamics "
+        "(time constants in s); without it the activations are the controls.",
+    )
 
     @field_validator("bodies", "muscles")
     @classmethod
@@ -308,6 +314,24 @@ class ModelSpec(Spec):
                             f"{a.body!r}"
                         )
                         raise field_error(("muscles", i, end, "joint"), msg)
+        dyn = self.activation_dynamics
+        if dyn is not None:
+            if not self.muscles:
+                msg = "activation dynamics need muscles, but the model has none"
+                raise field_error(("activation_dynamics",), msg)
+            for name in dyn.muscles:
+                if name not in seen:
+                    msg = unknown_name("muscle", "muscles", name, sorted(seen))
+                    raise field_error(("activation_dynamics", "muscles", name), msg)
+            for name in sorted(seen):
+                tau_act, tau_deact, _ = dyn.resolved(name)
+                if tau_act > tau_deact:
+                    where = ("muscles", name) if name in dyn.muscles else ()
+                    msg = (
+                        f"muscle {name!r}: tau_act {tau_act:g} s exceeds tau_deact "
+                        f"{tau_deact:g} s; a muscle activates faster than it deactivates"
+                    )
+                    raise field_error(("activation_dynamics", *where), msg)
         return self
 
     @model_validator(mode="after")

@@ -24,6 +24,8 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sps
 
+from biooc.transcription.cache import NodeDerivatives, derivatives
+
 
 @dataclass
 class Block:
@@ -79,41 +81,6 @@ _WRAPPERS: dict[int, tuple] = {}
 
 
 _CSE = {"cse": True}
-
-
-def _nonzeros(expr: ca.SX) -> ca.SX:
-    """The structural nonzeros of expr as a column (in column-major order)."""
-    return ca.vertcat(*expr.nonzeros()) if expr.nnz() else ca.SX(0, 1)
-
-
-class _Derivatives:
-    """The SX derivative functions of a node function: Jacobian and Lagrangian Hessian
-    nonzeros with respect to its x-parts, and their local (row, col) patterns."""
-
-    def __init__(self, fn: ca.Function, n_parts: int) -> None:
-        ins = fn.sx_in()
-        z_parts, shared = ins[:n_parts], ins[n_parts:]
-        z = ca.vertcat(*z_parts)
-        out = fn.call(ins)[0]
-        mu = ca.SX.sym("mu", out.shape[0])
-        jac = ca.jacobian(out, z)
-        hess = ca.hessian(ca.dot(mu, out), z)[0]
-        self.jac_sparsity, self.hess_sparsity = jac.sparsity(), hess.sparsity()
-        self.value = fn
-        self.jac = ca.Function(f"{fn.name()}_jac", [*z_parts, *shared], [_nonzeros(jac)], _CSE)
-        self.hess = ca.Function(
-            f"{fn.name()}_hess", [*z_parts, *shared, mu], [_nonzeros(hess)], _CSE
-        )
-        self.grad = None
-        if out.shape[0] == 1:
-            grad = ca.gradient(out, z)
-            self.grad_sparsity = grad.sparsity()
-            self.grad = ca.Function(
-                f"{fn.name()}_grad",
-                [*z_parts, *shared],
-                [_nonzeros(grad)],
-                _CSE,
-            )
 
 
 def _mapped(fn: ca.Function, n: int, args: list):
@@ -205,6 +172,7 @@ class SeparableNLP:
         self.f = f if term_values else ca.MX(0)
         self.objective = objective_scale * self.f
         self._functions: dict | None = None
+        self.derivative_sources: dict[str, NodeDerivatives] = {}
 
     def _args(self, blk: Block) -> list:
         x = self.x
@@ -227,12 +195,12 @@ class SeparableNLP:
     def _build_derivatives(self) -> dict[str, ca.Function]:
         x, p, n_g = self.x, self.p, self.n_g
         n_x = x.shape[0]
-        derivs: dict[str, _Derivatives] = {}
+        derivs = self.derivative_sources
 
-        def deriv(blk: Block) -> _Derivatives:
+        def deriv(blk: Block) -> NodeDerivatives:
             key = blk.fn.name()
             if key not in derivs:
-                derivs[key] = _Derivatives(blk.fn, len(blk.x_index))
+                derivs[key] = derivatives(blk.fn, len(blk.x_index))
             return derivs[key]
 
         lam_g = ca.MX.sym("lam_g", n_g)

@@ -1,0 +1,215 @@
+"""The cache of node-function derivatives: entries are verified (never trusted), filled safely
+by several processes at once, left whole when a compiler is stopped, and a compiled solve
+gives the optimum of the uncompiled one. A one-body pendulum keeps the C code small."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from biooc.transcription import cache
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def _node_function() -> ca.Function:
+    q_prev, q_next, h = ca.SX.sym("q_prev", 3), ca.SX.sym("q_next", 3), ca.SX.sym("dt")
+    out = ca.vertcat(ca.sin(q_prev[0]) * q_next[1] / h, ca.sumsqr(q_next - q_prev) * q_prev[2])
+    return ca.Function("toy_xxs", [q_prev, q_next, h], [out])
+
+
+@pytest.fixture
+def root(tmp_path, monkeypatch) -> Path:
+    monkeypatch.setenv("BIOOC_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("BIOOC_CACHE", "on")
+    monkeypatch.setenv("BIOOC_COMPILE", "off")
+    return tmp_path / "cache"
+
+
+def _same(a: cache.NodeDerivatives, b: cache.NodeDerivatives) -> None:
+    rng = np.random.default_rng(3)
+    for role, f in a.functions().items():
+        g = b.functions()[role]
+        args = [rng.uniform(-1, 1, f.size_in(i)) for i in range(f.n_in())]
+        for x, y in zip(f.call(args), g.call(args), strict=True):
+            assert np.allclose(np.asarray(x), np.asarray(y), rtol=1e-13, atol=1e-14)
+    assert a.jac_sparsity == b.jac_sparsity and a.hess_sparsity == b.hess_sparsity
+
+
+def test_second_lookup_comes_from_the_cache_and_equals_the_build(root):
+    fn = _node_function()
+    built = cache.derivatives(fn, 2)
+    assert built.source == "built"
+    again = cache.derivatives(fn, 2)
+    assert again.source == "cache"
+    _same(built, again)
+    assert [e.name for e in cache.entries(root)] == ["toy_xxs"]
+
+
+def test_the_key_depends_on_the_function_and_the_parts():
+    fn = _node_function()
+    assert cache.entry_key(fn, 2) == cache.entry_key(_node_function(), 2)
+    assert cache.entry_key(fn, 2) != cache.entry_key(fn, 1)
+    other = ca.Function("toy_xxs", fn.sx_in(), [2 * fn.call(fn.sx_in())[0]])
+    assert cache.entry_key(other, 2) != cache.entry_key(fn, 2)
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip", "foreign", "meta"])
+def test_a_damaged_or_foreign_entry_is_detected_and_rebuilt(root, damage):
+    fn = _node_function()
+    reference = cache.derivatives(fn, 2)
+    key = cache.entry_key(fn, 2)
+    payload, meta_file = root / key / "functions.casadi", root / key / "meta.json"
+    if damage == "truncate":
+        payload.write_text(payload.read_text()[: payload.stat().st_size // 2])
+    elif damage == "flip":
+        text = payload.read_text()
+        i = len(text) // 2
+        payload.write_text(text[:i] + ("A" if text[i] != "A" else "B") + text[i + 1 :])
+    elif damage == "foreign":  # another structure's entry under this key
+        other = ca.Function("toy_xxs", fn.sx_in(), [3 * fn.call(fn.sx_in())[0]])
+        cache.derivatives(other, 2)
+        other_dir = root / cache.entry_key(other, 2)
+        (root / key / "functions.casadi").write_text((other_dir / "functions.casadi").read_text())
+        meta = json.loads(meta_file.read_text())
+        meta["sha256"] = json.loads((other_dir / "meta.json").read_text())["sha256"]
+        meta["key"] = cache.entry_key(other, 2)
+        meta_file.write_text(json.dumps(meta))
+    else:
+        meta_file.write_text("{not json")
+    rebuilt = cache.derivatives(fn, 2)
+    assert rebuilt.source == "built"  # never trusted: thrown away and built again
+    _same(reference, rebuilt)
+    assert cache.derivatives(fn, 2).source == "cache"  # and stored again, sound
+
+
+_FILL = """
+import sys
+import casadi as ca
+sys.path.insert(0, {tests!r})
+from test_cache import _node_function
+from biooc.transcription import cache
+d = cache.derivatives(_node_function(), 2)
+print(d.source)
+"""
+
+
+def test_two_processes_filling_the_cache_at_once_both_succeed(root):
+    code = _FILL.format(tests=str(Path(__file__).parent))
+    env = dict(os.environ)
+    procs = [
+        subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, env=env)
+        for _ in range(2)
+    ]
+    outs = [p.communicate(timeout=120)[0].strip() for p in procs]
+    assert [p.returncode for p in procs] == [0, 0]
+    assert set(outs) <= {"built", "cache"}
+    entries = cache.entries(root)
+    assert len(entries) == 1
+    assert cache.derivatives(_node_function(), 2).source == "cache"
+    assert not [p for p in root.iterdir() if p.name.startswith(".")]  # no leftovers
+
+
+@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+def test_compiled_entry_matches_and_is_used(root):
+    fn = _node_function()
+    built = cache.derivatives(fn, 2)
+    assert cache.compile_entry(root, cache.entry_key(fn, 2))
+    compiled = cache.derivatives(fn, 2)
+    assert compiled.source == "compiled"
+    _same(built, compiled)
+    assert cache.entries(root)[0].compiled
+    assert cache.clear(root) == 1 and cache.entries(root) == []
+
+
+@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+def test_a_damaged_library_is_discarded(root):
+    fn = _node_function()
+    cache.derivatives(fn, 2)
+    key = cache.entry_key(fn, 2)
+    assert cache.compile_entry(root, key)
+    lib = root / f"{key}.compiled" / "functions.so"
+    lib.write_bytes(lib.read_bytes()[:1000])
+    assert cache.derivatives(fn, 2).source == "cache"  # falls back, uncompiled
+    assert not (root / f"{key}.compiled").exists()
+
+
+@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+def test_ctrl_c_during_compilation_leaves_no_partial_entry(root, tmp_path):
+    fn = _node_function()
+    cache.derivatives(fn, 2)
+    key = cache.entry_key(fn, 2)
+    # a compiler that takes its time, so that the signal arrives while it runs
+    slow = tmp_path / "slowcc"
+    slow.write_text(f"#!/bin/sh\nsleep 30\nexec {cache.compiler()} \"$@\"\n")
+    slow.chmod(0o755)
+    env = dict(os.environ, CC=str(slow))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "biooc.transcription.cache", "compile", key], env=env
+    )
+    deadline = time.monotonic() + 60
+    while not any(p.name.startswith(".tmp-") for p in root.iterdir()):
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 1
+    assert not (root / f"{key}.compiled").exists()
+    assert not [p for p in root.iterdir() if p.name.startswith(".")]
+    assert cache.derivatives(fn, 2).source == "cache"
+
+
+def _pendulum_swing():
+    """A rod on a revolute pivot, swung by 1 rad rest to rest in 0.6 s at minimal effort."""
+    from biooc.mechanics.bodies import RigidBody
+    from biooc.mechanics.chain import Chain
+    from biooc.mechanics.joints import RevoluteJoint
+    from biooc.transcription.problem import Criterion, OptimalControlProblem, PointTarget
+
+    rod = RigidBody("rod", 1.2, (0.016, 0.016, 0.0005))
+    pivot = RevoluteJoint("pivot", None, "rod", [0.0, 0.0, 0.0], [0.0, 0.0, 0.2],
+                          formulation="relative", axis=[1.0, 0.0, 0.0])  # fmt: skip
+    chain = Chain([rod], [pivot], gravity=np.array([0.0, 0.0, -9.81]))
+    th = ca.SX.sym("th", 1)
+    conf = ca.Function("conf", [th], [chain.configuration(th)])
+    q_end = np.asarray(conf(1.0)).ravel()
+    tip = np.array([0.0, 0.0, -0.2])
+    target = q_end[0:3] + tip[2] * q_end[9:12]
+    problem = OptimalControlProblem(
+        chain=chain, n_steps=12, q_init=np.asarray(conf(0.0)).ravel(), dt=0.05,
+        actuated={"pivot": np.inf}, criteria=[Criterion("effort")],
+        final_points=[PointTarget("rod", tip, target)],
+    )  # fmt: skip
+    return problem
+
+
+@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+def test_compiled_and_uncompiled_solves_give_the_same_optimum(root, monkeypatch):
+    from biooc.solve.ipopt import solve_nlp
+    from biooc.transcription.dmocc import transcribe
+    from biooc.transcription.guess import interpolation_guess
+
+    runs = []
+    for mode in ("off", "wait"):
+        monkeypatch.setenv("BIOOC_COMPILE", mode)
+        problem = _pendulum_swing()
+        tr = transcribe(problem)
+        x0 = interpolation_guess(problem, tr.layout, np.zeros(1), np.ones(1), problem.dt)
+        result = solve_nlp(tr, x0)
+        sources = {d.source for d in tr.nlp.derivative_sources.values()}
+        runs.append((result, sources))
+    (plain, s_plain), (compiled, s_compiled) = runs
+    assert s_plain == {"built"} and s_compiled == {"compiled"}
+    assert plain.success and compiled.success
+    assert compiled.objective == pytest.approx(plain.objective, rel=1e-8)
+    assert compiled.iterations <= plain.iterations + 2
+    assert np.abs(compiled.x - plain.x).max() < 1e-6 * max(1.0, np.abs(plain.x).max())
