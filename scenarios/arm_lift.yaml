@@ -77,3 +77,10 @@ problem:
   criteria: {effort: 1.0, activation: 100.0}
 solver:
   tol: 1.0e-8
+variants:
+  # Excitation-driven muscles (issue 17): the excitations are the controls and the
+  # activations follow first-order dynamics with the time constants of OpenSim Moco's
+  # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower
+  # activation bound (README "Activation dynamics").
+  activation_dynamics:
+    model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}

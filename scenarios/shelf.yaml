@@ -85,3 +85,10 @@ criterion_overrides:
   activation_change: {problem: {criteria: {torque_change: 1.0, activation_change: 100.0}}}
   joint_reaction: {problem: {dt: 0.03, dt_range: null}}
   jerk: {problem: {dt: 0.03, dt_range: null}}
+variants:
+  # Excitation-driven muscles (issue 17): the excitations are the controls and the
+  # activations follow first-order dynamics with the time constants of OpenSim Moco's
+  # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower
+  # activation bound (README "Activation dynamics").
+  activation_dynamics:
+    model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}

@@ -94,3 +94,12 @@ variants:
   # node stays within 1 mm of the next node; README "How fast does the reference arm throw").
   fine:
     problem: {steps: 60, dt_range: [0.004375, 0.005625], max_increment_deg: 11.25}
+  # Excitation-driven muscles (issue 17): the excitations are the controls and the
+  # activations follow first-order dynamics with the time constants of OpenSim Moco's
+  # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower
+  # activation bound (README "Activation dynamics").
+  activation_dynamics:
+    model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
+  fine_activation_dynamics:
+    model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
+    problem: {steps: 60, dt_range: [0.004375, 0.005625], max_increment_deg: 11.25}

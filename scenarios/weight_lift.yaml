@@ -84,3 +84,9 @@ variants:
     model: {bodies: [{name: upper_arm, bone_radius: 0.012, shape: {kind: cylinder, length: 0.30, radius: 0.045}},
                       {name: forearm, bone_radius: 0.009, shape: {kind: cylinder, length: 0.26, radius: 0.035}},
                       {name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}, payload: 10.0}]}
+  # Excitation-driven muscles (issue 17): the excitations are the controls and the
+  # activations follow first-order dynamics with the time constants of OpenSim Moco's
+  # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower
+  # activation bound (README "Activation dynamics").
+  activation_dynamics:
+    model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}

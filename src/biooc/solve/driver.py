@@ -150,6 +150,11 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
     muscles, extra = None, None
     if problem.n_muscles:
         muscles, extra = muscle_states(problem.chain, problem.muscles, q, lay.stack(x, "a"), dt)
+        if problem.has_activation_dynamics:
+            e, nodes = lay.stack(x, "e"), lay.stack(x, "a_node")
+            for k, m in enumerate(problem.muscles):
+                muscles[m.name]["excitation"] = e[:, k]
+                muscles[m.name]["activation_node"] = nodes[:, k]
     lam, p = node_multipliers(dm, q, tau, dt, p0, extra=extra)
     traj = Trajectory(
         time=dt * np.arange(N + 1),
@@ -253,6 +258,10 @@ def perturb_guess(
     x = pack_guess(problem, layout, q, controls, dt)
     if problem.n_muscles:
         lo_a, hi_a = problem.activation_bounds
+        if problem.has_activation_dynamics:  # perturb the excitations; activations follow
+            e = layout.stack(x0, "e")
+            e = e + perturbation * (hi_a - lo_a) * rng.uniform(-1.0, 1.0, e.shape)
+            return pack_guess(problem, layout, q, controls, dt, excitations=e)
         act = layout.stack(x0, "a")
         act = act + perturbation * (hi_a - lo_a) * rng.uniform(-1.0, 1.0, act.shape)
         x_act = layout.pack({"a": np.clip(act, lo_a, hi_a)})
@@ -315,8 +324,9 @@ def solve_problem(
     values = {"q": traj.q, "u": traj.u}
     if problem.n_controls:
         values["c"] = controls
-    if problem.n_muscles:
-        values["a"] = tr.layout.stack(result.x, "a")
+    for block in ("a", "e", "a_node"):
+        if tr.layout.has(block, 0):
+            values[block] = tr.layout.stack(result.x, block)
     if tr.layout.has_multipliers:
         values["lam"] = tr.layout.stack(result.x, "lam")
     x_rec = tr.layout.pack(values)

@@ -31,6 +31,7 @@ class CriterionDef:
     unit: str
     doc: str
     needs_muscles: bool = False
+    needs_excitations: bool = False
 
 
 CRITERIA: dict[str, CriterionDef] = {}
@@ -43,13 +44,14 @@ def criterion(
     options: tuple[str, ...] = (),
     needs_multipliers: bool = False,
     needs_muscles: bool = False,
+    needs_excitations: bool = False,
 ):
     """Register a criterion function under ``name``."""
 
     def wrap(fn):
         doc = (fn.__doc__ or "").strip().splitlines()[0]
         CRITERIA[name] = CriterionDef(
-            name, fn, needs_multipliers, options, unit, doc, needs_muscles
+            name, fn, needs_multipliers, options, unit, doc, needs_muscles, needs_excitations
         )
         return fn
 
@@ -239,6 +241,18 @@ def activation(tr):
 def activation_change(tr):
     """Minimal activation change 1/2 dt sum |(A_n+1 - A_n)/dt|^2, the muscle part of (7.7)."""
     return _changes_of_block(tr, "activation_change", "a", tr.problem.n_muscles)
+
+
+@criterion("excitation", unit="s", needs_muscles=True, needs_excitations=True)
+def excitation(tr):
+    """Minimal neural excitations 1/2 dt sum |e_n|^2 (with activation dynamics)."""
+    return _squares_of_block(tr, "excitation", "e", tr.problem.n_muscles)
+
+
+@criterion("excitation_change", unit="1/s", needs_muscles=True, needs_excitations=True)
+def excitation_change(tr):
+    """Minimal excitation change 1/2 dt sum |(e_n+1 - e_n)/dt|^2 (with activation dynamics)."""
+    return _changes_of_block(tr, "excitation_change", "e", tr.problem.n_muscles)
 
 
 def _force_terms(tr, key: str, inverse_area):

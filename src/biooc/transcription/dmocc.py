@@ -14,6 +14,10 @@ block               nodes         size       equation
 ``del``             1..N-1        n_dof      P^T(q_n)[D2 Ld + D1 Ld + f+ + f-] = 0, (4.14)
                                   (12K)      or, with lifted multipliers, the full (4.7)
 ``momentum_end``    N             n_dof      P^T(q_N)[D2 Ld(q_N-1,q_N) + f+_N-1] = 0, (A.20)
+``activation``      0..N-1        2 n_m      a_n+1 - a_n - dt r(e_n, abar_n) = 0 and
+                    (opt.)                   act_n - abar_n = 0, abar_n = (a_n + a_n+1)/2:
+                                             the implicit midpoint rule of the activation
+                                             dynamics (:mod:`biooc.muscles.activation`)
 ``final_point``     N             3 each     x_body(q_N) - x_target = 0, (A.18)
 ``joint_limit``     1..N          r_J each   lower <= angles(q_n) <= upper (from directors)
 ``circle``          1..N          2 each     plane and radius of a body point
@@ -124,6 +128,7 @@ class _Builder:
             chain.n_constraints if with_multipliers else 0,
             problem.free_time,
             problem.n_muscles,
+            problem.has_activation_dynamics,
         )
         self.xs = ca.MX.sym("x", lay.size)
         self.params = ParameterLayout(problem)
@@ -197,6 +202,9 @@ class ParameterLayout:
     ``dt``               1 (fixed dt)  the time step (s)
     ``targets``          3 per point   final point targets (m)
     ``momentum_scale``   1             the equations of motion are divided by it (N s)
+    ``tau_act``          n_muscles     activation time constants (s), with activation
+                                       dynamics
+    ``tau_deact``        n_muscles     deactivation time constants (s), with them
     ===================  ============  =======================================================
     """
 
@@ -205,6 +213,8 @@ class ParameterLayout:
         if not problem.free_time:
             entries.append(("dt", 1))
         entries += [("targets", 3 * len(problem.final_points)), ("momentum_scale", 1)]
+        if problem.has_activation_dynamics:
+            entries += [("tau_act", problem.n_muscles), ("tau_deact", problem.n_muscles)]
         self._slices: dict[str, slice] = {}
         start = 0
         for name, size in entries:
@@ -228,6 +238,9 @@ class ParameterLayout:
         if problem.final_points:
             p[self.slice("targets")] = np.concatenate([fp.target for fp in problem.final_points])
         p[self.slice("momentum_scale")] = momentum_scale(problem)
+        if self.has("tau_act"):
+            p[self.slice("tau_act")] = problem.activation_dynamics.tau_act
+            p[self.slice("tau_deact")] = problem.activation_dynamics.tau_deact
         return p
 
 
@@ -253,6 +266,12 @@ def transcribe(
             raise TranscriptionError(msg)
         if CRITERIA[crit.name].needs_muscles and not problem.n_muscles:
             msg = f"criterion {crit.name!r} needs muscles, but the model has none"
+            raise TranscriptionError(msg)
+        if CRITERIA[crit.name].needs_excitations and not problem.has_activation_dynamics:
+            msg = (
+                f"criterion {crit.name!r} acts on excitations, which need "
+                "model.activation_dynamics"
+            )
             raise TranscriptionError(msg)
     if problem.n_steps < 4:
         msg = f"at least 4 steps are needed, found {problem.n_steps}"
@@ -282,6 +301,14 @@ def transcribe(
     if problem.final_rest:
         ends = [q([N - 1]), q([N]), c([N - 1]), a([N - 1]), b.dt(1)]
         b.add("momentum_end", fn.momentum_end, ends, 1, 0, 0, N, True)
+    if problem.has_activation_dynamics:
+        from biooc.muscles.activation import midpoint_residual
+
+        f_act = b.cached("activation_midpoint", lambda: midpoint_residual(problem.n_muscles))
+        nodes_a = lambda nodes: b.idx("a_node", nodes)  # noqa: E731
+        taus = [b.ps[pl.slice("tau_act")], b.ps[pl.slice("tau_deact")]]
+        inputs = [nodes_a(range(N)), nodes_a(all_nodes), a(range(N)), b.idx("e", range(N))]
+        b.add("activation", f_act, [*inputs, *taus, b.dt(N)], N, 0, 0, 0)
     targets = b.ps[pl.slice("targets")]
     for k, fp in enumerate(problem.final_points):
         f_point = b.cached(f"final_point:{fp.body}", lambda fp=fp: _offset(fn.point[fp.body]))
@@ -418,9 +445,13 @@ def _variable_bounds(problem: OptimalControlProblem, layout: DecisionLayout):
         for n in layout.nodes("u"):
             idx = np.arange(layout.slice("u", n).start, layout.slice("u", n).stop)[rotational]
             lbx[idx], ubx[idx] = -problem.max_increment, problem.max_increment
-    for n in layout.nodes("a"):
-        sl = layout.slice("a", n)
-        lbx[sl], ubx[sl] = problem.activation_bounds
+    for block in ("a", "e", "a_node"):
+        for n in layout.nodes(block):
+            sl = layout.slice(block, n)
+            lbx[sl], ubx[sl] = problem.activation_bounds
+    if layout.has("a_node", 0):
+        sl = layout.slice("a_node", 0)
+        lbx[sl] = ubx[sl] = problem.activation_dynamics.initial
     if problem.free_time:
         sl = layout.slice("dt")
         lbx[sl], ubx[sl] = problem.dt_bounds

@@ -128,14 +128,22 @@ def pack_guess(
     controls: np.ndarray,
     dt: float,
     lam: np.ndarray | None = None,
+    excitations: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The decision vector of configurations (N+1, 12K), controls (N, n_c) and dt."""
+    """The decision vector of configurations (N+1, 12K), controls (N, n_c) and dt.
+
+    Muscles start at a constant activation 0.1 (clipped to the bounds); with activation
+    dynamics that is the excitation (or ``excitations``, (N, n_muscles)) and the activations
+    follow from it by the midpoint rule, so the guess satisfies the activation block."""
     values = {"q": q, "u": increments_from_configurations(problem, q)}
     if problem.n_controls:
         values["c"] = controls
     if problem.n_muscles:
         lo, hi = problem.activation_bounds
         values["a"] = np.full((problem.n_steps, problem.n_muscles), min(max(0.1, lo), hi))
+        if problem.has_activation_dynamics:
+            e = values["a"] if excitations is None else excitations
+            values.update(activation_guess(problem, e, dt))
     if layout.has_multipliers:
         if lam is None:
             lam = interior_multipliers(problem, q, controls, dt)
@@ -144,6 +152,17 @@ def pack_guess(
     if layout.free_time:
         x[layout.slice("dt")] = dt
     return x
+
+
+def activation_guess(problem: OptimalControlProblem, excitations: np.ndarray, dt: float) -> dict:
+    """Blocks ``e``, ``a_node`` and ``a`` of excitations (N, n_muscles) held on each interval,
+    the activations integrated from the initial ones by the midpoint rule of the transcription."""
+    from biooc.muscles.activation import integrate_midpoint
+
+    dyn = problem.activation_dynamics
+    e = np.clip(excitations, *problem.activation_bounds)
+    nodes, mids = integrate_midpoint(e, dyn.initial, dt, dyn.tau_act, dyn.tau_deact)
+    return {"e": e, "a_node": nodes, "a": mids}
 
 
 def interior_multipliers(

@@ -10,11 +10,15 @@ block      nodes            size                   meaning (unit)
 ``u``      1..N             n_dof                  increment, q_n = F(u_n, q_n-1) (m, rad)
 ``c``      0..N-1           n_controls             controls on [t_n, t_n+1] (N m)
 ``a``      0..N-1           n_muscles              muscle activations on [t_n, t_n+1] (1)
+``e``      0..N-1 (opt.)    n_muscles              excitations on [t_n, t_n+1] (1), with
+                                                   activation dynamics
+``a_node`` 0..N (opt.)      n_muscles              activation states a_n at the nodes (1);
+                                                   then ``a`` is their midpoint
 ``lam``    1..N-1 (opt.)    m                      multipliers of the full DEL (N, N m)
 ``dt``     (opt.)           1                      free time step (s)
 =========  ===============  =====================  =====================================
 
-Within node n the order is q_n, u_n, c_n, a_n, lam_n; ``dt`` comes last.
+Within node n the order is q_n, u_n, c_n, a_n, e_n, a_node_n, lam_n; ``dt`` comes last.
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ class DecisionLayout:
         n_multipliers: int = 0,
         free_time: bool = False,
         n_muscles: int = 0,
+        activation_states: bool = False,
     ) -> None:
         self.n_steps = n_steps
         self.blocks: dict[tuple[str, int], Block] = {}
@@ -63,6 +68,10 @@ class DecisionLayout:
                 entries.append(("c", n_controls))
             if n <= n_steps - 1 and n_muscles:
                 entries.append(("a", n_muscles))
+            if activation_states and n_muscles:
+                if n <= n_steps - 1:
+                    entries.append(("e", n_muscles))
+                entries.append(("a_node", n_muscles))
             if n_multipliers and 1 <= n <= n_steps - 1:
                 entries.append(("lam", n_multipliers))
             for name, size in entries:

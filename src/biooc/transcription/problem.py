@@ -136,10 +136,17 @@ class OptimalControlProblem:
     muscles: list[Muscle] = field(default_factory=list)
     activation_bounds: tuple[float, float] = (0.0, 1.0)
     max_increment: float | None = None  # rad per step on rotational increments
+    # with :class:`biooc.muscles.activation.ActivationDynamics`, excitations are the controls
+    # and activations states at the nodes (issue 17); None: activations are the controls
+    activation_dynamics: object | None = None
 
     @property
     def n_muscles(self) -> int:
         return len(self.muscles)
+
+    @property
+    def has_activation_dynamics(self) -> bool:
+        return self.activation_dynamics is not None and self.n_muscles > 0
 
     @property
     def free_time(self) -> bool:
