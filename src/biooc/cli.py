@@ -99,10 +99,9 @@ def simulate(
     """Forward-simulate a scenario and write an HDF5 result."""
     from biooc.run import run_simulation
 
-    if dt is not None and not dt > 0:
-        raise typer.BadParameter(f"must be positive, got {dt}", param_hint="--dt")
-    if duration is not None and not duration > 0:
-        raise typer.BadParameter(f"must be positive, got {duration}", param_hint="--duration")
+    for hint, value in (("--dt", dt), ("--duration", duration)):
+        if value is not None and not 0 < value < float("inf"):
+            raise typer.BadParameter(f"must be positive and finite, got {value}", param_hint=hint)
     try:
         run_simulation(
             scenario,
@@ -225,6 +224,13 @@ def sweep(
     ] = None,
     workers: WorkersOption = None,
     scheduler: SchedulerOption = None,
+    max_tasks: Annotated[
+        Optional[int],  # noqa: UP045
+        typer.Option(
+            "--max-tasks",
+            help="Budget: most tasks (default 1000), and 500 nodes per task in all.",
+        ),
+    ] = None,
 ) -> None:
     """Run a sweep: every combination of scenarios, criteria, N, parameter values and seeds
     is one solve. Writes DIR/tasks/<task>.h5, the best result per cell in DIR/best/, and
@@ -234,11 +240,20 @@ def sweep(
     summary says which and why), 2 on a bad sweep file or options, 130 when interrupted
     (the summary of the finished tasks is written).
     """
+    from biooc.scenario.budget import DEFAULT_MAX_TASKS
     from biooc.sweep.runner import run_sweep
 
     _check_workers(workers, scheduler)
+    if max_tasks is not None and max_tasks < 1:
+        raise typer.BadParameter(f"must be at least 1, got {max_tasks}", param_hint="--max-tasks")
     try:
-        report = run_sweep(sweep_file, output=output, workers=workers, scheduler=scheduler)
+        report = run_sweep(
+            sweep_file,
+            output=output,
+            workers=workers,
+            scheduler=scheduler,
+            max_tasks=max_tasks or DEFAULT_MAX_TASKS,
+        )
     except BioocError as exc:
         _fail(exc)
     if not report.all_succeeded:
@@ -375,7 +390,34 @@ def main() -> None:
 
     signal.signal(signal.SIGINT, _interrupt)
     try:
-        app()
+        code = app(standalone_mode=False)
     except (KeyboardInterrupt, InterruptError):
         typer.echo("error: interrupted", err=True)
         sys.exit(130)
+    except Exception as exc:
+        if not _is_click_error(exc):
+            raise
+        sys.exit(_usage_error(exc))
+    sys.exit(code if isinstance(code, int) else 0)
+
+
+def _is_click_error(exc: BaseException) -> bool:
+    # typer vendors click: its exception classes are found through typer's own BadParameter
+    names = {"ClickException", "Abort"}
+    return any(c.__name__ in names for c in type(exc).__mro__)
+
+
+def _usage_error(exc) -> int:
+    """Print a click usage error as one line with one hint (house style: not typer's box of
+    five lines); returns the exit code."""
+    if type(exc).__name__ == "NoArgsIsHelpError":  # bare ``biooc``: the help, as before
+        typer.echo(exc.ctx.get_help() if exc.ctx else str(exc), err=True)
+        return 2
+    if type(exc).__name__ == "Abort":
+        typer.echo("error: aborted", err=True)
+        return 1
+    message = " ".join(exc.format_message().split())
+    ctx = getattr(exc, "ctx", None)
+    hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+    typer.echo(f"error: {message}{hint}", err=True)
+    return exc.exit_code if exc.exit_code in EXIT_CODES else 2

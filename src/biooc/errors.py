@@ -61,3 +61,13 @@ class InterruptError(BioocError):
     except, on request, a clearly named partial result."""
 
     exit_code = 130
+
+
+def with_file(exc: BioocError, file: object) -> BioocError:
+    """``exc`` (a field-level error found while building, ``path`` like ``simulation.dt``)
+    with the scenario file named in front of its path; unchanged when it names the file."""
+    if exc.path is not None and str(exc.path).startswith(str(file)):
+        return exc
+    detail = str(exc)[len(f"{exc.path}: ") :] if exc.path is not None else str(exc)
+    where = f"{file}: {exc.path}" if exc.path is not None else str(file)
+    return type(exc)(detail, path=where)

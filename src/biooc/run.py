@@ -31,6 +31,7 @@ def run_simulation(
             scenario, output=output, integrator=integrator, dt=dt, duration=duration,
             variant=variant, quiet=quiet,
         )  # fmt: skip
+    from biooc.errors import BioocError, with_file
     from biooc.mechanics.discrete import DiscreteMechanics
     from biooc.mechanics.simulate import diagnose
     from biooc.results.hdf5 import write_result
@@ -38,7 +39,10 @@ def run_simulation(
     from biooc.scenario.load import load_scenario
 
     loaded = load_scenario(scenario, variant=variant)
-    setup = build_simulation(loaded.spec, integrator=integrator, dt=dt, duration=duration)
+    try:
+        setup = build_simulation(loaded.spec, integrator=integrator, dt=dt, duration=duration)
+    except BioocError as exc:
+        raise with_file(exc, loaded.path) from None
     out = Path(output) if output else Path(loaded.spec.output.file)
     if output is None:
         out = derived_output(out, variant)

@@ -6,9 +6,10 @@ from __future__ import annotations
 import difflib
 import re
 from collections.abc import Iterable, Sequence
-from typing import Annotated
+from types import UnionType
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
-from pydantic import BaseModel, ConfigDict, Field, StringConstraints
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints, model_validator
 from pydantic_core import PydanticCustomError
 
 GROUND = "ground"
@@ -25,9 +26,98 @@ _NAME_RE = re.compile(r"^[A-Za-z0-9_-]+$")
 
 
 class Spec(BaseModel):
-    """Base of every section: unknown keys are errors, floats must be finite."""
+    """Base of every section: unknown keys are errors, floats must be finite, and a YAML
+    boolean is refused where a number (or a string) is expected."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _refuse_booleans(cls, data: Any) -> Any:
+        return refuse_booleans(cls, data)
+
+
+def refuse_booleans(model: type[BaseModel], data: Any) -> Any:
+    """``data`` unchanged, or an error for the first YAML boolean (``true``, ``no``, ...)
+    given to a field of ``model`` that does not take booleans: pydantic would read
+    ``steps: true`` as 1 and ``weight: yes`` as 1.0."""
+    if not isinstance(data, dict):
+        return data
+    for key, info in model.model_fields.items():
+        if key in data:
+            sub = _boolean_inside(data[key], info.annotation)
+            if sub is not None:
+                msg = (
+                    f"expected {_expected(info.annotation)}, found the YAML boolean "
+                    f"{_yaml_bool(sub[1])}"
+                )
+                raise field_error((key, *sub[0]), msg)
+    return data
+
+
+def _yaml_bool(value: bool) -> str:
+    return "true" if value else "false"
+
+
+def _expected(annotation: Any) -> str:
+    text = str(annotation)
+    return "a number" if "float" in text or "int" in text else "a value of another type"
+
+
+def _takes_bool(annotation: Any) -> bool:
+    origin = get_origin(annotation)
+    if annotation is bool or annotation is Any or annotation is object:
+        return True
+    if origin is Annotated:
+        return _takes_bool(get_args(annotation)[0])
+    if origin is Literal:
+        return any(isinstance(a, bool) for a in get_args(annotation))
+    if origin in (Union, UnionType):
+        return any(_takes_bool(a) for a in get_args(annotation))
+    return False  # nor does a nested model: pydantic wants a mapping there
+
+
+def _same_shape(value: Any, annotation: Any) -> bool:
+    origin = get_origin(annotation)
+    if origin is Annotated:
+        return _same_shape(value, get_args(annotation)[0])
+    if annotation is Any or annotation is object:
+        return True
+    if isinstance(value, list | tuple):
+        return origin in (list, tuple)
+    if isinstance(value, dict):
+        return origin is dict or (
+            isinstance(annotation, type) and issubclass(annotation, BaseModel)
+        )
+    return True
+
+
+def _boolean_inside(value: Any, annotation: Any) -> tuple[tuple, bool] | None:
+    """(location below the field, the boolean) of a boolean that ``annotation`` does not
+    take, or None. Nested models check their own fields."""
+    origin, args = get_origin(annotation), get_args(annotation)
+    if origin is Annotated:
+        return _boolean_inside(value, args[0])
+    if isinstance(value, bool):
+        return None if _takes_bool(annotation) else ((), value)
+    if origin in (Union, UnionType):
+        # only the arms that take a value of this shape (int | list[int] given a list)
+        found = [_boolean_inside(value, a) for a in args if _same_shape(value, a)]
+        return None if not found or any(f is None for f in found) else found[0]
+    if isinstance(value, dict) and origin is dict and len(args) == 2:
+        items: list[tuple[Any, Any]] = [(k, args[1]) for k in value]
+    elif isinstance(value, list | tuple) and origin in (list, tuple) and args:
+        if origin is tuple and not (len(args) == 2 and args[1] is Ellipsis):
+            items = list(zip(range(len(value)), args, strict=False))
+        else:
+            items = [(i, args[0]) for i in range(len(value))]
+    else:
+        return None
+    for k, arg in items:
+        found = _boolean_inside(value[k], arg)
+        if found is not None:
+            return ((k, *found[0]), found[1])
+    return None
 
 
 def field_path(loc: Iterable[str | int]) -> str:

@@ -114,15 +114,18 @@ def build_simulation(
     if sim is None:
         msg = "the scenario has no 'simulation' section"
         raise ScenarioError(msg, path="simulation")
+    from biooc.scenario.budget import check_simulation_budget
+
+    step = float(dt if dt is not None else sim.dt)
+    total = float(duration if duration is not None else sim.duration)
+    # before anything is built or allocated (a --dt 1e-9 would ask for 37 GiB)
+    n_steps = check_simulation_budget(len(spec.model.bodies), step, total, where="simulation")
     chain = build_chain(spec.model)
     th = ca.SX.sym("theta", chain.n_dof)
     q0 = np.asarray(ca.Function("q0", [th], [chain.configuration(th)])(initial_theta(chain, sim)))
     nu0 = np.zeros(chain.n_dof)
     for name, values in sim.initial.velocity.items():
         nu0[chain.dof_slices[name]] = values
-    step = float(dt if dt is not None else sim.dt)
-    total = float(duration if duration is not None else sim.duration)
-    n_steps = round(total / step)
     if n_steps < 1 or abs(n_steps * step - total) > 1e-9 * total:
         msg = f"duration {total} s is not a positive integer multiple of dt {step} s"
         raise ScenarioError(msg, path="simulation.duration")
@@ -323,6 +326,9 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
             msg = f"--nodes must be at least 4, found {steps}"
             raise ScenarioError(msg, path="problem.steps")
         ps = ps.model_copy(update={"steps": steps})  # a fixed duration is kept
+    from biooc.scenario.budget import check_nlp_budget
+
+    check_nlp_budget(len(spec.model.bodies), ps.steps, len(spec.model.muscles), where="problem")
     chain = build_chain(spec.model)
     dt, dt_bounds = ps.time_step()
 

@@ -594,3 +594,10 @@ class Scenario(Spec):
                     )
                     raise field_error((*loc, "torque", *sub), msg)
         return self
+
+    @model_validator(mode="after")
+    def _check_ranges(self) -> Scenario:
+        from biooc.scenario.ranges import check_scenario
+
+        check_scenario(self)
+        return self

@@ -20,6 +20,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from biooc.scenario.budget import DEFAULT_MAX_TASKS
 from biooc.sweep.spec import SweepError, SweepInterruptedError, load_sweep
 from biooc.sweep.summary import (
     best_per_cell,
@@ -217,6 +218,40 @@ def finish_sweep(report: SweepReport, *, quiet: bool = False) -> SweepReport:
     return report
 
 
+def preflight(spec, max_tasks: int = DEFAULT_MAX_TASKS) -> None:
+    """Check a sweep against the budget (:mod:`biooc.scenario.budget`) before its grid is
+    expanded: the number of tasks, the sum of N over them and the estimated memory of its
+    largest solve per scenario. A scenario that does not load is left to its tasks, which
+    fail with its message.
+
+    Raises
+    ------
+    BudgetError
+        Naming the sweep file, the budget and how to raise it.
+    """
+    from biooc.errors import BioocError
+    from biooc.scenario.budget import check_nlp_budget, check_sweep_budget
+    from biooc.scenario.load import load_scenario
+
+    where = str(spec.path)
+    n_tasks = spec.n_tasks
+    check_sweep_budget(n_tasks, None, max_tasks, where=where)
+    per_scenario = n_tasks // len(spec.scenarios)
+    total_nodes = 0
+    for scenario, text in spec.scenarios:
+        try:
+            loaded = load_scenario(scenario, variant=spec.file.variant, text=text)
+        except BioocError:
+            continue
+        if loaded.spec.problem is None:
+            continue
+        steps = [n or loaded.spec.problem.steps for n in spec.nodes]
+        total_nodes += per_scenario // len(steps) * sum(steps)
+        model = loaded.spec.model
+        check_nlp_budget(len(model.bodies), max(steps), len(model.muscles), where=where)
+    check_sweep_budget(n_tasks, total_nodes, max_tasks, where=where)
+
+
 def run_sweep(
     sweep: Path,
     *,
@@ -224,11 +259,14 @@ def run_sweep(
     workers: int | None = None,
     scheduler: str | None = None,
     quiet: bool = False,
+    max_tasks: int = DEFAULT_MAX_TASKS,
 ) -> SweepReport:
     """``biooc sweep``: expand a sweep file into tasks, run them, write results and summary.
 
     Raises
     ------
+    BudgetError
+        Before anything runs, when the sweep exceeds the budget (:func:`preflight`).
     ScenarioError
         The sweep file is invalid (a task's invalid scenario is a failed row instead).
     SweepError
@@ -239,6 +277,7 @@ def run_sweep(
     from biooc.sweep.executors import make_executor
 
     spec = load_sweep(sweep)
+    preflight(spec, max_tasks)
     tasks = expand_sweep(spec)
     out_dir = Path(output) if output else spec.output_dir()
     outcomes, interrupted = execute(

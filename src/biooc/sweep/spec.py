@@ -28,10 +28,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from biooc.errors import BioocError, ScenarioError
-from biooc.scenario._base import field_error
+from biooc.scenario._base import field_error, refuse_booleans
 
 __all__ = ["SweepError", "SweepFile", "SweepInterruptedError", "SweepSpec", "load_sweep"]
 
@@ -75,6 +75,11 @@ class SweepFile(BaseModel):
     perturbation: float = Field(default=0.1, gt=0.0, le=1.0, description="fraction, 1")
     output: str | None = None
 
+    @model_validator(mode="before")
+    @classmethod
+    def _refuse_booleans(cls, data: Any) -> Any:
+        return refuse_booleans(cls, data)
+
     @field_validator("criteria")
     @classmethod
     def _criteria(cls, value):
@@ -90,11 +95,17 @@ class SweepFile(BaseModel):
     def _nodes(cls, value):
         if isinstance(value, list) and not value:
             raise field_error((), "give at least one N, or leave 'nodes' out")
+        from biooc.scenario.limits import MAX_STEPS
+
         for i, n in enumerate([value] if isinstance(value, int) else value or []):
-            if n < 4:
-                raise field_error(
-                    () if isinstance(value, int) else (i,), f"N must be at least 4, got {n}"
+            if not 4 <= n <= MAX_STEPS:
+                # held to the scenario's own step limit: nodes [10, 1000000] reached 18 GB
+                msg = (
+                    f"N must be at least 4, got {n}"
+                    if n < 4
+                    else f"N must be at most {MAX_STEPS}, got {n}"
                 )
+                raise field_error(() if isinstance(value, int) else (i,), msg)
         return value
 
     @field_validator("parameters")
@@ -151,6 +162,17 @@ class SweepSpec:
     def nodes(self) -> list[int | None]:
         n = self.file.nodes
         return [n] if isinstance(n, int) or n is None else list(n)
+
+    @property
+    def n_tasks(self) -> int:
+        """The number of tasks, counted without expanding the grid (a ``seeds: 100000000``
+        must be refused before a list of that length exists)."""
+        f = self.file
+        n = len(self.scenarios) * len(self.criteria) * len(self.nodes)
+        n *= f.seeds if isinstance(f.seeds, int) else len(f.seeds)
+        for values in f.parameters.values():
+            n *= len(values)
+        return n
 
     @property
     def seeds(self) -> list[int]:

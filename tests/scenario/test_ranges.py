@@ -1,0 +1,112 @@
+"""Numbers that parse but make no sense (issue 15.7): YAML booleans where numbers are
+expected, magnitudes outside the plausible ranges of :mod:`biooc.scenario.ranges`, negative
+torque bounds and criterion weights. Each is one located :class:`ScenarioError` naming the
+field and the range, raised by the loader before anything is built."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from biooc.errors import ScenarioError
+from biooc.scenario.load import load_scenario
+from tests.conftest import SCENARIOS
+
+REACH = SCENARIOS / "reach.yaml"
+PENDULUM = SCENARIOS / "pendulum3.yaml"
+
+
+def _mutated(tmp_path: Path, scenario: Path, old: str, new: str) -> Path:
+    text = scenario.read_text()
+    assert text.count(old) == 1, old
+    path = tmp_path / "mutated.yaml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def _error(path: Path) -> str:
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{path}:")
+    return message
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field"),
+    [
+        ("  steps: 26\n", "  steps: true\n", "problem.steps"),
+        ("elbow: 20,", "elbow: yes,", "problem.actuation.elbow"),
+        ("tol: 1.0e-8", "tol: true", "solver.tol"),
+        ("[0.05, 0.40, -0.15]", "[0.05, true, -0.15]", "problem.final.points[0].target[1]"),
+        ("min_deg: [0, -90]", "min_deg: [false, -90]", "problem.joint_limits.elbow.min_deg[0]"),
+        ("criteria: {effort: 1.0}", "criteria: {effort: true}", "problem.criteria.effort"),
+        ("radius: 0.045}", "radius: on}", "model.bodies[0].shape.radius"),
+    ],
+)
+def test_a_yaml_boolean_is_not_a_number(tmp_path, old, new, field):
+    message = _error(_mutated(tmp_path, REACH, old, new))
+    assert f"{field}: expected a number, found the YAML boolean" in message
+
+
+def test_booleans_stay_booleans_where_a_boolean_is_expected(tmp_path):
+    path = _mutated(tmp_path, REACH, "    rest: true\n", "    rest: false\n")
+    assert load_scenario(path).spec.problem.final.rest is False
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field", "words"),
+    [
+        ("elbow: 20,", "elbow: -20,", "problem.actuation.elbow", "must be positive"),
+        ("elbow: 20,", "elbow: 0,", "problem.actuation.elbow", "(0, 1e+06] N m"),
+        ("criteria: {effort: 1.0}", "criteria: {effort: -1.0}", "problem.criteria.effort",
+         "would maximise"),
+        ("length: 0.30,", "length: 1.0e+200,", "model.bodies[0].shape.length", "[1e-05, 100] m"),
+        ("radius: 0.045}", "radius: 1.0e-300}", "model.bodies[0].shape.radius", "[1e-05, 100] m"),
+        ("gravity: [0, 0, -9.81]", "gravity: [0, 0, -1.0e+30]", "model.gravity[2]",
+         "[-1000, 1000] m/s^2"),
+        ("tol: 1.0e-8", "tol: 1.0e+200", "solver.tol", "|x| <= 1e+12"),
+        ("point_child: [0, 0, 0.15]", "point_child: [0, 0, 1.0e+9]",
+         "model.joints[0].point_child[2]", "[-100, 100] m"),
+        ("{name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}}",
+         "{name: hand, mass: 1.0e+300, inertia: [1, 1, 1]}", "model.bodies[2].mass",
+         "[1e-06, 10000] kg"),
+        ("{name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}}",
+         "{name: hand, mass: 0.5, inertia: [1.0e-300, 1.0e-300, 1.0e-300]}",
+         "model.bodies[2].inertia[0]", "[1e-14, 10000] kg m^2"),
+        ("{name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}}",
+         "{name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}, density: 1.0e+300}",
+         "model.bodies[2].density", "[1, 100000] kg/m^3"),
+    ],
+)  # fmt: skip
+def test_numbers_outside_their_plausible_range(tmp_path, old, new, field, words):
+    message = _error(_mutated(tmp_path, REACH, old, new))
+    assert f"{field}: " in message
+    assert words in message
+
+
+def test_the_shipped_scenarios_and_variants_are_within_range():
+    for path in sorted(SCENARIOS.glob("*.yaml")):
+        loaded = load_scenario(path)
+        for variant in loaded.spec.variants:
+            load_scenario(path, variant=variant)
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ("length: 0.3, radius: 0.02", "length: 1.0e+150, radius: 1.0e+150"),
+        ("length: 0.3, radius: 0.02", "length: 1.0e-150, radius: 1.0e-150"),
+        ("point_child: [0, 0, 0.15], axis", "point_child: [0, 0, 1.0e+200], axis"),
+    ],
+)
+def test_absurd_numbers_never_reach_the_numerics(tmp_path, old, new):
+    """Near the float limit the mass matrix overflowed (OverflowError) or became singular
+    (LinAlgError) while building; the loader refuses such a file first."""
+    path = tmp_path / "absurd.yaml"
+    text = PENDULUM.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new))
+    assert "plausible range" in _error(path)
