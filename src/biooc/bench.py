@@ -39,12 +39,11 @@ def _solve(
     perturbation: float = 0.1,
     ipopt: dict | None = None,
 ):
-    from biooc.scenario.build import build_problem
-    from biooc.scenario.load import load_scenario
-    from biooc.solve.driver import solve_problem, solver_options
+    from biooc.pipeline import pipeline
 
+    pipe = pipeline()
     start = time.perf_counter()
-    loaded = load_scenario(
+    loaded = pipe.load(
         SCENARIOS / f"{name}.yaml", criterion=criterion, variant=variant, overrides=overrides
     )
     if muscle_path is not None:
@@ -54,15 +53,8 @@ def _solve(
     if ipopt:  # further Ipopt options, kept with the scenario's own
         options = {**loaded.spec.solver.options, **ipopt}
         loaded.spec.solver = loaded.spec.solver.model_copy(update={"options": options})
-    setup = build_problem(loaded.spec, steps=steps)
-    motion = solve_problem(
-        setup,
-        solver_options(loaded.spec),
-        guess=loaded.spec.solver.initial_guess,
-        feasibility_first=loaded.spec.solver.feasibility_first,
-        perturb_seed=perturb_seed,
-        perturbation=perturbation,
-    )
+    setup = pipe.build(loaded, steps)
+    motion = pipe.solve(loaded, setup, seed=perturb_seed, perturbation=perturbation).motion
     return loaded, setup, motion, time.perf_counter() - start
 
 

@@ -46,11 +46,7 @@ def run_simulation(
     out = Path(output) if output else Path(loaded.spec.output.file)
     if output is None:
         out = derived_output(out, variant)
-    if not out.parent.is_dir():
-        from biooc.errors import ResultError
-
-        msg = f"cannot write {out}: directory {out.parent} does not exist"
-        raise ResultError(msg)
+    _check_output_dir(out)
     dm = DiscreteMechanics(setup.chain)
     with Progress(
         TextColumn(f"[bold]{loaded.spec.name}[/] {setup.integrator}"),
@@ -285,47 +281,25 @@ def _ipopt_progress(label: str, quiet: bool):
 def solve_scenario(
     loaded, *, steps: int | None = None, init: Path | None = None, quiet: bool = False
 ):
-    """Build and solve a loaded scenario's problem; returns the OptimalMotion."""
-    from biooc.errors import ScenarioError
-    from biooc.scenario.build import build_problem
-    from biooc.solve.driver import solve_problem, solver_options
+    """Build and solve a loaded scenario's problem (:mod:`biooc.pipeline`); returns
+    (setup, OptimalMotion)."""
+    from biooc.pipeline import pipeline
 
-    try:
-        setup = build_problem(loaded.spec, steps=steps)
-    except ScenarioError as exc:
-        if exc.path is None or str(exc.path).startswith(str(loaded.path)):
-            raise
-        # a field-level error found while building: name the file too
-        msg = str(exc)[len(f"{exc.path}: ") :]
-        raise ScenarioError(msg, path=f"{loaded.path}: {exc.path}") from None
+    pipe = pipeline()
+    setup = pipe.build(loaded, steps)
     criterion = " + ".join(c.name for c in setup.problem.criteria)
     progress, report = _ipopt_progress(f"{loaded.spec.name} [{criterion}]", quiet)
     with progress:
-        motion = solve_problem(
-            setup,
-            solver_options(loaded.spec),
-            guess=loaded.spec.solver.initial_guess,
-            init_file=init,
-            feasibility_first=loaded.spec.solver.feasibility_first,
-            report=report,
-        )
-    return setup, motion
+        solved = pipe.solve(loaded, setup, init=init, report=report)
+    return setup, solved.motion
 
 
 def write_motion(out: Path, loaded, setup, motion) -> Path:
     """Write an optimal control result atomically."""
-    from biooc.results.hdf5 import optimal_control_writer, write_result
+    from biooc.pipeline import Solved, pipeline
 
-    return write_result(
-        out,
-        loaded=loaded,
-        chain=setup.problem.chain,
-        traj=motion.trajectory,
-        diag=motion.diagnostics,
-        kind="optimal_control",
-        actuated=set(setup.problem.actuated),
-        extra=optimal_control_writer(motion, _provenance(loaded, setup)),
-    )
+    solved = Solved(loaded, setup, motion, built=False)
+    return pipeline().write(out, solved, _provenance(loaded, setup))
 
 
 def _summary_line(name: str, motion) -> str:
@@ -342,11 +316,11 @@ def _summary_line(name: str, motion) -> str:
 
 
 def _check_output_dir(out: Path) -> None:
-    if not out.parent.is_dir():
-        from biooc.errors import ResultError
+    """Refuse an output that is not a regular file or absent, before any work
+    (:func:`biooc.results.atomic.check_output_file`)."""
+    from biooc.results.atomic import check_output_file
 
-        msg = f"cannot write {out}: directory {out.parent} does not exist"
-        raise ResultError(msg)
+    check_output_file(out)
 
 
 def derived_output(base: Path, *parts: str | None) -> Path:
@@ -399,6 +373,10 @@ def run_solve(
     if output is None:
         out = derived_output(out, variant, criterion)
     _check_output_dir(out)
+    from biooc.solve.linear_solvers import check_linear_solver
+
+    where = f"{loaded.path}: solver.linear_solver"
+    check_linear_solver(loaded.spec.solver.linear_solver, where=where)
     with stop_on_interrupt() as interrupt:
         setup, motion = solve_scenario(loaded, steps=nodes, init=init, quiet=quiet)
     if interrupt.requested:
@@ -443,6 +421,10 @@ def run_compare(
     out_dir = Path(output) if output else Path("results") / f"{name}-compare"
     for c in criteria:  # every criterion valid before anything runs
         load_scenario(scenario, variant=variant, criterion=c)
+    from biooc.solve.linear_solvers import check_linear_solver
+
+    where = f"{base.path}: solver.linear_solver"
+    check_linear_solver(base.spec.solver.linear_solver, where=where)
     tasks = [
         Task(
             scenario_path=str(scenario),
@@ -553,11 +535,7 @@ def run_muscles(scenario: Path, *, output: Path | None = None, variant: str | No
         else "jumps (a path flipping sides):\n  " + "\n  ".join(jumps)
     )
     path = Path(output) if output else Path("results") / f"{loaded.spec.name}-muscles.png"
-    if not path.parent.is_dir():
-        from biooc.errors import ResultError
-
-        msg = f"cannot write {path}: directory {path.parent} does not exist"
-        raise ResultError(msg)
+    _check_output_dir(path)
     plot_sweep(sweep, path)
     out.print(f"wrote {path}")
     return path

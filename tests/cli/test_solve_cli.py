@@ -151,11 +151,15 @@ def test_compare_writes_one_result_per_criterion_and_a_table(tmp_path):
         assert float(row["wall_time_s"]) > 0
         assert float(row["log_spiral_rms_m"]) >= 0
     by = {r["criterion"]: r for r in rows}
-    # each optimum's own criterion, evaluated afterwards, is its objective ...
-    for crit in ("effort", "jerk"):
-        assert float(by[crit][f"value:{crit}"]) == pytest.approx(
-            float(by[crit]["objective"]), rel=1e-9
-        )
+    # each optimum's own criterion, evaluated afterwards, is its objective (the jerk's
+    # objective adds its effort tie-break, effort_weight 1 x effort ~ 1.6e-05) ...
+    assert float(by["effort"]["value:effort"]) == pytest.approx(
+        float(by["effort"]["objective"]), rel=1e-9
+    )
+    tie_break = 1.0 * float(by["jerk"]["value:effort"])
+    assert float(by["jerk"]["value:jerk"]) + tie_break == pytest.approx(
+        float(by["jerk"]["objective"]), rel=1e-9
+    )
     # ... and no other optimum does better on it. Not one run's numbers: measured effort
     # 8.54e-06 against the jerk optimum's 1.74e-05 and jerk 12.4 against 2.9e+04, while the
     # effort optima from 13 starts at N = 8 span 8.53e-06 to 1.20e-05 (tests/solve/test_solve.py)

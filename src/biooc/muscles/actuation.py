@@ -45,8 +45,9 @@ class MuscleSet:
         for k, m in enumerate(muscles):
             p = m.parameters
             forces.append(hill.muscle_force(act[k], l0[k], v[k], p))
-            fl.append(hill.force_length(l0[k], p.l_opt, p.l_opt * p.l_min_ratio))
-            fv.append(hill.force_velocity(v[k], p.v_max, p.gamma, p.B1, p.B2, p.B3))
+            fl_k, fv_k = hill.force_factors(l0[k], v[k], p)  # on the fibre
+            fl.append(fl_k)
+            fv.append(fv_k)
         # the Hill force of an interval from the lengths at its ends
         self.forces_from_lengths = ca.Function(
             "muscle_forces_from_lengths",

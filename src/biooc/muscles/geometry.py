@@ -19,10 +19,11 @@ from biooc.mechanics.chain import Chain
 from biooc.mechanics.joints import CardanJoint
 
 PATH_KINDS = ("line", "wrap", "smooth")
-PATH_CASES = ("line", "line-helix", "helix-line", "approx", "sphere", "multiple")
+PATH_CASES = ("line", "line-helix", "helix-line", "approx", "sphere", "multiple", "wrapped")
 """Path case at a node: Table 6.2's four for ``wrap``; a ``smooth`` path reports ``line``,
 ``line-helix`` (insertion's bone touched), ``helix-line`` (origin's bone), ``sphere`` or
-``multiple`` (:mod:`biooc.muscles.smooth_path`)."""
+``multiple`` (:mod:`biooc.muscles.smooth_path`); a path through points with wrap surfaces
+(:mod:`biooc.muscles.point_path`) ``line`` or ``wrapped``."""
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ small window blend only removes the remaining 0.05 % slope jump.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -170,6 +171,11 @@ class MuscleParameters:
         (inside the thesis' range -2 .. -20 l_opt/s).
     gamma, B1, B2, B3 : force-velocity parameters (-), Table C.1.
     k_p : parallel stiffness, N/m. The thesis gives no value for the arm muscles, so 0.
+    tendon_slack_length : m. With a rigid tendon (imported OpenSim muscles) the fibre
+        length along the tendon is the path length minus it; 0 (the thesis' muscles): the
+        fibre is the whole path.
+    pennation_at_optimal : pennation angle (rad) at ``l_opt``; the fibres keep the width
+        ``l_opt sin(pennation_at_optimal)`` (see :func:`fibre_kinematics`).
     """
 
     name: str
@@ -183,6 +189,8 @@ class MuscleParameters:
     B2: float = 0.0525
     B3: float = 0.021
     k_p: float = field(default=0.0)
+    tendon_slack_length: float = 0.0
+    pennation_at_optimal: float = 0.0
 
     def __post_init__(self) -> None:
         if self.v_max is None:
@@ -194,6 +202,38 @@ class MuscleParameters:
     def l_min(self) -> float:
         """Lower end of the parabolic force-length range, m."""
         return self.l_min_ratio * self.l_opt
+
+
+def fibre_kinematics(l, v, params: MuscleParameters):
+    """Fibre length (m), fibre velocity (m/s) and ``cos`` of the pennation angle of a muscle
+    with a rigid tendon and constant width.
+
+    The fibre projection along the tendon is ``l - l_s`` (path length minus tendon slack
+    length), the width ``w = l_opt sin(alpha_opt)``, so ``l_f = sqrt((l - l_s)^2 + w^2)``,
+    ``cos alpha = (l - l_s) / l_f`` and ``v_f = v cos alpha``. Without tendon and pennation
+    (the thesis' muscles) this is ``(l, v, 1)`` exactly.
+    """
+    p = params
+    if p.tendon_slack_length == 0 and p.pennation_at_optimal == 0:
+        return _ca(l), _ca(v), 1.0
+    w = p.l_opt * math.sin(p.pennation_at_optimal)
+    along = _ca(l) - p.tendon_slack_length
+    if w == 0:
+        return along, _ca(v), 1.0
+    l_f = ca.sqrt(along**2 + w * w)
+    cos_a = along / l_f
+    return l_f, _ca(v) * cos_a, cos_a
+
+
+def force_factors(l, v, params: MuscleParameters):
+    """(fl, fv) of a muscle at path length ``l`` (m) and path velocity ``v`` (m/s), on the
+    fibre (:func:`fibre_kinematics`)."""
+    p = params
+    l_f, v_f, _ = fibre_kinematics(l, v, p)
+    return (
+        force_length(l_f, p.l_opt, p.l_min),
+        force_velocity(v_f, p.v_max, p.gamma, p.B1, p.B2, p.B3),
+    )
 
 
 def muscle_force(act, l, v, params: MuscleParameters):
@@ -208,16 +248,18 @@ def muscle_force(act, l, v, params: MuscleParameters):
 
     Returns
     -------
-    F : tension, N (positive pulls origin and insertion together).
+    F : tension, N (positive pulls origin and insertion together). With a tendon slack
+        length or pennation, the active fibre force projected on the tendon,
+        ``fl(l_f) fv(v_f) act F_max cos(alpha)`` (:func:`fibre_kinematics`).
 
     References
     ----------
     Maas (2014), eqs. (6.19)-(6.22).
     """
     p = params
-    fl = force_length(l, p.l_opt, p.l_min)
-    fv = force_velocity(v, p.v_max, p.gamma, p.B1, p.B2, p.B3)
-    return fl * fv * _ca(act) * p.F_max + p.k_p * _ca(l)
+    _, _, cos_a = fibre_kinematics(l, v, p)
+    fl, fv = force_factors(l, v, p)
+    return fl * fv * _ca(act) * p.F_max * cos_a + p.k_p * _ca(l)
 
 
 def muscle_force_function(params: MuscleParameters) -> ca.Function:
@@ -229,8 +271,7 @@ def muscle_force_function(params: MuscleParameters) -> ca.Function:
         [act, l, v],
         [
             muscle_force(act, l, v, p),
-            force_length(l, p.l_opt, p.l_min),
-            force_velocity(v, p.v_max, p.gamma, p.B1, p.B2, p.B3),
+            *force_factors(l, v, p),
         ],
         ["act", "l", "v"],
         ["force", "fl", "fv"],

@@ -125,6 +125,9 @@ def load_scenario(
         data = _construct(root)
     if criterion is not None:
         root, data = _apply_criterion(path, root, criterion)
+    from biooc.scenario.osim import expand_osim_model
+
+    data = expand_osim_model(data, path)  # model: {osim: FILE} -> the explicit model
     try:
         spec = Scenario.model_validate(data)
     except ValidationError as exc:

@@ -7,6 +7,7 @@ from typing import Literal
 from pydantic import Field
 
 from biooc.scenario._base import Name, Positive, Spec, Vec3
+from biooc.scenario.path_spec import PathWrapSpec
 
 
 class AttachmentSpec(Spec):
@@ -28,7 +29,9 @@ class MuscleSpec(Spec):
     path: Literal["line", "wrap", "smooth"] = "line"
     l_opt: Positive = Field(description="Optimal length, m.")
     f_max: Positive = Field(description="Maximal isometric force, N.")
-    pcsa_cm2: Positive = Field(description="Physiological cross-sectional area, cm^2.")
+    pcsa_cm2: Positive | None = Field(
+        None, description="Physiological cross-sectional area, cm^2 (documentation)."
+    )
     v_max: float | None = Field(None, lt=0, description="m/s; default -10 l_opt per second.")
     l_min_ratio: float | None = Field(None, gt=0, lt=1, description="l_min / l_opt.")
     k_p: float = Field(0.0, ge=0, description="Parallel elasticity, N/m.")
@@ -36,3 +39,16 @@ class MuscleSpec(Spec):
         0.03, description="Radius of the joint sphere a wrapping path avoids, m."
     )
     source: str = Field("", description="Where the attachment points come from.")
+    via: list[AttachmentSpec] = Field(
+        default_factory=list,
+        description="Path points between origin and insertion (a body may be 'ground').",
+    )
+    wraps: list[PathWrapSpec] = Field(
+        default_factory=list, description="Wrap surfaces (model.wrap_surfaces) on the path."
+    )
+    tendon_slack_length: float = Field(
+        0.0, ge=0, description="Rigid tendon: fibre length along it = path length minus this, m."
+    )
+    pennation_at_optimal: float = Field(
+        0.0, ge=0, lt=1.5, description="Pennation angle at l_opt (constant width), rad."
+    )

@@ -267,6 +267,13 @@ def solve_nlp(
     terms = {n: float(v) for n, v in zip(names, values[1:], strict=True)}
     nlp_time = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
     status = str(stats.get("return_status", "unknown"))
+    if status == "Invalid_Option":
+        # Ipopt never ran (an option it refused, a linear solver it could not load): not a
+        # result to be written over an earlier one
+        from biooc.errors import ScenarioError
+
+        msg = "Ipopt refused its options (Invalid_Option) and did not start; see solver"
+        raise ScenarioError(msg)
     if _interrupt.requested:
         status = INTERRUPTED
     used = dict(ipopt_opts)

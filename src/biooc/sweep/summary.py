@@ -96,6 +96,7 @@ def summary_rows(
                 "resumed": out.resumed,
                 "file": str(out_dir / task.filename) if out.status not in _NO_FILE else None,
                 "worker": out.worker,
+                "built": out.built,
                 "error": out.error,
             }
         )

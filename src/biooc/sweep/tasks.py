@@ -91,7 +91,8 @@ class TaskOutcome:
     result : bytes of the HDF5 result (None once the client has written it).
     values : criteria evaluated on the result. metrics : further numbers (log spiral RMS, m).
     summary : one line as ``biooc solve`` prints it. worker : host:pid. resumed : read
-    from an existing result instead of solved.
+    from an existing result instead of solved. built : this task constructed its NLP (False:
+    it reused the build of an earlier task of the same structure on its worker).
     """
 
     key: str
@@ -109,6 +110,7 @@ class TaskOutcome:
     summary: str = ""
     worker: str = ""
     resumed: bool = False
+    built: bool = False
 
 
 def _grid_label(task_parts: dict[str, Any]) -> str:
@@ -197,32 +199,36 @@ def _solve_into(task: Task, out: TaskOutcome) -> None:
     import h5py
     import numpy as np
 
+    from biooc.pipeline import pipeline
     from biooc.run import _summary_line, write_motion
-    from biooc.scenario.build import build_problem
     from biooc.scenario.load import load_scenario
-    from biooc.solve.driver import solve_problem, solver_options
 
-    loaded = load_scenario(
-        task.scenario_path,
-        variant=task.variant,
-        criterion=task.criterion,
-        overrides=dict(task.overrides) or None,
-        text=task.scenario_text,
-    )
+    pipe = pipeline()  # kept by the worker from task to task: builds are reused
+
+    def load(criterion):
+        return pipe.load(
+            task.scenario_path,
+            variant=task.variant,
+            criterion=criterion,
+            overrides=dict(task.overrides) or None,
+            text=task.scenario_text,
+        )
+
+    loaded = load(task.criterion)
     if loaded.spec.problem is None:
         from biooc.errors import ScenarioError
 
         msg = "the scenario has no 'problem' section to solve"
         raise ScenarioError(msg, path=task.scenario_path)
-    setup = build_problem(loaded.spec, steps=task.nodes)
-    motion = solve_problem(
-        setup,
-        solver_options(loaded.spec),
-        guess=loaded.spec.solver.initial_guess,
-        feasibility_first=loaded.spec.solver.feasibility_first,
-        perturb_seed=task.seed,
-        perturbation=task.perturbation,
+    setup = pipe.build(loaded, task.nodes)
+    # compare: the evaluated criteria that share this one's constraint set are transcribed
+    # with it (at weight 0), so that one build serves them all on this worker
+    together = pipe.together(load, list(task.evaluate), task.criterion, task.nodes)
+    solved = pipe.solve(
+        loaded, setup, seed=task.seed, perturbation=task.perturbation, together=together
     )
+    motion = solved.motion
+    out.built = solved.built
     res = motion.result
     out.status, out.success = res.status, bool(res.success)
     out.objective, out.iterations, out.wall_time_s = res.objective, res.iterations, res.wall_time_s

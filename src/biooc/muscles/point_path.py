@@ -1,0 +1,207 @@
+"""Muscle paths through fixed points with wrap surfaces (OpenSim's GeometryPath subset).
+
+The path is the polyline ``x_0, ..., x_{n-1}`` (origin, via points, insertion). A wrap
+surface assigned to the segments ``[x_k, x_k+1]`` of a range lengthens a segment whose
+straight line would enter it to the shortest path around it, between the two free end
+points; the path length is the polyline length plus the excess of every (surface, segment)
+pair. Closed forms (``rho_i`` the distances of the end points from the axis or the centre,
+``t_i = sqrt(rho_i^2 - r^2)`` the tangent lengths, ``beta_i = arccos(r / rho_i)``, ``phi`` the
+angle between the end points about the axis or the centre):
+
+* infinite cylinder (axis ``a``): ``theta = phi - beta_1 - beta_2`` (the short way round);
+  if ``theta > 0``, ``l = sqrt((t_1 + r theta + t_2)^2 + dz^2)``, ``dz`` the axial distance:
+  unrolled, tangent lines and helix are one straight line;
+* sphere: in the plane through the centre and both points, ``l = t_1 + r theta + t_2``.
+
+Otherwise (or with an end point inside) the segment is straight. Both are C1 across the
+straight/wrapped transition (the arc has zero length there and the tangents match), and the
+excess is zero on the straight side, so every derivative exists where ``theta != 0``.
+
+Differences from OpenSim (measured in the arm26 reference table, see the README): the
+cylinder is infinite (OpenSim drops a wrap whose tangent points both lie beyond its length);
+a quadrant (``side``) is not imposed: the path takes the short way round, which is also
+OpenSim's choice for quadrant ``all`` and when the straight line intersects; an ellipsoid is
+replaced by a sphere by the importer; a segment carries the excess of every surface assigned
+to it, where OpenSim inserts the wrap points of one surface before it wraps the next.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from biooc.mechanics.chain import Chain
+
+_TINY = 1e-30
+SURFACE_RTOL = 1e-9
+"""Relative tolerance on the squared radius within which an end point lies on a surface."""
+
+
+def _safe(cond, x, fallback=1.0):
+    return ca.if_else(cond, x, fallback)
+
+
+def _angle(u, v):
+    """Angle in [0, pi] between two vectors (atan2 form, accurate near 0 and pi)."""
+    c = ca.cross(u, v)
+    s2 = ca.dot(c, c)
+    return ca.atan2(ca.sqrt(_safe(s2 > _TINY, s2, _TINY)), ca.dot(u, v))
+
+
+def _excess(p1, p2, c, r, axis=None):
+    """Excess length (m) of the wrap of segment p1-p2 over a sphere (``axis is None``) or an
+    infinite cylinder, and whether it wraps (CasADi)."""
+    v1, v2 = p1 - c, p2 - c
+    d = p2 - p1
+    dz = 0.0
+    if axis is not None:
+        a = axis / ca.sqrt(ca.dot(axis, axis))
+        dz = ca.dot(d, a)
+        v1 = v1 - ca.dot(v1, a) * a
+        v2 = v2 - ca.dot(v2, a) * a
+    rho1_2, rho2_2 = ca.dot(v1, v1), ca.dot(v2, v2)
+    # an end point on the surface (to round-off) counts as outside, with tangent length 0
+    r2_in = r * r * (1 - SURFACE_RTOL)
+    outside = ca.logic_and(rho1_2 > r2_in, rho2_2 > r2_in)
+    e1, e2 = rho1_2 - r * r, rho2_2 - r * r
+    t1 = ca.if_else(e1 > _TINY, ca.sqrt(_safe(e1 > _TINY, e1)), 0.0)
+    t2 = ca.if_else(e2 > _TINY, ca.sqrt(_safe(e2 > _TINY, e2)), 0.0)
+    beta1 = ca.atan2(t1, r)
+    beta2 = ca.atan2(t2, r)
+    theta = _angle(v1, v2) - beta1 - beta2
+    wraps = ca.logic_and(outside, theta > 0)
+    th = ca.fmax(theta, 0.0)
+    h = t1 + t2 + r * th
+    length = h if axis is None else ca.sqrt(h * h + dz * dz)
+    dd = ca.dot(d, d)
+    line = ca.sqrt(_safe(dd > _TINY, dd, _TINY))
+    return ca.if_else(wraps, length - line, 0.0), wraps
+
+
+def cylinder_excess(p1, p2, center, axis, radius):
+    """Excess (m) of the shortest path from p1 to p2 around an infinite cylinder over the
+    straight segment (0 if the segment does not enter it); CasADi in and out."""
+    return _excess(_ca(p1), _ca(p2), _ca(center), radius, _ca(axis))[0]
+
+
+def sphere_excess(p1, p2, center, radius):
+    """Excess (m) of the shortest path from p1 to p2 around a sphere over the straight
+    segment (0 if the segment does not enter it); CasADi in and out."""
+    return _excess(_ca(p1), _ca(p2), _ca(center), radius)[0]
+
+
+def _ca(x):
+    if isinstance(x, (ca.SX, ca.MX, ca.DM)):
+        return x
+    return ca.DM(np.asarray(x, dtype=float))
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    """A point (m) fixed on a body, in its directors from its mass centre, or a global point
+    on ``'ground'``."""
+
+    body: str
+    point: np.ndarray
+
+    def position(self, chain: Chain, q):
+        if self.body == "ground":
+            return ca.DM(self.point)
+        return chain.body_point(q, self.body, self.point)
+
+
+@dataclass(frozen=True)
+class WrapSurface:
+    """A cylinder (``axis`` set, infinite) or sphere fixed on a body (or ground): centre (m)
+    and axis in the body's directors, radius (m)."""
+
+    name: str
+    body: str
+    center: np.ndarray
+    radius: float
+    axis: np.ndarray | None = None
+
+    def at(self, chain: Chain, q):
+        """(centre, axis or None) in global components."""
+        if self.body == "ground":
+            return ca.DM(self.center), None if self.axis is None else ca.DM(self.axis)
+        qb = chain.body_q(q, self.body)
+        c = chain.body_point(q, self.body, self.center)
+        if self.axis is None:
+            return c, None
+        a = self.axis
+        return c, a[0] * qb[3:6] + a[1] * qb[6:9] + a[2] * qb[9:12]
+
+
+@dataclass(frozen=True)
+class PointPathGeometry:
+    """A muscle path through fixed points with wrap surfaces on segments.
+
+    ``wraps`` lists (surface, segment index k) pairs: the surface acts on ``[x_k, x_k+1]``.
+    Implements the geometry protocol of :class:`biooc.muscles.geometry.MuscleGeometry`
+    (``length``, ``directions``, ``case``)."""
+
+    name: str
+    points: tuple[PathPoint, ...]
+    wraps: tuple[tuple[WrapSurface, int], ...] = field(default_factory=tuple)
+    path: str = "points"
+
+    @property
+    def origin(self) -> PathPoint:
+        return self.points[0]
+
+    @property
+    def insertion(self) -> PathPoint:
+        return self.points[-1]
+
+    def _terms(self, chain: Chain, q):
+        xs = [p.position(chain, q) for p in self.points]
+        length = 0
+        for a, b in zip(xs[:-1], xs[1:], strict=True):
+            d = b - a
+            length = length + ca.sqrt(ca.dot(d, d))
+        flags = []
+        for surface, k in self.wraps:
+            c, axis = surface.at(chain, q)
+            ex, wraps = _excess(xs[k], xs[k + 1], c, surface.radius, axis)
+            length = length + ex
+            flags.append(wraps)
+        return xs, length, flags
+
+    def length(self, chain: Chain, q):
+        """Path length l(q) (m)."""
+        return self._terms(chain, q)[1]
+
+    def directions(self, chain: Chain, q):
+        """Unit directions in which the tension pulls origin and insertion: along the first
+        and the last straight piece (minus the gradient of l with respect to the point)."""
+        xs = [p.position(chain, q) for p in self.points]
+        x0, xn = ca.SX.sym("x0", 3), ca.SX.sym("xn", 3)
+        # the length as a function of the end points only, others and surfaces fixed at q
+        sub = list(xs)
+        sub[0], sub[-1] = x0, xn
+        total = 0
+        for a, b in zip(sub[:-1], sub[1:], strict=True):
+            d = b - a
+            total = total + ca.sqrt(ca.dot(d, d))
+        for surface, k in self.wraps:
+            c, axis = surface.at(chain, q)
+            total = total + _excess(sub[k], sub[k + 1], c, surface.radius, axis)[0]
+        g0 = ca.substitute(-ca.gradient(total, x0), ca.vertcat(x0, xn), ca.vertcat(xs[0], xs[-1]))
+        gn = ca.substitute(-ca.gradient(total, xn), ca.vertcat(x0, xn), ca.vertcat(xs[0], xs[-1]))
+        return g0, gn
+
+    def case(self, chain: Chain, q):
+        """Index into :data:`biooc.muscles.geometry.PATH_CASES`: ``line`` (no surface
+        touched) or ``wrapped``."""
+        from biooc.muscles.geometry import PATH_CASES
+
+        _, _, flags = self._terms(chain, q)
+        if not flags:
+            return ca.SX(0)
+        any_wrap = flags[0]
+        for f in flags[1:]:
+            any_wrap = ca.logic_or(any_wrap, f)
+        return ca.if_else(any_wrap, PATH_CASES.index("wrapped"), 0)

@@ -1,0 +1,254 @@
+"""load -> build -> solve -> write, once: the path every command takes to an optimal motion.
+
+``biooc solve``, the tasks of ``biooc compare`` and ``biooc sweep`` and the benchmarks all go
+through :class:`Pipeline`. It owns the reuse of built NLPs within a process: a transcription
+(and the Ipopt solvers built on it, one per set of Ipopt options) is kept under the key of its
+*structure*, i.e. everything but the numbers that are NLP parameters
+(:class:`~biooc.transcription.dmocc.ParameterLayout`: criterion weights, final-point
+targets, the fixed time step, the objective and momentum scales). So:
+
+- the feasibility-first solve and the main solve share one build;
+- every seed of a multi-start or a sweep on one worker shares one build;
+- the criteria of ``biooc compare`` that share their constraint set are transcribed together,
+  each task weighting its own criterion 1 and the others 0, so that a worker builds each
+  distinct structure once;
+- a sweep axis over targets or a fixed duration reuses the build as well.
+
+Across processes, the node functions' derivatives come from the on-disk cache
+(:mod:`biooc.transcription.cache`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Pipeline", "Solved", "pipeline", "structure_key"]
+
+
+def _canonical(value) -> object:
+    """A JSON-able, exact form of problem data (floats as hex: no rounding)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return [type(value).__name__] + [
+            [f.name, _canonical(getattr(value, f.name))] for f in dataclasses.fields(value)
+        ]
+    if isinstance(value, dict):
+        return [["dict"]] + [[str(k), _canonical(v)] for k, v in sorted(value.items(), key=str)]
+    if isinstance(value, (list, tuple)):
+        return [_canonical(v) for v in value]
+    if isinstance(value, np.ndarray):
+        a = np.ascontiguousarray(value, dtype=float)
+        return ["array", list(a.shape), hashlib.sha256(a.tobytes()).hexdigest()]
+    if isinstance(value, (bool, int, str)) or value is None:
+        return value
+    if isinstance(value, (float, np.floating)):
+        return float(value).hex()
+    if isinstance(value, np.integer):
+        return int(value)
+    return [type(value).__name__, repr(value)]
+
+
+def _model_hash(nodes) -> str:
+    """SHA-256 of the node functions that carry the chain and the muscles."""
+    h = hashlib.sha256()
+    fns = [nodes.reparam, nodes.del_reduced, nodes.momentum_start, nodes.momentum_end]
+    fns += [nodes.del_full] if nodes.del_full is not None else []
+    fns += [nodes.angles[k] for k in sorted(nodes.angles)]
+    fns += [nodes.point[k] for k in sorted(nodes.point)]
+    for fn in fns:
+        h.update(fn.serialize().encode())
+    return h.hexdigest()
+
+
+def structure_key(problem, nodes) -> str:
+    """The key under which a transcription of ``problem`` is reused: the model (through its
+    node functions ``nodes``) and every problem field except the NLP parameters' values."""
+    data = {}
+    for f in dataclasses.fields(problem):
+        if f.name in ("chain", "muscles"):
+            continue  # in the node functions
+        value = getattr(problem, f.name)
+        if f.name == "criteria":
+            value = [(c.name, _canonical(c.options)) for c in value]  # weights are parameters
+        elif f.name == "final_points":
+            value = [(fp.body, _canonical(fp.point)) for fp in value]  # targets are parameters
+        elif f.name == "dt":
+            value = value is not None  # a fixed dt is a parameter
+        data[f.name] = _canonical(value)
+    blob = repr(sorted(data.items())) + _model_hash(nodes)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+@dataclass
+class Solved:
+    """One solve through the pipeline: the loaded scenario, its problem setup (with the
+    criteria the task asked for) and the optimal motion; ``built`` says whether this solve
+    constructed its transcription or reused one."""
+
+    loaded: object
+    setup: object
+    motion: object
+    built: bool
+
+
+@dataclass
+class Pipeline:
+    """load -> build -> solve -> write, keeping built transcriptions by structure (see the
+    module docstring). ``builds`` counts constructions per structure key."""
+
+    transcriptions: dict = field(default_factory=dict)
+    builds: dict = field(default_factory=dict)
+    _nodes: dict = field(default_factory=dict)
+
+    # -- load and build ------------------------------------------------------------------------
+    def load(self, scenario: Path | str, **kw):
+        """The scenario (``variant``, ``criterion``, ``overrides``, ``text`` as
+        :func:`biooc.scenario.load.load_scenario`); errors name the file and the field."""
+        from biooc.scenario.load import load_scenario
+
+        return load_scenario(scenario, **kw)
+
+    def build(self, loaded, steps: int | None = None):
+        """The problem setup of a loaded scenario; field errors found while building name
+        the file too."""
+        from biooc.errors import ScenarioError
+        from biooc.scenario.build import build_problem
+
+        try:
+            return build_problem(loaded.spec, steps=steps)
+        except ScenarioError as exc:
+            if exc.path is None or str(exc.path).startswith(str(loaded.path)):
+                raise
+            msg = str(exc)[len(f"{exc.path}: ") :]
+            raise ScenarioError(msg, path=f"{loaded.path}: {exc.path}") from None
+
+    # -- transcriptions ------------------------------------------------------------------------
+    def transcription(self, problem):
+        """The transcription of ``problem``: a kept one of the same structure, or a new one.
+        Returns (transcription, built)."""
+        from biooc.transcription.criteria import CRITERIA
+        from biooc.transcription.dmocc import transcribe
+        from biooc.transcription.nodes import NodeFunctions
+
+        with_lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria
+                       if c.name in CRITERIA)  # fmt: skip
+        nodes = NodeFunctions(problem, with_lam)
+        model = _model_hash(nodes)
+        nodes = self._nodes.setdefault(model, nodes)  # one set of node functions per model
+        key = structure_key(problem, nodes)
+        if key in self.transcriptions:
+            return self.transcriptions[key], False
+        tr = transcribe(problem, nodes=nodes)
+        self.transcriptions[key] = tr
+        self.builds[key] = self.builds.get(key, 0) + 1
+        return tr, True
+
+    # -- solve -----------------------------------------------------------------------------------
+    def solve(
+        self,
+        loaded,
+        setup,
+        *,
+        init: Path | None = None,
+        seed: int | None = None,
+        perturbation: float = 0.1,
+        report: Callable[[int, float, float], None] | None = None,
+        together: list | None = None,
+    ) -> Solved:
+        """Solve a built problem with the scenario's solver settings. ``together`` lists
+        further criteria (``Criterion``) to transcribe alongside the problem's own at weight
+        0, so that the tasks of one ``compare`` share a build."""
+        from biooc.solve.driver import solve_problem, solver_options
+
+        problem = setup.problem
+        solve_setup = setup
+        if together:
+            own = {c.name for c in problem.criteria}
+            extra = [dataclasses.replace(c, weight=0.0) for c in together if c.name not in own]
+            both = dataclasses.replace(problem, criteria=[*problem.criteria, *extra])
+            solve_setup = dataclasses.replace(setup, problem=both)
+        tr, built = self.transcription(solve_setup.problem)
+        motion = solve_problem(
+            solve_setup,
+            solver_options(loaded.spec),
+            guess=loaded.spec.solver.initial_guess,
+            init_file=init,
+            feasibility_first=loaded.spec.solver.feasibility_first,
+            report=report,
+            perturb_seed=seed,
+            perturbation=perturbation,
+            transcription=tr,
+        )
+        if solve_setup is not setup:
+            motion.problem = problem
+            motion.result.terms = {
+                k: v for k, v in motion.result.terms.items()
+                if any(k == c or k.startswith(f"{c}_") for c in own)
+            }  # fmt: skip
+        return Solved(loaded, setup, motion, built)
+
+    def together(self, loaded_for, criteria: list[str], own: str | None, steps: int | None):
+        """The criteria of ``criteria`` whose problems share ``own``'s structure but for the
+        objective (each built with its own overrides, as ``loaded_for(name)`` loads it)."""
+        if own is None:
+            return []
+        base = self.build(loaded_for(own), steps)
+        base_key = _without_criteria_key(base.problem)
+        out = []
+        for name in criteria:
+            if name == own:
+                continue
+            other = self.build(loaded_for(name), steps).problem
+            if _without_criteria_key(other) == base_key:
+                out.extend(other.criteria)
+        return out
+
+    # -- write -----------------------------------------------------------------------------------
+    def write(self, out: Path, solved: Solved, provenance: dict | None = None) -> Path:
+        """Write the result atomically (see :func:`biooc.results.hdf5.write_result`)."""
+        from biooc.results.hdf5 import optimal_control_writer, write_result
+
+        setup, motion, loaded = solved.setup, solved.motion, solved.loaded
+        return write_result(
+            out,
+            loaded=loaded,
+            chain=setup.problem.chain,
+            traj=motion.trajectory,
+            diag=motion.diagnostics,
+            kind="optimal_control",
+            actuated=set(setup.problem.actuated),
+            extra=optimal_control_writer(motion, provenance or {}),
+        )
+
+
+def _without_criteria_key(problem) -> str:
+    """The problem's fields but its criteria (and the model by identity of its chain's
+    structure): criteria with equal keys can be transcribed together."""
+    from biooc.transcription.criteria import CRITERIA
+
+    data = {}
+    for f in dataclasses.fields(problem):
+        if f.name in ("chain", "muscles", "criteria"):
+            continue
+        value = getattr(problem, f.name)
+        if f.name == "final_points":
+            value = [(fp.body, _canonical(fp.point)) for fp in value]
+        data[f.name] = _canonical(value)
+    lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria if c.name in CRITERIA)
+    return hashlib.sha256((repr(sorted(data.items())) + str(lam)).encode()).hexdigest()
+
+
+_PIPELINE: Pipeline | None = None
+
+
+def pipeline() -> Pipeline:
+    """This process's pipeline (a sweep worker keeps it from task to task)."""
+    global _PIPELINE
+    if _PIPELINE is None:
+        _PIPELINE = Pipeline()
+    return _PIPELINE

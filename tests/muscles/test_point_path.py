@@ -1,0 +1,144 @@
+"""Paths through points with wrap surfaces (:mod:`biooc.muscles.point_path`) and the rigid
+tendon of imported muscles (:func:`biooc.muscles.hill.fibre_kinematics`), checked against
+independent computations: the thesis' cylinder wrap for an end on the surface, a numerical
+shortest path over tangent points on the surface, finite differences."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.optimize import minimize
+
+from biooc.muscles import hill
+from biooc.muscles.paths import cylinder_wrap
+from biooc.muscles.point_path import cylinder_excess, sphere_excess
+
+RNG = np.random.default_rng(18)
+
+
+def _line(p1, p2):
+    return float(np.linalg.norm(np.asarray(p2) - np.asarray(p1)))
+
+
+def _numeric_cylinder(p1, p2, r, starts=16):
+    """Shortest path from p1 to p2 around the cylinder of radius r about the z axis,
+    minimised numerically over two surface points (angle, height): straight, helix (the
+    surface geodesic), straight, with each straight part leaving the surface outwards."""
+    rng = np.random.default_rng(0)
+
+    def points(x):
+        a1, z1, a2, z2 = x
+        return (np.array([r * math.cos(a1), r * math.sin(a1), z1]),
+                np.array([r * math.cos(a2), r * math.sin(a2), z2]))  # fmt: skip
+
+    def length(x):
+        s1, s2 = points(x)
+        d_phi = math.remainder(x[2] - x[0], 2 * math.pi)
+        return _line(p1, s1) + math.hypot(r * d_phi, x[3] - x[1]) + _line(s2, p2)
+
+    def outward(x):
+        s1, s2 = points(x)
+        return [(p1 - s1)[:2] @ s1[:2] / r, (p2 - s2)[:2] @ s2[:2] / r]
+
+    best = math.inf
+    for _ in range(starts):
+        x0 = np.array([rng.uniform(-3, 3), rng.uniform(-0.04, 0.04),
+                       rng.uniform(-3, 3), rng.uniform(-0.04, 0.04)])  # fmt: skip
+        res = minimize(length, x0, method="SLSQP", options={"ftol": 1e-14, "maxiter": 500},
+                       constraints={"type": "ineq", "fun": outward})  # fmt: skip
+        if res.success and min(outward(res.x)) > -1e-10:
+            best = min(best, res.fun)
+    return best
+
+
+def test_cylinder_with_one_end_on_the_surface_equals_the_thesis_wrap():
+    c, a, r = np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.02
+    for _ in range(20):
+        p1 = np.append(RNG.uniform(0.03, 0.08) * np.array([1.0, 0.0]), RNG.uniform(-0.05, 0.05))
+        phi = RNG.uniform(0.5, 3.0)
+        p2 = np.array([r * math.cos(phi), r * math.sin(phi), RNG.uniform(-0.05, 0.05)])
+        ref = cylinder_wrap(p1, p2, c, a, r).length
+        got = _line(p1, p2) + float(cylinder_excess(p1, p2, c, a, r))
+        assert got == pytest.approx(ref, abs=1e-12)
+
+
+def test_cylinder_between_free_points_is_the_shortest_path_around_it():
+    r, wrapped = 0.016, 0
+    for _ in range(8):
+        ang = RNG.uniform(2.0, 3.1)
+        p1 = np.array([0.05, 0.0, RNG.uniform(-0.04, 0.04)])
+        p2 = RNG.uniform(0.03, 0.06) * np.array([math.cos(ang), math.sin(ang), 0.0])
+        p2[2] = RNG.uniform(-0.04, 0.04)
+        got = _line(p1, p2) + float(cylinder_excess(p1, p2, np.zeros(3), [0, 0, 1], r))
+        if got == _line(p1, p2):
+            continue  # the line misses the cylinder
+        wrapped += 1
+        numeric = _numeric_cylinder(p1, p2, r)
+        assert got <= numeric + 1e-10  # no feasible path is shorter
+        assert got == pytest.approx(numeric, abs=1e-8)
+    assert wrapped >= 4
+
+
+def test_excess_vanishes_where_the_line_misses_and_grows_continuously():
+    c, r = np.zeros(3), 0.02
+    p1 = np.array([-0.1, 0.0, 0.0])
+    values = []
+    for y in np.linspace(-0.06, 0.06, 241):
+        p2 = np.array([0.1, y, 0.01])
+        values.append(float(sphere_excess(p1, p2, c, r)))
+        u = (p2 - p1) / _line(p1, p2)
+        miss = np.linalg.norm(np.cross(c - p1, u))  # distance of the line from the centre
+        assert (values[-1] == 0.0) == (miss >= r)
+    assert max(values) > 0.001
+    assert np.max(np.abs(np.diff(values))) < 2e-4  # no jump on a 0.5 mm grid
+
+
+def test_sphere_wrap_of_a_planar_case_is_tangents_plus_arc():
+    r, d = 0.02, 0.05
+    p1, p2 = np.array([-d, 0.0, 0.0]), np.array([d, 0.0, 0.0])  # through the centre
+    t = math.sqrt(d * d - r * r)
+    arc = r * (math.pi - 2 * math.acos(r / d))
+    assert _line(p1, p2) + float(sphere_excess(p1, p2, np.zeros(3), r)) == pytest.approx(2 * t + arc, abs=1e-14)
+
+
+def test_excess_gradient_is_finite_and_matches_differences():
+    x1, x2 = ca.SX.sym("x1", 3), ca.SX.sym("x2", 3)
+    ex = cylinder_excess(x1, x2, [0.001, 0.0, 0.0], [0.1, 0.2, 1.0], 0.016)
+    f = ca.Function("f", [x1, x2], [ex, ca.gradient(ex, ca.vertcat(x1, x2))])
+    h = 1e-6
+    for _ in range(10):
+        a = np.array([0.05, 0.01, 0.0]) + RNG.normal(0, 0.005, 3)
+        b = np.array([-0.04, 0.02, 0.03]) + RNG.normal(0, 0.005, 3)
+        _, g = f(a, b)
+        x = np.concatenate([a, b])
+        fd = [(float(f(*np.split(x + h * e, 2))[0]) - float(f(*np.split(x - h * e, 2))[0])) / (2 * h) for e in np.eye(6)]
+        assert np.all(np.isfinite(np.asarray(g)))
+        assert np.asarray(g).ravel() == pytest.approx(fd, abs=1e-6)
+
+
+def test_rigid_tendon_fibre_kinematics():
+    p = hill.MuscleParameters(name="m", l_opt=0.1, F_max=500.0, tendon_slack_length=0.2,
+                              pennation_at_optimal=0.3)  # fmt: skip
+    w = 0.1 * math.sin(0.3)
+    l, v = 0.31, -0.2
+    l_f, v_f, cos_a = (float(x) for x in hill.fibre_kinematics(l, v, p))
+    assert l_f == pytest.approx(math.hypot(l - 0.2, w), rel=1e-14)
+    assert cos_a == pytest.approx((l - 0.2) / l_f, rel=1e-14)
+    h = 1e-7
+    dl_f = (float(hill.fibre_kinematics(l + h, v, p)[0]) - float(hill.fibre_kinematics(l - h, v, p)[0])) / (2 * h)
+    assert v_f == pytest.approx(v * dl_f, rel=1e-7)
+    # at l_opt along the fibre the pennation is the optimal one and fl = 1
+    l_at_opt = 0.2 + 0.1 * math.cos(0.3)
+    assert float(hill.fibre_kinematics(l_at_opt, 0.0, p)[2]) == pytest.approx(math.cos(0.3), rel=1e-13)
+    force = float(hill.muscle_force(1.0, l_at_opt, 0.0, p))
+    assert force == pytest.approx(500.0 * math.cos(0.3), rel=1e-12)
+
+
+def test_without_tendon_the_thesis_muscle_is_unchanged():
+    p = hill.ARM_MUSCLES["BIC"]
+    for l in (0.25, 0.331, 0.4):
+        l_f, v_f, cos_a = hill.fibre_kinematics(l, -0.1, p)
+        assert float(l_f) == l and float(v_f) == -0.1 and cos_a == 1.0

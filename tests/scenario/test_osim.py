@@ -1,0 +1,151 @@
+"""Import of OpenSim models (:mod:`biooc.scenario.osim`), checked against OpenSim's own
+numbers in ``tests/data/arm26_opensim_reference.json`` (written by ``python -m
+biooc.osim_bench``, part of ``make bench``, with the optional ``opensim`` package)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from biooc.errors import ScenarioError
+from biooc.scenario.build import build_chain, build_muscles
+from biooc.scenario.osim import OSIM_TO_BIOOC, import_osim
+from biooc.scenario.schema import ModelSpec
+
+ROOT = Path(__file__).resolve().parents[2]
+ARM26 = ROOT / "models" / "arm26.osim"
+REFERENCE = json.loads((ROOT / "tests" / "data" / "arm26_opensim_reference.json").read_text())
+POINTS_AND_CYLINDERS = ("TRIlat", "TRImed", "BICshort", "BRA")
+ELLIPSOID_BOUND = {"TRIlong": (0.0065, 0.0020), "BIClong": (0.0030, 0.0015)}
+"""Worst length and moment arm errors (m) over the table of the muscles that wrap an
+ellipsoid (replaced by a sphere), measured: TRIlong 6.0 mm / 1.5 mm, BIClong 2.7 / 1.3 mm."""
+
+
+@pytest.fixture(scope="module")
+def arm26():
+    spec = ModelSpec.model_validate(import_osim(ARM26).model)
+    chain = build_chain(spec)
+    muscles = build_muscles(spec)
+    theta = ca.SX.sym("theta", chain.n_dof)
+    q = chain.configuration(theta)
+    lengths = ca.vertcat(*[m.geometry.length(chain, q) for m in muscles])
+    coms = ca.vertcat(*[q[12 * i : 12 * i + 3] for i in range(len(chain.bodies))])
+    f = ca.Function("arm26", [theta], [lengths, -ca.jacobian(lengths, theta), coms])
+    return spec, chain, [m.name for m in muscles], f
+
+
+def test_shipped_model_is_the_shared_one():
+    assert REFERENCE["model"] == "arm26.osim"
+    assert REFERENCE["coordinates"] == ["r_shoulder_elev", "r_elbow_flex"]
+    assert ARM26.read_bytes().startswith(b'<?xml version="1.0" encoding="UTF-8" ?>')
+
+
+def test_mass_and_mass_centre_equal_opensim(arm26):
+    spec, chain, _, f = arm26
+    masses = np.array([b.mass for b in chain.bodies])
+    assert masses.sum() == pytest.approx(REFERENCE["mass"], abs=1e-9)
+    default = [c.angle(c.default) for j in spec.joints for c in j.coordinates]
+    com = np.asarray(f(default)[2]).reshape(-1, 3)
+    centre = masses @ com / masses.sum()
+    assert np.abs(centre - OSIM_TO_BIOOC @ REFERENCE["mass_center"]).max() < 1e-9
+
+
+def test_body_mass_centres_follow_opensim_at_every_posture(arm26):
+    _, chain, _, f = arm26
+    for p in REFERENCE["postures"]:
+        com = np.asarray(f(p["q"])[2]).reshape(-1, 3)
+        for k, b in enumerate(chain.bodies):
+            assert np.abs(com[k] - OSIM_TO_BIOOC @ p["body_mass_center"][b.name]).max() < 1e-9
+
+
+def _errors(arm26):
+    _, _, names, f = arm26
+    worst = {n: [0.0, 0.0] for n in names}
+    for p in REFERENCE["postures"]:
+        lengths, arms, _ = (np.asarray(x) for x in f(p["q"]))
+        for k, n in enumerate(names):
+            if n in p["opensim_discontinuous"]:
+                continue  # OpenSim's own path jumps here
+            worst[n][0] = max(worst[n][0], abs(lengths[k, 0] - p["length"][n]))
+            worst[n][1] = max(worst[n][1], np.abs(arms[k] - p["moment_arm"][n]).max())
+    return worst
+
+
+def test_points_and_cylinder_paths_match_opensim(arm26):
+    worst = _errors(arm26)
+    for n in POINTS_AND_CYLINDERS:
+        assert worst[n][0] < 1e-3, (n, worst[n])  # lengths within 1 mm
+        assert worst[n][1] < 2e-3, (n, worst[n])  # moment arms within 2 mm
+
+
+def test_ellipsoid_paths_stay_within_their_stated_error(arm26):
+    worst = _errors(arm26)
+    for n, (dl, dr) in ELLIPSOID_BOUND.items():
+        assert worst[n][0] < dl and worst[n][1] < dr, (n, worst[n])
+
+
+def test_moment_arm_is_minus_the_length_derivative(arm26):
+    _, _, _, f = arm26
+    h = 1e-6
+    for p in REFERENCE["postures"][::7]:
+        q = np.array(p["q"])
+        arms = np.asarray(f(q)[1])
+        for i in range(2):
+            e = np.eye(2)[i] * h
+            fd = -(np.asarray(f(q + e)[0]) - np.asarray(f(q - e)[0])).ravel() / (2 * h)
+            assert arms[:, i] == pytest.approx(fd, abs=1e-7)
+
+
+def test_import_records_sources_and_drops_markers():
+    imported = import_osim(ARM26)
+    assert "markers (1)" in imported.warning()
+    assert imported.sources["bodies.r_humerus"].startswith("arm26.osim:")
+    assert {m["name"] for m in imported.model["muscles"]} == {
+        "TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA"}  # fmt: skip
+    bra = next(m for m in imported.model["muscles"] if m["name"] == "BRA")
+    assert bra["tendon_slack_length"] == 0.0535 and bra["v_max"] == pytest.approx(-0.858)
+
+
+def _write(tmp_path, text: str) -> Path:
+    out = tmp_path / "bad.osim"
+    out.write_text(text)
+    return out
+
+
+def _renamed(tag: str, name: str, new_tag: str) -> str:
+    """arm26 with the element ``<tag name="name">`` renamed to ``new_tag``."""
+    text = ARM26.read_text()
+    start = text.index(f'<{tag} name="{name}">')
+    end = text.index(f"</{tag}>", start)
+    body = text[start:end].replace(f"<{tag} ", f"<{new_tag} ", 1)
+    return text[:start] + body + f"</{new_tag}>" + text[end + len(tag) + 3 :]
+
+
+@pytest.mark.parametrize(
+    ("tag", "name", "new_tag"),
+    [
+        ("CustomJoint", "r_elbow", "GimbalJoint"),
+        ("Thelen2003Muscle", "BRA", "RigidTendonMuscle"),
+        ("WrapCylinder", "TRI", "WrapTorus"),
+        ("LinearFunction", "function", "SimmSpline"),
+    ],
+)
+def test_unsupported_elements_name_themselves_and_their_line(tmp_path, tag, name, new_tag):
+    path = _write(tmp_path, _renamed(tag, name, new_tag))
+    with pytest.raises(ScenarioError) as info:
+        import_osim(path)
+    msg = str(info.value)
+    line = next(i for i, t in enumerate(path.read_text().splitlines(), 1) if f"<{new_tag} " in t)
+    assert f'<{new_tag} name="{name}">' in msg and f"bad.osim:{line}:" in msg
+    assert "\n" not in msg
+
+
+def test_malformed_xml_is_located(tmp_path):
+    path = tmp_path / "broken.osim"
+    path.write_text('<?xml version="1.0"?>\n<OpenSimDocument Version="40000">\n<Model>\n</Mod>\n')
+    with pytest.raises(ScenarioError, match=r"broken.osim:4:"):
+        import_osim(path)
