@@ -96,7 +96,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         import opensim  # noqa: F401
     except ImportError:
-        print("osim_bench: the opensim package is not installed (pip install 'biooc[opensim]'); skipped")
+        print(
+            "osim_bench: the opensim package is not installed "
+            "(pip install 'biooc[opensim]'); skipped"
+        )
         return 0
     table = reference_table(args.model)
     Path(args.out).write_text(json.dumps(table, indent=1) + "\n", encoding="utf-8")

@@ -101,7 +101,9 @@ def test_sphere_wrap_of_a_planar_case_is_tangents_plus_arc():
     p1, p2 = np.array([-d, 0.0, 0.0]), np.array([d, 0.0, 0.0])  # through the centre
     t = math.sqrt(d * d - r * r)
     arc = r * (math.pi - 2 * math.acos(r / d))
-    assert _line(p1, p2) + float(sphere_excess(p1, p2, np.zeros(3), r)) == pytest.approx(2 * t + arc, abs=1e-14)
+    assert _line(p1, p2) + float(sphere_excess(p1, p2, np.zeros(3), r)) == pytest.approx(
+        2 * t + arc, abs=1e-14
+    )
 
 
 def test_excess_gradient_is_finite_and_matches_differences():
@@ -114,7 +116,10 @@ def test_excess_gradient_is_finite_and_matches_differences():
         b = np.array([-0.04, 0.02, 0.03]) + RNG.normal(0, 0.005, 3)
         _, g = f(a, b)
         x = np.concatenate([a, b])
-        fd = [(float(f(*np.split(x + h * e, 2))[0]) - float(f(*np.split(x - h * e, 2))[0])) / (2 * h) for e in np.eye(6)]
+        fd = [
+            (float(f(*np.split(x + h * e, 2))[0]) - float(f(*np.split(x - h * e, 2))[0])) / (2 * h)
+            for e in np.eye(6)
+        ]
         assert np.all(np.isfinite(np.asarray(g)))
         assert np.asarray(g).ravel() == pytest.approx(fd, abs=1e-6)
 
@@ -128,11 +133,15 @@ def test_rigid_tendon_fibre_kinematics():
     assert l_f == pytest.approx(math.hypot(l - 0.2, w), rel=1e-14)
     assert cos_a == pytest.approx((l - 0.2) / l_f, rel=1e-14)
     h = 1e-7
-    dl_f = (float(hill.fibre_kinematics(l + h, v, p)[0]) - float(hill.fibre_kinematics(l - h, v, p)[0])) / (2 * h)
+    dl_f = (
+        float(hill.fibre_kinematics(l + h, v, p)[0]) - float(hill.fibre_kinematics(l - h, v, p)[0])
+    ) / (2 * h)
     assert v_f == pytest.approx(v * dl_f, rel=1e-7)
     # at l_opt along the fibre the pennation is the optimal one and fl = 1
     l_at_opt = 0.2 + 0.1 * math.cos(0.3)
-    assert float(hill.fibre_kinematics(l_at_opt, 0.0, p)[2]) == pytest.approx(math.cos(0.3), rel=1e-13)
+    assert float(hill.fibre_kinematics(l_at_opt, 0.0, p)[2]) == pytest.approx(
+        math.cos(0.3), rel=1e-13
+    )
     force = float(hill.muscle_force(1.0, l_at_opt, 0.0, p))
     assert force == pytest.approx(500.0 * math.cos(0.3), rel=1e-12)
 

@@ -28,6 +28,7 @@ to it, where OpenSim inserts the wrap points of one surface before it wraps the 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import pairwise
 
 import casadi as ca
 import numpy as np
@@ -159,7 +160,7 @@ class PointPathGeometry:
     def _terms(self, chain: Chain, q):
         xs = [p.position(chain, q) for p in self.points]
         length = 0
-        for a, b in zip(xs[:-1], xs[1:], strict=True):
+        for a, b in pairwise(xs):
             d = b - a
             length = length + ca.sqrt(ca.dot(d, d))
         flags = []
@@ -183,7 +184,7 @@ class PointPathGeometry:
         sub = list(xs)
         sub[0], sub[-1] = x0, xn
         total = 0
-        for a, b in zip(sub[:-1], sub[1:], strict=True):
+        for a, b in pairwise(sub):
             d = b - a
             total = total + ca.sqrt(ca.dot(d, d))
         for surface, k in self.wraps:

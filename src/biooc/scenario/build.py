@@ -258,12 +258,16 @@ def build_muscles(model: ModelSpec) -> list:
     parameters); PCSA converted from cm^2 to m^2."""
     if not model.muscles:
         return []
-    from biooc.muscles import hill
     from biooc.muscles.geometry import Attachment, MuscleGeometry
     from biooc.transcription.problem import Muscle
 
     out = []
     for i, m in enumerate(model.muscles):
+        if m.via or m.wraps:
+            from biooc.scenario.build_paths import point_path_geometry
+
+            out.append(Muscle(point_path_geometry(model, m), _hill_parameters(m)))
+            continue
         if model.muscle_path is not None:
             m = m.model_copy(update={"path": model.muscle_path})
         geometry = MuscleGeometry(
@@ -273,21 +277,29 @@ def build_muscles(model: ModelSpec) -> list:
             m.path,
             None if m.path == "line" else _wrap_surfaces(model, m, i),
         )
-        extra = {}
-        if m.v_max is not None:
-            extra["v_max"] = m.v_max
-        if m.l_min_ratio is not None:
-            extra["l_min_ratio"] = m.l_min_ratio
-        parameters = hill.MuscleParameters(
-            name=m.name,
-            l_opt=m.l_opt,
-            F_max=m.f_max,
-            PCSA=m.pcsa_cm2 * 1e-4,
-            k_p=m.k_p,
-            **extra,
-        )
-        out.append(Muscle(geometry, parameters))
+        out.append(Muscle(geometry, _hill_parameters(m)))
     return out
+
+
+def _hill_parameters(m):
+    """The Hill parameters of a muscle spec (PCSA from cm^2 to m^2)."""
+    from biooc.muscles import hill
+
+    extra = {}
+    if m.v_max is not None:
+        extra["v_max"] = m.v_max
+    if m.l_min_ratio is not None:
+        extra["l_min_ratio"] = m.l_min_ratio
+    return hill.MuscleParameters(
+        name=m.name,
+        l_opt=m.l_opt,
+        F_max=m.f_max,
+        PCSA=0.0 if m.pcsa_cm2 is None else m.pcsa_cm2 * 1e-4,
+        k_p=m.k_p,
+        tendon_slack_length=m.tendon_slack_length,
+        pennation_at_optimal=m.pennation_at_optimal,
+        **extra,
+    )
 
 
 @dataclass
@@ -340,6 +352,9 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
         lo = np.array([np.nan if v is None else np.radians(v) for v in lim.min_deg])
         hi = np.array([np.nan if v is None else np.radians(v) for v in lim.max_deg])
         limits.append(JointLimit(name, lo, hi))
+    from biooc.scenario.build_paths import coordinate_defaults_deg, coordinate_limits
+
+    limits += [JointLimit(*lim) for lim in coordinate_limits(spec.model, set(ps.joint_limits))]
     directors = [_director_bound(d) for d in ps.directors]
     directors += [_director_bound(d, "final") for d in ps.final.directors]
     problem = OptimalControlProblem(
@@ -381,7 +396,9 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
         max_increment=None if ps.max_increment_deg is None else np.radians(ps.max_increment_deg),
         activation_dynamics=_activation_dynamics(spec.model, tuple(ps.activation_bounds)),
     )
-    theta_ref = _theta_from_angles(chain, ps.initial.angles_deg)
+    theta_ref = _theta_from_angles(
+        chain, {**coordinate_defaults_deg(spec.model), **ps.initial.angles_deg}
+    )
     theta_start = theta_ref
     if ps.initial.point is not None:
         theta_start = inverse_kinematics(
@@ -394,6 +411,7 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
     conf = ca.Function("configuration", [th], [chain.configuration(th)])
     problem.q_init = np.asarray(conf(theta_start)).ravel()
     return ProblemSetup(problem=problem, theta_start=theta_start, theta_reference=theta_ref)
+
 
 def _activation_dynamics(model: ModelSpec, bounds: tuple[float, float]):
     """The model's :class:`~biooc.muscles.activation.ActivationDynamics`, or None."""

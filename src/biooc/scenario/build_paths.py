@@ -49,7 +49,9 @@ def point_path_geometry(model: ModelSpec, muscle) -> PointPathGeometry:
     return PointPathGeometry(muscle.name, tuple(points), tuple(pairs))
 
 
-def coordinate_limits(model: ModelSpec, named: set[str]) -> list[tuple[str, np.ndarray, np.ndarray]]:
+def coordinate_limits(
+    model: ModelSpec, named: set[str]
+) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """(joint, lower, upper) joint-angle limits (rad) from the coordinate ranges of the joints
     not in ``named`` (those the problem limits itself); NaN where a coordinate has no range."""
     out = []

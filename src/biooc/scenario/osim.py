@@ -153,7 +153,8 @@ class ImportedModel:
         """The one warning line about dropped elements, or None."""
         if not self.dropped:
             return None
-        return f"dropped from the OpenSim model (no effect on the mechanics): {', '.join(self.dropped)}"
+        what = ", ".join(self.dropped)
+        return f"dropped from the OpenSim model (no effect on the mechanics): {what}"
 
 
 class _Importer:
@@ -193,7 +194,9 @@ class _Importer:
             raise self.err(doc, "not an OpenSim document (expected <OpenSimDocument>)")
         version = doc.attrib.get("Version", "0")
         if not version.isdigit() or int(version) < 40000:
-            raise self.err(doc, f"OpenSim document version {version}; only OpenSim 4 (40000+) files are read")
+            raise self.err(
+                doc, f"OpenSim document version {version}; only OpenSim 4 (40000+) files are read"
+            )
         model = doc.find("Model")
         if model is None:
             raise self.err(doc, "no <Model> element")
@@ -212,7 +215,11 @@ class _Importer:
             objs = self.objects(model.find(tag))
             if objs:
                 raise self.err(objs[0], f"unsupported element in <{tag}>")
-        gravity = _floats(self.path, model.find("gravity"), 3, model) if model.find("gravity") else np.array([0, -9.80665, 0])
+        gravity = (
+            _floats(self.path, model.find("gravity"), 3, model)
+            if model.find("gravity")
+            else np.array([0, -9.80665, 0])
+        )
         ground = model.find("Ground")
         if ground is not None:
             self.check_frame_children(ground)
@@ -248,7 +255,9 @@ class _Importer:
                 continue
             if c.tag == "WrapObjectSet":
                 if self.objects(c):
-                    raise self.err(c, "wrap objects on ground are not supported (attach them to a body)")
+                    raise self.err(
+                        c, "wrap objects on ground are not supported (attach them to a body)"
+                    )
                 continue
             if c.tag == "components" and not c.children:
                 continue
@@ -280,8 +289,8 @@ class _Importer:
         if ref in ("/ground", "ground", "../ground"):
             return Frame("ground", np.eye(3), np.zeros(3))
         for prefix in ("/bodyset/", "bodyset/", "../bodyset/"):
-            if ref.startswith(prefix) and ref[len(prefix):] in self.bodies:
-                return Frame(ref[len(prefix):], np.eye(3), np.zeros(3))
+            if ref.startswith(prefix) and ref[len(prefix) :] in self.bodies:
+                return Frame(ref[len(prefix) :], np.eye(3), np.zeros(3))
         name = ref.rsplit("/", 1)[-1]
         if name in local:
             frame_el = local[name]
@@ -318,10 +327,14 @@ class _Importer:
                 if c.tag != "Coordinate":
                     raise self.err(c, "unsupported element in <coordinates>")
                 if _bool(c, "locked", False):
-                    raise self.err(c, f"coordinate {c.name!r} is locked; locked coordinates are not supported")
+                    raise self.err(
+                        c, f"coordinate {c.name!r} is locked; locked coordinates are not supported"
+                    )
                 pf = c.find("prescribed_function")
                 if pf is not None and pf.children:
-                    raise self.err(c, f"coordinate {c.name!r} has a prescribed function; not supported")
+                    raise self.err(
+                        c, f"coordinate {c.name!r} has a prescribed function; not supported"
+                    )
                 if _bool(c, "prescribed", False):
                     raise self.err(c, f"coordinate {c.name!r} is prescribed; not supported")
                 rng = c.find("range")
@@ -363,7 +376,9 @@ class _Importer:
         for ax in st.children:
             if ax.tag != "TransformAxis":
                 raise self.err(ax, "unsupported element in <SpatialTransform>")
-            cnames = (ax.find("coordinates").text.split() if ax.find("coordinates") is not None else [])
+            cnames = (
+                ax.find("coordinates").text.split() if ax.find("coordinates") is not None else []
+            )
             axis = _floats(self.path, ax.find("axis"), 3, ax)
             funcs = [c for c in ax.children if c.tag not in ("coordinates", "axis")]
             if len(funcs) != 1:
@@ -373,18 +388,27 @@ class _Importer:
             if fn.tag == "Constant":
                 value = _float(self.path, fn, "value", 0.0)
                 if abs(value) > _TOL:
-                    raise self.err(fn, f"TransformAxis {ax.name!r}: a constant {value} is not supported (only 0)")
+                    raise self.err(
+                        fn,
+                        f"TransformAxis {ax.name!r}: a constant {value} is not supported (only 0)",
+                    )
                 continue
             if len(cnames) != 1:
-                raise self.err(ax, f"TransformAxis {ax.name!r}: {fn.tag} needs one coordinate, found {len(cnames)}")
+                raise self.err(
+                    ax,
+                    f"TransformAxis {ax.name!r}: {fn.tag} needs one coordinate, "
+                    f"found {len(cnames)}",
+                )
             if fn.tag == "LinearFunction":
                 coef = _floats(self.path, fn.find("coefficients"), 2, fn)
                 scale, offset = float(coef[0]), float(coef[1])
             else:
                 raise self.err(fn, f"coordinate function of TransformAxis {ax.name!r} "
-                               "(only identity/LinearFunction and Constant 0 are supported)")  # fmt: skip
+                               "(only LinearFunction and Constant 0 are supported)")  # fmt: skip
             if not is_rotation:
-                raise self.err(ax, f"TransformAxis {ax.name!r}: coordinate translations are not supported")
+                raise self.err(
+                    ax, f"TransformAxis {ax.name!r}: coordinate translations are not supported"
+                )
             if cnames[0] not in coords:
                 raise self.err(ax, f"unknown coordinate {cnames[0]!r}")
             if cnames[0] in used:
@@ -416,7 +440,10 @@ class _Importer:
         for j in self.joints:
             c = j["child"].body
             if c in children:
-                raise self.err(j["el"], f"body {c!r} is the child of two joints (closed loops are not supported)")
+                raise self.err(
+                    j["el"],
+                    f"body {c!r} is the child of two joints (closed loops are not supported)",
+                )
             children[c] = j
         for name, b in self.bodies.items():
             if name not in children:
@@ -442,8 +469,9 @@ class _Importer:
                 else:
                     c.base = c.name
                     if np.abs(c.R_ground - np.eye(3)).max() > 1e-9:
-                        raise self.err(j["el"], f"body {c.name!r} is rotated against ground at zero "
-                                       "joint angles (offset frame orientations); not supported")  # fmt: skip
+                        msg = (f"body {c.name!r} is rotated against ground at zero joint angles "
+                               "(offset frame orientations); not supported")  # fmt: skip
+                        raise self.err(j["el"], msg)
                 placed.add(c.name)
         # merge welded bodies into their bases
         self.merged: dict[str, tuple[float, np.ndarray, np.ndarray]] = {}
@@ -458,12 +486,19 @@ class _Importer:
                 Jw = w.R_base @ np.diag(w.inertia) @ w.R_base.T
                 mt = m + w.mass
                 ct = (m * c + w.mass * cw) / mt if mt > 0 else c
-                J = (_shift(J, m, c - ct) + _shift(Jw, w.mass, cw - ct))
+                J = _shift(J, m, c - ct) + _shift(Jw, w.mass, cw - ct)
                 m, c = mt, ct
             if np.abs(J - np.diag(np.diag(J))).max() > 1e-9 * max(np.abs(J).max(), 1e-30):
-                raise self.err(b.el, f"body {b.name!r} with its welded bodies has products of inertia; not supported")
+                raise self.err(
+                    b.el,
+                    f"body {b.name!r} with its welded bodies has products of inertia; "
+                    "not supported",
+                )
             if not m > 0:
-                raise self.err(b.el, f"body {b.name!r} moves but has no mass; massless bodies are not supported")
+                raise self.err(
+                    b.el,
+                    f"body {b.name!r} moves but has no mass; massless bodies are not supported",
+                )
             self.merged[b.name] = (m, c, np.diag(J).copy())
         self.fixed_mass = sum(b.mass for b in self.bodies.values() if b.base == "ground")
 
@@ -519,7 +554,9 @@ class _Importer:
                 entry["type"] = "cardan"
                 entry["axes"] = [[float(x) for x in a] for a in axes]
             else:
-                raise self.err(el, "a joint without coordinate rotations is not supported (use a WeldJoint)")
+                raise self.err(
+                    el, "a joint without coordinate rotations is not supported (use a WeldJoint)"
+                )
             coords = []
             for _, name, scale, offset in j["rot"]:
                 c = j["coords"][name]
@@ -559,7 +596,11 @@ class _Importer:
                     entry["radius"] = float(np.mean(dims))
                     entry["ellipsoid"] = [float(x) for x in dims]
                 else:
-                    raise self.err(w, "unsupported wrap object; supported: WrapCylinder, WrapSphere, WrapEllipsoid")
+                    raise self.err(
+                        w,
+                        "unsupported wrap object; supported: WrapCylinder, WrapSphere, "
+                        "WrapEllipsoid",
+                    )
                 quadrant = w.find("quadrant")
                 q = "all" if quadrant is None else quadrant.text.strip().lower()
                 if q not in ("all", ""):
@@ -582,7 +623,9 @@ class _Importer:
         out = []
         for el in self.objects(model.find("ForceSet")):
             if el.tag not in MUSCLE_TYPES:
-                raise self.err(el, f"unsupported force; supported muscles: {', '.join(MUSCLE_TYPES)}")
+                raise self.err(
+                    el, f"unsupported force; supported muscles: {', '.join(MUSCLE_TYPES)}"
+                )
             if not _bool(el, "appliesForce", True):
                 self.drop("muscles that apply no force")
                 continue
@@ -597,7 +640,9 @@ class _Importer:
                 if frame is None:
                     raise self.err(p, "path point without socket_parent_frame")
                 f = self.resolve_frame(frame.text, {}, frame)
-                body, point = self.to_base(f.body, f.R @ _floats(self.path, p.find("location"), 3, p) + f.t)
+                body, point = self.to_base(
+                    f.body, f.R @ _floats(self.path, p.find("location"), 3, p) + f.t
+                )
                 points.append({"body": body, "point": [float(x) for x in point]})
             if len(points) < 2:
                 raise self.err(gp, "a path needs at least two points")
@@ -605,13 +650,17 @@ class _Importer:
             for pw in self.objects(gp.find("PathWrapSet")):
                 if pw.tag != "PathWrap":
                     raise self.err(pw, "unsupported element in <PathWrapSet>")
-                name = pw.find("wrap_object").text.strip() if pw.find("wrap_object") is not None else ""
+                name = (
+                    pw.find("wrap_object").text.strip()
+                    if pw.find("wrap_object") is not None
+                    else ""
+                )
                 if name not in wraps:
                     raise self.err(pw, f"unknown or inactive wrap object {name!r}")
                 entry = {"surface": name}
                 rng = pw.find("range")
                 if rng is not None:
-                    lo, hi = (int(round(x)) for x in _floats(self.path, rng, 2, pw))
+                    lo, hi = (round(x) for x in _floats(self.path, rng, 2, pw))
                     if lo >= 1 or hi >= 1:
                         n = len(points)
                         entry["points"] = [lo if lo >= 1 else 1, hi if hi >= 1 else n]

@@ -40,6 +40,7 @@ from biooc.scenario.activation import ActivationDynamicsSpec
 from biooc.scenario.limits import MAX_BODIES, MAX_MUSCLES, MAX_SIMULATION_STEPS
 from biooc.scenario.loads import ConstantLoad, HarmonicLoad, LoadSpec, TableLoad
 from biooc.scenario.muscle import MuscleSpec
+from biooc.scenario.path_spec import CoordinateSpec, WrapSurfaceSpec, check_point_paths
 from biooc.scenario.problem import ProblemSpec, SolverSpec
 from biooc.scenario.references import check_problem_references
 from biooc.scenario.shapes import ConeShape, CuboidShape, CylinderShape, PyramidShape, ShapeSpec
@@ -188,6 +189,11 @@ class JointSpec(Spec):
         description="Cardan only: first axis fixed in the parent (global when ground), second "
         "fixed in the child; orthogonal, any non-zero length.",
     )
+    coordinates: list[CoordinateSpec] | None = Field(
+        None,
+        description="OpenSim coordinates of the joint's angles, in order (imported models): "
+        "names for export, ranges as joint limits, defaults as the initial posture.",
+    )
 
     @model_validator(mode="after")
     def _check_type_fields(self) -> JointSpec:
@@ -275,8 +281,13 @@ class ModelSpec(Spec):
         default_factory=list, description="Hill-type muscles, unique names."
     )
     muscle_path: Literal["line", "wrap", "smooth"] | None = Field(
-        None, description="Path mode of every muscle, overriding each muscle's `path`."
+        None,
+        description="Path mode of every two-point muscle, overriding each muscle's `path`.",
     )
+    wrap_surfaces: list[WrapSurfaceSpec] = Field(
+        default_factory=list, description="Surfaces that muscle paths with wraps go around."
+    )
+    source: str = Field("", description="Where the model comes from (an imported .osim).")
     activation_dynamics: ActivationDynamicsSpec | None = Field(
         None,
         description="Excitation-driven muscles: activations follow first-order dynamics "
@@ -297,12 +308,15 @@ class ModelSpec(Spec):
         bodies = [b.name for b in self.bodies]
         joints = {j.name: j for j in self.joints}
         seen: set[str] = set()
+        check_point_paths(self)
         for i, m in enumerate(self.muscles):
             if m.name in seen:
                 raise field_error(("muscles", i, "name"), f"duplicate muscle name {m.name!r}")
             seen.add(m.name)
             for end in ("origin", "insertion"):
                 a = getattr(m, end)
+                if a.body == GROUND and (m.via or m.wraps) and a.joint is None:
+                    continue  # a path through points may start or end on ground
                 if a.body not in bodies:
                     msg = unknown_name("body", "bodies", a.body, bodies)
                     raise field_error(("muscles", i, end, "body"), msg)
