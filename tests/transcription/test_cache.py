@@ -213,3 +213,17 @@ def test_compiled_and_uncompiled_solves_give_the_same_optimum(root, monkeypatch)
     assert compiled.objective == pytest.approx(plain.objective, rel=1e-8)
     assert compiled.iterations <= plain.iterations + 2
     assert np.abs(compiled.x - plain.x).max() < 1e-6 * max(1.0, np.abs(plain.x).max())
+
+
+@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+def test_background_compiler_fills_the_cache_and_exits(root, monkeypatch):
+    monkeypatch.setenv("BIOOC_COMPILE", "background")
+    fn = _node_function()
+    assert cache.derivatives(fn, 2).source == "built"  # this process does not wait
+    key = cache.entry_key(fn, 2)
+    deadline = time.monotonic() + 120
+    while not (root / f"{key}.compiled").is_dir() or (root / ".lock-compiler").exists():
+        assert time.monotonic() < deadline, sorted(p.name for p in root.iterdir())
+        time.sleep(0.1)
+    assert cache.derivatives(fn, 2).source == "compiled"
+    assert not [p for p in root.iterdir() if p.name.startswith(".")]

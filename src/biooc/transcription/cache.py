@@ -48,7 +48,12 @@ import numpy as np
 FORMAT = 1
 """Version of the entry layout; a change makes every older entry foreign."""
 
-COMPILE_FLAGS = ("-O1", "-shared", "-fPIC")
+COMPILE_FLAGS = ("-shared", "-fPIC")
+OPTIMISE_BELOW_BYTES = 1_500_000
+"""C files up to this size are compiled with -O1, larger ones with -O0: gcc's time and memory
+grow faster than linearly with a function's size (the Hessian of a muscle model's DEL is
+~4 MB of C: 41 s and 1.4 GB at -O1, 11 s and 0.9 GB at -O0), and -O0 code still evaluates
+it 5x faster than CasADi's virtual machine (-O1: 13x)."""
 COMPILE_MODES = ("background", "wait", "off")
 _ROLES = ("value", "jac", "hess", "grad")
 
@@ -314,7 +319,7 @@ def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
     if mode == "wait":
         compile_entry(root, key)
         return _load_compiled(root, key, found) or found
-    _spawn_compile(root, key)
+    _spawn_compile(root)
     return found
 
 
@@ -353,21 +358,75 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def _spawn_compile(root: Path, key: str) -> None:
-    """Compile in a detached process (it outlives this one; its own lock and temporary
-    directory make it safe to stop at any moment)."""
-    if (root / f".lock-{key}").exists():
-        return
+def _spawn_compile(root: Path) -> None:
+    """Start the background compiler unless one runs: a detached, low-priority process that
+    compiles every uncompiled entry, one at a time (a compiler takes about 1 GB on the largest
+    node functions), and exits when none is left. It outlives this process; its lock and
+    temporary directories make it safe to stop at any moment."""
+    lock = root / ".lock-compiler"
+    try:
+        pid = int(lock.read_text().strip() or "0")
+    except (OSError, ValueError):
+        pid = 0
+    if pid and _alive(pid):
+        return  # it rescans the cache after every entry and finds the new ones
     env = dict(os.environ, BIOOC_CACHE_DIR=str(root))
     with contextlib.suppress(OSError):
         subprocess.Popen(
-            [sys.executable, "-m", "biooc.transcription.cache", "compile", key],
+            [sys.executable, "-m", "biooc.transcription.cache", "compile-all"],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
             start_new_session=True,
             env=env,
         )
+
+
+def _uncompiled(root: Path) -> list[str]:
+    """Keys of serialised entries without a compiled one (and no failed attempt), smallest
+    first."""
+    keys = []
+    for entry in root.iterdir():
+        if entry.name.startswith(".") or entry.suffix or not entry.is_dir():
+            continue
+        if (root / f"{entry.name}.compiled").exists() or (root / f".failed-{entry.name}").exists():
+            continue
+        with contextlib.suppress(OSError):
+            keys.append(((entry / "functions.casadi").stat().st_size, entry.name))
+    return [k for _, k in sorted(keys)]
+
+
+def compile_all(root: Path) -> int:
+    """Compile every uncompiled entry, one at a time; returns how many were compiled. Runs
+    under one lock per cache, at low priority."""
+    root.mkdir(parents=True, exist_ok=True)
+    lock = _lock(root, "compiler")
+    if lock is None:
+        return 0
+    with contextlib.suppress(OSError):
+        os.nice(15)
+    n, busy = 0, set()
+    try:
+        while True:
+            todo = [k for k in _uncompiled(root) if k not in busy]
+            if not todo:
+                return n
+            key = todo[0]
+            if (root / f".lock-{key}").exists():
+                busy.add(key)  # a `compile KEY` process has it
+                continue
+            if compile_entry(root, key):
+                n += 1
+            elif not (root / f"{key}.compiled").exists() and (root / key).is_dir():
+                # remembered, so that a function the compiler cannot take is not retried
+                # by every run; `biooc cache clear` forgets it
+                with contextlib.suppress(OSError):
+                    (root / f".failed-{key}").write_text("compilation failed or was refused")
+    except KeyboardInterrupt:
+        return n
+    finally:
+        with contextlib.suppress(OSError):
+            lock.unlink()
 
 
 def _matches(sx: ca.Function, compiled: ca.Function, rng: np.random.Generator) -> bool:
@@ -411,19 +470,22 @@ def compile_entry(root: Path, key: str) -> bool:
         for f in base.functions().values():
             cg.add(f)
         cg.generate(str(tmp) + os.sep)
+        source = tmp / "functions.c"
+        level = "-O1" if source.stat().st_size <= OPTIMISE_BELOW_BYTES else "-O0"
+        flags = [level, *COMPILE_FLAGS]
         proc = subprocess.run(
-            [cc, *COMPILE_FLAGS, "-o", str(tmp / "functions.so"), str(tmp / "functions.c"), "-lm"],
+            [cc, *flags, "-o", str(tmp / "functions.so"), str(source), "-lm"],
             capture_output=True,
         )
         if proc.returncode != 0:
             return False
-        (tmp / "functions.c").unlink()
+        source.unlink()
         lib = str(tmp / "functions.so")
         rng = np.random.default_rng(0)
         for f in base.functions().values():
             if not _matches(f, ca.external(f.name(), lib), rng):
                 return False
-        _write_meta(tmp, key, "compiled", "functions.so", flags=list(COMPILE_FLAGS),
+        _write_meta(tmp, key, "compiled", "functions.so", flags=flags,
                     compiler=cc, name=base.value.name())  # fmt: skip
         installed = _install(tmp, root / f"{key}.compiled")
         return installed or (root / f"{key}.compiled").is_dir()
@@ -500,7 +562,11 @@ def clear(root: Path | None = None) -> int:
 def _main(argv: list[str]) -> int:
     if len(argv) == 2 and argv[0] == "compile":
         return 0 if compile_entry(cache_dir(), argv[1]) else 1
-    print("usage: python -m biooc.transcription.cache compile KEY", file=sys.stderr)
+    if argv == ["compile-all"]:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        compile_all(cache_dir())
+        return 0
+    print("usage: python -m biooc.transcription.cache compile KEY | compile-all", file=sys.stderr)
     return 2
 
 
