@@ -372,14 +372,17 @@ def _spawn_compile(root: Path) -> None:
         return  # it rescans the cache after every entry and finds the new ones
     env = dict(os.environ, BIOOC_CACHE_DIR=str(root))
     with contextlib.suppress(OSError):
-        subprocess.Popen(
+        _BACKGROUND.append(subprocess.Popen(
             [sys.executable, "-m", "biooc.transcription.cache", "compile-all"],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
             start_new_session=True,
             env=env,
-        )
+        ))  # fmt: skip
+
+
+_BACKGROUND: list[subprocess.Popen] = []  # held, not waited for: it outlives this process
 
 
 def _uncompiled(root: Path) -> list[str]:
