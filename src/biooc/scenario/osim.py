@@ -726,7 +726,7 @@ def expand_osim_model(data: dict, scenario: Path) -> dict:
     if warning:
         import logging
 
-        logging.getLogger("biooc").warning("%s: %s", ref, warning)
+        logging.getLogger("biooc").warning("warning: %s: %s", ref, warning)
     explicit = dict(imported.model)
     explicit.update({k: v for k, v in model.items() if k != "osim"})
     return {**data, "model": explicit}

@@ -13,6 +13,12 @@ from biooc.transcription.layout import DecisionLayout
 from biooc.transcription.problem import OptimalControlProblem
 
 
+IK_LENGTH_SCALE = 1e-3
+"""m: unit of the target residual in the least-squares inverse kinematics."""
+IK_TOL = 1e-7
+"""m: largest target miss accepted from the least-squares inverse kinematics."""
+
+
 def inverse_kinematics(
     problem: OptimalControlProblem, theta_start: np.ndarray, *, targets=None, director_bounds=None
 ) -> np.ndarray:
@@ -28,10 +34,14 @@ def inverse_kinematics(
     th = ca.SX.sym("theta", chain.n_dof)
     q = chain.configuration(th)
     g, lbg, ubg = [], [], []
-    for t in targets:
-        g.append(chain.body_point(q, t.body, t.point) - ca.DM(t.target))
-        lbg += [0.0] * 3
-        ubg += [0.0] * 3
+    residuals = [chain.body_point(q, t.body, t.point) - ca.DM(t.target) for t in targets]
+    # more target equations than coordinates (a 3-D point on a 2-dof arm): Ipopt refuses an
+    # overdetermined system, so the targets become a least-squares objective, checked below
+    least_squares = 3 * len(targets) > chain.n_dof
+    if not least_squares:
+        g += residuals
+        lbg += [0.0] * 3 * len(targets)
+        ubg += [0.0] * 3 * len(targets)
     angles = chain.joint_angles(q)
     for lim in problem.joint_limits:
         g.append(angles[lim.joint])
@@ -42,6 +52,8 @@ def inverse_kinematics(
         lbg.append(db.lower)
         ubg.append(db.upper)
     f = ca.sumsqr(th - theta_start)
+    if least_squares:
+        f = ca.sumsqr(ca.vertcat(*residuals)) / IK_LENGTH_SCALE**2 + 1e-10 * f
     solver = ca.nlpsol(
         "inverse_kinematics",
         "ipopt",
@@ -54,7 +66,13 @@ def inverse_kinematics(
     if not solver.stats()["success"]:
         msg = f"inverse kinematics of the target failed: {solver.stats()['return_status']}"
         raise GuessError(msg)
-    return np.asarray(sol["x"]).ravel()
+    theta = np.asarray(sol["x"]).ravel()
+    if least_squares and targets:
+        miss = float(np.abs(np.asarray(ca.Function("r", [th], residuals)(theta))).max())
+        if miss > IK_TOL:
+            msg = f"no posture puts the target points in place: the closest misses by {miss:.3g} m"
+            raise GuessError(msg)
+    return theta
 
 
 def increments_from_configurations(problem: OptimalControlProblem, q: np.ndarray) -> np.ndarray:

@@ -1,0 +1,32 @@
+biooc: 1
+name: arm26_reach
+description: >
+  OpenSim's arm26 (models/arm26.osim, imported; credit in models/README.md) reaches rest to
+  rest from r_shoulder_elev = 0, r_elbow_flex = 15 deg until the point (0, -0.24, 0) of
+  r_ulna_radius_hand (OpenSim body frame) is where it is at r_shoulder_elev = 45 deg,
+  r_elbow_flex = 90 deg; T = 0.4 s, N = 40 steps. Six muscles (Hill, rigid tendon,
+  activations in [0.01, 1]) and a reserve torque of +-5 N m per coordinate; coordinates within
+  their ranges (joint limits from the model). Objective sum over steps of
+  dt (sum_m a_m^2 + sum_j tau_j^2): the criteria activation and effort are 1/2 dt sum, so both
+  weigh 2. Frames: biooc's e1, e2, e3 are OpenSim's z, x, y.
+model:
+  osim: ../models/arm26.osim
+problem:
+  steps: 40
+  duration: 0.4
+  initial:
+    angles_deg: {r_shoulder: [0], r_elbow: [15]}
+  final:
+    rest: true
+    points:
+      # (0, -0.24, 0) in the OpenSim body frame, whose mass centre is at (0, -0.181479, 0);
+      # directors (z, x, y) from the mass centre. The target is its position at 45 / 90 deg,
+      # (0.144401, 0.361834, 0.759115) m to the digits of the reference page, here in full:
+      # a 2-dof arm reaches only the points of a surface, so a rounded target is missed
+      - {body: r_ulna_radius_hand, point: [0, 0, -0.058521],
+         target: [0.14440078618251, 0.361833932165215, 0.759115011012725]}
+  actuation: {r_shoulder: 5, r_elbow: 5}
+  activation_bounds: [0.01, 1.0]
+  criteria: {effort: 2.0, activation: 2.0}
+solver:
+  tol: 1.0e-8
