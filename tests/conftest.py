@@ -53,3 +53,17 @@ def shipped_results(tmp_path_factory) -> dict[str, Path]:
             run_solve(scenario, output=out, nodes=steps, quiet=True)
         results[scenario.stem] = out
     return results
+
+
+@pytest.fixture(scope="session")
+def activation_dynamics_result(tmp_path_factory) -> Path:
+    """arm_lift with ``--variant activation_dynamics`` (issue 17) at N = 10, solved once per
+    session: the result file the activation checks, the replay and the report tests read."""
+    from biooc.run import run_solve
+
+    out = tmp_path_factory.mktemp("activation") / "arm_lift_activation_dynamics.h5"
+    run_solve(
+        SCENARIOS / "arm_lift.yaml", output=out, nodes=_DEFAULT_STEPS,
+        variant="activation_dynamics", quiet=True,
+    )  # fmt: skip
+    return out

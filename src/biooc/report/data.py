@@ -22,6 +22,7 @@ from biooc.results.hdf5 import read_result
 
 MUSCLE_KEYS = ("activation", "force", "velocity", "fl", "fv", "length")
 MUSCLE_DIRECTIONS = ("direction_origin", "direction_insertion")
+ACTIVATION_DYNAMICS_KEYS = ("excitation", "activation_node")  # with activation dynamics only
 
 
 @dataclass
@@ -32,7 +33,8 @@ class ResultData:
     (n_nodes - 1, r_J) N m; ``reaction_force``/``reaction_torque[joint]`` (n_nodes, 3) N, N m;
     ``energy`` kinetic/potential/total (n_nodes,) J; ``momentum_residual`` (n_nodes - 1, 3)
     kg m^2/s; ``muscles[name][key]`` per interval (activation 1, force N, fl, fv, velocity
-    m/s) or per node (length m, directions (n_nodes, 3)).
+    m/s) or per node (length m, directions (n_nodes, 3)); with activation dynamics also
+    ``excitation`` per interval and ``activation_node`` per node (1).
     """
 
     path: Path
@@ -143,6 +145,9 @@ def _read(path: Path, f) -> ResultData:
     if "muscles" in f:
         for name, g in f["muscles"].items():
             muscles[name] = {k: np.asarray(g[k], float) for k in MUSCLE_KEYS + MUSCLE_DIRECTIONS}
+            muscles[name].update(
+                {k: np.asarray(g[k], float) for k in ACTIVATION_DYNAMICS_KEYS if k in g}
+            )
     solver = None
     if "solver" in f:
         solver = {

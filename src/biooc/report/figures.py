@@ -167,6 +167,26 @@ def fig_muscles(data: ResultData) -> Figure | None:
     return fig
 
 
+def fig_excitations(data: ResultData) -> Figure | None:
+    """Excitations (the controls, piecewise constant) and the activations they drive (states
+    at the nodes), one panel per muscle; None without activation dynamics."""
+    names = [n for n, m in data.muscles.items() if "excitation" in m and "activation_node" in m]
+    if not names:
+        return None
+    fig, axes = _grid(len(names), width=4.0, height=2.8)
+    for ax, name in zip(axes, names, strict=True):
+        m = data.muscles[name]
+        _step(ax, data, m["excitation"], color=colour(0), label="excitation e")
+        ax.plot(data.time, m["activation_node"], color=colour(1), marker=".", label="activation a")
+        ax.set_title(name)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("e, a (1)")
+        ax.set_ylim(-0.02, 1.02)
+    axes[0].legend(fontsize="small", loc="upper right")
+    fig.suptitle("Activation dynamics: excitations (controls) and activations (states)")
+    return fig
+
+
 def fig_energy(data: ResultData) -> Figure:
     fig = Figure(figsize=(6.4, 3.6))
     ax = fig.add_subplot()
@@ -358,6 +378,12 @@ FIGURES = (
     FigureSpec("torques", "Joint torques of the actuated joints.", fig_joint_torques),
     FigureSpec(
         "muscles", "Muscle forces, activations, f_l and f_v (thesis Fig. 9.13).", fig_muscles
+    ),
+    FigureSpec(
+        "excitations",
+        "Excitations (piecewise constant controls) and the activations they drive (states at "
+        "the nodes, first-order dynamics).",
+        fig_excitations,
     ),
     FigureSpec("energy", "Kinetic, potential and total energy.", fig_energy),
     FigureSpec(

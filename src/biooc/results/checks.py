@@ -91,6 +91,8 @@ class _Stored:
     torques: dict[str, np.ndarray]
     activations: dict[str, np.ndarray]
     solver: dict
+    excitations: dict[str, np.ndarray] = field(default_factory=dict)
+    activation_nodes: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def _read(path: Path) -> _Stored:
@@ -102,9 +104,14 @@ def _read(path: Path) -> _Stored:
         torques = {
             name: np.asarray(g["torque"]) for name, g in f["joints"].items() if "torque" in g
         }
-        activations = {}
+        activations, excitations, activation_nodes = {}, {}, {}
         if "muscles" in f:
             activations = {n: np.asarray(g["activation"]) for n, g in f["muscles"].items()}
+            for name, g in f["muscles"].items():
+                if "excitation" in g:  # activation dynamics (issue 17)
+                    excitations[name] = np.asarray(g["excitation"])
+                if "activation_node" in g:
+                    activation_nodes[name] = np.asarray(g["activation_node"])
         time = np.asarray(f["time"])
         dt = float(f["time_step"][()]) if "time_step" in f else float(time[1] - time[0])
         return _Stored(
@@ -123,6 +130,8 @@ def _read(path: Path) -> _Stored:
             torques=torques,
             activations=activations,
             solver=dict(f["solver"].attrs) if "solver" in f else {},
+            excitations=excitations,
+            activation_nodes=activation_nodes,
         )
 
 
@@ -268,15 +277,25 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
 
     if problem is not None:
         _check_bounds(report, problem, s, diag, p)
+        if problem.has_activation_dynamics:
+            from biooc.results.activation import check_activation_dynamics
+
+            check_activation_dynamics(report, problem, s)
     if replay:
         if problem is None:
             report.replay_note = "a forward simulation: nothing to replay"
         else:
-            acts = None
+            acts, dyn = None, {}
             if problem.n_muscles:
                 acts = np.column_stack([s.activations[m.geometry.name] for m in problem.muscles])
+            if problem.has_activation_dynamics and s.excitations and s.activation_nodes:
+                names = [m.name for m in problem.muscles]
+                dyn = {
+                    "excitations": np.column_stack([s.excitations[n] for n in names]),
+                    "activation_nodes": np.column_stack([s.activation_nodes[n] for n in names]),
+                }
             try:
-                report.replay = replay_result(problem, s.q, s.controls, s.dt, s.p, acts)
+                report.replay = replay_result(problem, s.q, s.controls, s.dt, s.p, acts, **dyn)
             except SimulationError as exc:  # the replay's integrator, not the file, failed
                 report.replay_note = f"the replay failed: {exc}"
     return report
@@ -418,6 +437,8 @@ def replay_result(
     dt: float,
     p: np.ndarray | None = None,
     activations: np.ndarray | None = None,
+    excitations: np.ndarray | None = None,
+    activation_nodes: np.ndarray | None = None,
 ) -> dict[str, float | str]:
     """Re-simulate stored controls (and activations) from the stored initial state; deviations
     from ``q``.
@@ -439,6 +460,13 @@ def replay_result(
         effector after one interval of the continuous dynamics started from the optimum's node
         state, from the optimum's next node, and ``defect_interval`` (0-based) where it
         occurs (:func:`biooc.mechanics.minimal.interval_defects`).
+
+        With activation dynamics (``excitations`` (N, n_muscles) held per interval and the
+        node activations (N+1, n_muscles)) the continuous replays integrate the activation
+        ODE with the mechanics (:mod:`biooc.results.activation`) and
+        ``continuous_activation_max`` is the largest distance of the replayed activations
+        from the stored ones at the nodes (the midpoint rule's error); the fine replay uses
+        the midpoint rule's activations at its own step.
     """
     from biooc.mechanics.minimal import replay
     from biooc.mechanics.simulate import simulate_variational
@@ -453,10 +481,18 @@ def replay_result(
         qdot0 = np.zeros(chain.n_q)
     else:
         qdot0 = problem.p_init / np.diag(chain.mass_matrix)
-    q_cont = replay(
-        chain, q[0], qdot0, tau, dt, REPLAY_RTOL, REPLAY_ATOL, muscles=muscles,
-        activations=activations,
-    )  # fmt: skip
+    dynamics = bool(muscles) and problem.has_activation_dynamics and excitations is not None
+    if dynamics:
+        from biooc.results.activation import replay_with_activation
+
+        q_cont, a_cont = replay_with_activation(
+            problem, q[0], qdot0, tau, excitations, dt, REPLAY_RTOL, REPLAY_ATOL
+        )
+    else:
+        q_cont = replay(
+            chain, q[0], qdot0, tau, dt, REPLAY_RTOL, REPLAY_ATOL, muscles=muscles,
+            activations=activations,
+        )  # fmt: skip
     body, point = end_effector(problem)
     x_opt = np.array([body_point_numeric(chain, qn, body, point) for qn in q])
 
@@ -476,9 +512,18 @@ def replay_result(
         return out
 
     out = deviation(q_cont, "continuous")
+    if dynamics:
+        out["continuous_activation_max"] = float(np.abs(a_cont - activation_nodes).max())
     if muscles:
         try:
-            q_fine = replay_muscle_driven(problem, q, controls, activations, dt, REPLAY_REFINE)
+            sub = None
+            if dynamics:
+                from biooc.results.activation import substep_activations
+
+                sub = substep_activations(problem, excitations, dt, REPLAY_REFINE)
+            q_fine = replay_muscle_driven(
+                problem, q, controls, activations, dt, REPLAY_REFINE, substep_activations=sub
+            )
             out.update(deviation(q_fine, "fine"))
         except SimulationError as exc:
             out["fine_note"] = str(exc)
@@ -492,7 +537,10 @@ def replay_result(
         )
         out.update(deviation(fine.q[::REPLAY_REFINE], "fine"))
     if p is not None:
-        _, x_end = end_effector_after_intervals(problem, q, p, tau, dt, activations)
+        _, x_end = end_effector_after_intervals(
+            problem, q, p, tau, dt, activations,
+            excitations=excitations if dynamics else None, activation_nodes=activation_nodes,
+        )  # fmt: skip
         defects = np.linalg.norm(x_end - x_opt[1:], axis=1)
         out["defect_max_m"] = float(defects.max())
         out["defect_interval"] = int(np.argmax(defects))
@@ -500,7 +548,14 @@ def replay_result(
 
 
 def end_effector_after_intervals(
-    problem, q: np.ndarray, p: np.ndarray, tau: np.ndarray, dt: float, activations=None
+    problem,
+    q: np.ndarray,
+    p: np.ndarray,
+    tau: np.ndarray,
+    dt: float,
+    activations=None,
+    excitations=None,
+    activation_nodes=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """End effector (:func:`end_effector`) at the optimum's nodes, (N+1, 3) m, and after one
     interval of the continuous dynamics from each node, (N, 3) m
@@ -511,9 +566,17 @@ def end_effector_after_intervals(
 
     chain = problem.chain
     muscles = problem.muscles if problem.n_muscles else None
-    ends = interval_defects(
-        chain, q, p, tau, dt, REPLAY_RTOL, REPLAY_ATOL, muscles=muscles, activations=activations
-    )
+    if excitations is not None:  # activation dynamics: from (q_n, p_n, a_n)
+        from biooc.results.activation import interval_defects_with_activation
+
+        ends = interval_defects_with_activation(
+            problem, q, p, tau, excitations, activation_nodes, dt, REPLAY_RTOL, REPLAY_ATOL
+        )
+    else:
+        ends = interval_defects(
+            chain, q, p, tau, dt, REPLAY_RTOL, REPLAY_ATOL, muscles=muscles,
+            activations=activations,
+        )  # fmt: skip
     body, point = end_effector(problem)
     x_nodes, x_ends = (
         np.array([body_point_numeric(chain, qn, body, point) for qn in x]) for x in (q, ends)

@@ -34,7 +34,9 @@ diagnostics/     energy_kinetic, energy_potential, energy_total (N+1,) J; angula
 optimal control adds controls/tau (N, n_c) N m, time_step s, a solver group (status,
                  iterations, objective, terms, provenance) and, with muscles,
                  muscles/<m>/activation, force, velocity, fl, fv (N,), length (N+1,),
-                 direction_origin, direction_insertion (N+1, 3), path_kind (N+1,)
+                 direction_origin, direction_insertion (N+1, 3), path_kind (N+1,); with
+                 activation dynamics also excitation (N,) and activation_node (N+1,)
+                 (activation is then the midpoint of the node activations of each interval)
 """
 
 from __future__ import annotations
@@ -350,12 +352,24 @@ MUSCLE_UNITS = {
 }
 
 
+ACTIVATION_DYNAMICS_UNITS = {
+    "excitation": ("1", "neural excitation on each interval (the control)"),
+    "activation_node": (
+        "1",
+        "activation state at each node; activation is the midpoint of each interval's two",
+    ),
+}
+
+
 def _write_muscles(f: h5py.File, muscles: dict) -> None:
     group = f.create_group("muscles")
     for name, values in muscles.items():
         g = group.create_group(name)
         for key, (unit, description) in MUSCLE_UNITS.items():
             _dataset(g, key, values[key], unit, description)
+        for key, (unit, description) in ACTIVATION_DYNAMICS_UNITS.items():
+            if key in values:
+                _dataset(g, key, values[key], unit, description)
 
 
 def write_hdf5(path: str | Path, fill: Callable[[h5py.File], None]) -> Path:

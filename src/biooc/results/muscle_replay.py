@@ -97,7 +97,13 @@ def _newton(fn, u0: np.ndarray, args: tuple, scale: float, where: str):
 
 
 def replay_muscle_driven(
-    problem, q: np.ndarray, controls: np.ndarray, activations: np.ndarray, dt: float, refine: int
+    problem,
+    q: np.ndarray,
+    controls: np.ndarray,
+    activations: np.ndarray,
+    dt: float,
+    refine: int,
+    substep_activations: np.ndarray | None = None,
 ) -> np.ndarray:
     """Configurations of the replay at the optimum's nodes, (N+1, 12K).
 
@@ -105,6 +111,8 @@ def replay_muscle_driven(
     ----------
     problem : the rebuilt OptimalControlProblem (with muscles). q : (N+1, 12K) the optimum.
     controls : (N, n_c) N m. activations : (N, n_muscles) 1. dt : s. refine : substeps.
+    substep_activations : (N refine, n_muscles), the activation of each substep (activation
+        dynamics integrated at the substep); default ``activations`` held on each interval.
 
     Raises
     ------
@@ -112,6 +120,8 @@ def replay_muscle_driven(
         When Newton fails at a step.
     """
     first, step = _step_functions(problem)
+    if substep_activations is None:
+        substep_activations = np.repeat(activations, refine, axis=0)
     chain = problem.chain
     N = q.shape[0] - 1
     tau = controls @ problem.control_matrix().T
@@ -120,11 +130,12 @@ def replay_muscle_driven(
     scale = chain.total_mass * max(np.abs(chain.gravity).max(), 1.0) * h
     qs = [q[0]]
     u = np.zeros(chain.n_dof)
-    u, q_next, F = _newton(first, u, (q[0], p0, tau[0], activations[0], h), scale, "at step 1")
+    args = (q[0], p0, tau[0], substep_activations[0], h)
+    u, q_next, F = _newton(first, u, args, scale, "at step 1")
     qs.append(q_next)
     for j in range(1, N * refine):
         k_prev, k_now = (j - 1) // refine, j // refine
-        args = (qs[-2], qs[-1], tau[k_prev], tau[k_now], activations[k_now], F, h)
+        args = (qs[-2], qs[-1], tau[k_prev], tau[k_now], substep_activations[j], F, h)
         momentum = np.abs(chain.mass_matrix @ (qs[-1] - qs[-2])).max() / h
         u, q_next, F = _newton(step, u, args, max(scale, momentum), f"at step {j + 1}")
         qs.append(q_next)
