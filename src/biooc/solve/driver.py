@@ -16,6 +16,7 @@ from biooc.muscles.actuation import muscle_states
 from biooc.solve.ipopt import SolverOptions, SolverResult, solve_nlp
 from biooc.transcription.dmocc import Transcription, transcribe
 from biooc.transcription.guess import (
+    activation_guess,
     interpolation_guess,
     inverse_kinematics,
     pack_guess,
@@ -149,12 +150,17 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
     muscles, extra = None, None
     if problem.n_muscles:
-        muscles, extra = muscle_states(problem.chain, problem.muscles, q, lay.stack(x, "a"), dt)
+        act = lay.stack(x, "a")
         if problem.has_activation_dynamics:
-            e, nodes = lay.stack(x, "e"), lay.stack(x, "a_node")
+            # re-projected like q: the activations integrated from the optimal excitations by
+            # the transcription's midpoint rule, so the rule holds to round-off
+            blocks = activation_guess(problem, lay.stack(x, "e"), dt)
+            act = blocks["a"]
+        muscles, extra = muscle_states(problem.chain, problem.muscles, q, act, dt)
+        if problem.has_activation_dynamics:
             for k, m in enumerate(problem.muscles):
-                muscles[m.name]["excitation"] = e[:, k]
-                muscles[m.name]["activation_node"] = nodes[:, k]
+                muscles[m.name]["excitation"] = blocks["e"][:, k]
+                muscles[m.name]["activation_node"] = blocks["a_node"][:, k]
     lam, p = node_multipliers(dm, q, tau, dt, p0, extra=extra)
     traj = Trajectory(
         time=dt * np.arange(N + 1),
@@ -324,9 +330,9 @@ def solve_problem(
     values = {"q": traj.q, "u": traj.u}
     if problem.n_controls:
         values["c"] = controls
-    for block in ("a", "e", "a_node"):
+    for block, key in (("a", "activation"), ("e", "excitation"), ("a_node", "activation_node")):
         if tr.layout.has(block, 0):
-            values[block] = tr.layout.stack(result.x, block)
+            values[block] = np.column_stack([muscles[m.name][key] for m in problem.muscles])
     if tr.layout.has_multipliers:
         values["lam"] = tr.layout.stack(result.x, "lam")
     x_rec = tr.layout.pack(values)
