@@ -85,10 +85,12 @@ def example_results(tmp_path_factory) -> dict[str, Path]:
 
 
 @pytest.fixture(scope="session")
-def report_site(tmp_path_factory, shipped_results, compare_dir, example_results):
-    """The report of every shipped result, the compare run, the muscle examples and one
-    result with HTML in its scenario strings. Returns (site directory, result paths, build
-    seconds)."""
+def report_site(
+    tmp_path_factory, shipped_results, compare_dir, example_results, activation_dynamics_result
+):
+    """The report of every shipped result, the compare run, the muscle examples, arm_lift with
+    activation dynamics and one result with HTML in its scenario strings. Returns (site
+    directory, result paths, build seconds)."""
     import time
 
     from biooc.report.site import build_site
@@ -99,6 +101,7 @@ def report_site(tmp_path_factory, shipped_results, compare_dir, example_results)
         *shipped_results.values(),
         *sorted(compare_dir.glob("*.h5")),
         *example_results.values(),
+        activation_dynamics_result,
         evil,
     ]
     start = time.perf_counter()

@@ -35,11 +35,17 @@ def _show_frame(browser: Browser, k: str) -> None:
     )
 
 
-def test_every_page_loads_and_draws(browser, report_site, example_results):
+def test_every_page_loads_and_draws(
+    browser, report_site, example_results, activation_dynamics_result
+):
     site, paths, _ = report_site
     pages = sorted(p.name for p in site.directory.glob("*.html"))
-    # index, one per result, comparisons of finger_grasp (criteria) and e1a (integrators)
-    assert len(pages) == len(paths) + 3
+    # index, one per result, comparisons of finger_grasp (criteria), e1a (integrators) and
+    # arm_lift (with and without activation dynamics)
+    assert len(pages) == len(paths) + 4
+    excitation_page = f"{activation_dynamics_result.stem}.html"
+    assert "excitations.png" in (site.directory / excitation_page).read_text()
+    assert "compare-arm_lift.html" in pages
     examples = {f"{stem}.html" for stem in example_results} | {"compare-e1a.html"}
     assert examples <= set(pages)
     dialogs = []
