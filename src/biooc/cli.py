@@ -325,6 +325,30 @@ def export(
         _fail(exc)
 
 
+@app.command("import")
+def import_model(
+    model: Annotated[Path, typer.Argument(help="OpenSim 4 model file (.osim).")],
+    output: Annotated[
+        Optional[str],  # noqa: UP045
+        typer.Option(
+            "-o", "--output", help="YAML file to write (default: standard output).",
+            callback=_file_output,
+        ),
+    ] = None,
+) -> None:
+    """Write the explicit model section of an OpenSim model, with the source of every number."""
+    from biooc.scenario.osim_yaml import write_model_yaml
+
+    try:
+        text, warning = write_model_yaml(model, output)
+    except BioocError as exc:
+        _fail(exc)
+    if warning:
+        typer.echo(f"warning: {warning}", err=True)
+    if output is None:
+        typer.echo(text, nl=False)
+
+
 @app.command()
 def check(
     results: Annotated[list[Path], typer.Argument(help="Result files (.h5).")],

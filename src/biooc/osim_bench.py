@@ -2,7 +2,9 @@
 
 ``python -m biooc.osim_bench --model models/arm26.osim --out tests/data/arm26_opensim.json``
 needs the ``opensim`` package (the optional extra ``biooc[opensim]``); without it, it says so
-and exits 0, so ``make bench`` runs everywhere. At postures on a grid over the coordinate
+and exits 0, so ``make bench`` runs everywhere. Run it in a process of its own: opensim's
+libraries bundle a CasADi that clashes with the one biooc loads (``--playback STO`` prints
+OpenSim's muscle lengths of a motion for the tests). At postures on a grid over the coordinate
 ranges (6 x 5 = 30 for a model of two coordinates) it records OpenSim's muscle-tendon lengths
 and moment arms, and the mass centre of every body; and the model's mass and mass centre at
 the default posture. A posture where OpenSim's own length is not continuous in a coordinate
@@ -88,10 +90,38 @@ def reference_table(model_path: str | Path) -> dict:
     return table
 
 
+def playback_lengths(model_path: str | Path, sto: str | Path) -> dict:
+    """OpenSim's muscle-tendon lengths (m) of a motion: each row of the .sto file, read by
+    OpenSim's own ``TimeSeriesTable``, applied to the model's coordinates (by column name, in
+    the units the header declares)."""
+    import opensim as osim
+
+    model = osim.Model(str(model_path))
+    state = model.initSystem()
+    table = osim.TimeSeriesTable(str(sto))
+    labels = list(table.getColumnLabels())
+    degrees = table.getTableMetaDataAsString("inDegrees").strip().lower() == "yes"
+    coords = [model.getCoordinateSet().get(i) for i in range(model.getCoordinateSet().getSize())]
+    muscles = [model.getMuscles().get(i) for i in range(model.getMuscles().getSize())]
+    out: dict = {"in_degrees": degrees, "lengths": {m.getName(): [] for m in muscles}}
+    for i in range(table.getNumRows()):
+        row = table.getRowAtIndex(i)
+        for c in coords:
+            value = row[labels.index(c.getName())]
+            c.setValue(state, math.radians(value) if degrees else value, False)
+        model.realizePosition(state)
+        for m in muscles:
+            out["lengths"][m.getName()].append(m.getLength(state))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="models/arm26.osim")
     parser.add_argument("--out", default="tests/data/arm26_opensim_reference.json")
+    parser.add_argument(
+        "--playback", metavar="STO", help="print OpenSim's muscle lengths of a .sto motion (JSON)"
+    )
     args = parser.parse_args(argv)
     try:
         import opensim  # noqa: F401
@@ -100,6 +130,9 @@ def main(argv: list[str] | None = None) -> int:
             "osim_bench: the opensim package is not installed "
             "(pip install 'biooc[opensim]'); skipped"
         )
+        return 0
+    if args.playback:
+        print(json.dumps(playback_lengths(args.model, args.playback)))
         return 0
     table = reference_table(args.model)
     Path(args.out).write_text(json.dumps(table, indent=1) + "\n", encoding="utf-8")

@@ -9,6 +9,7 @@ import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from biooc.errors import SimulationError
@@ -30,6 +31,9 @@ class Trajectory:
     tau : (N, n_dof) joint torques on each interval (N m; N for a free joint's force).
     u : (N, n_dof) incremental coordinates of each step (variational only, else NaN).
     integrator : name. wall_time_s : s. newton_iterations : (N,) per step (variational).
+    applied : optional (f_plus, f_minus), each (N+1, 12K) N s: further discrete forces at the
+        nodes (the muscles' (6.23)-(6.24)); their moment enters the momentum balance, where a
+        muscle attached to ground makes it external.
     """
 
     time: np.ndarray
@@ -42,6 +46,7 @@ class Trajectory:
     dt: float
     wall_time_s: float
     newton_iterations: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    applied: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def n_steps(self) -> int:
@@ -252,6 +257,14 @@ def diagnose(chain: Chain, traj: Trajectory, dm: DiscreteMechanics | None = None
     n = traj.n_steps
     passive = res["moment_passive"]
     impulse = traj.dt / 2 * (passive[:-1] + passive[1:] + mom_applied[:n] + mom_applied[n:])
+    if traj.applied is not None:
+        # step n carries f-_n at q_n and f+_n+1 at q_n+1 (already impulses, N s)
+        qs, fs = ca.SX.sym("q", chain.n_q), ca.SX.sym("f", chain.n_q)
+        moment = ca.Function("applied_force_moment", [qs, fs], [chain.moment(qs, fs)])
+        f_plus, f_minus = traj.applied
+        m_minus = np.asarray(moment.map(n)(traj.q[:-1].T, f_minus[:-1].T)).T
+        m_plus = np.asarray(moment.map(n)(traj.q[1:].T, f_plus[1:].T)).T
+        impulse = impulse + m_minus + m_plus
     residual = L[1:] - L[:-1] - impulse
     force = {j.name: res[f"force_{j.name}"] for j in chain.joints if f"force_{j.name}" in res}
     couple = {j.name: res[f"couple_{j.name}"] for j in chain.joints if f"couple_{j.name}" in res}

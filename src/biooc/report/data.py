@@ -195,6 +195,8 @@ def attachment_path(data: ResultData, attachment: dict) -> np.ndarray:
     :class:`biooc.muscles.geometry.Attachment` (Maas (2014) (9.9)).
     """
     body, point = attachment["body"], np.asarray(attachment["point"], float)
+    if body == "ground":  # a path point fixed in space (imported OpenSim models)
+        return np.broadcast_to(point, (data.n_nodes, 3)).copy()
     if not attachment.get("joint"):
         return data.body_point(body, point)
     joint = next(j for j in data.joints if j["name"] == attachment["joint"])

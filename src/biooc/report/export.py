@@ -11,6 +11,12 @@ OpenSim Storage (version 1): a header of ``key=value`` lines (``version=1``, ``n
 tab-separated row of column labels with ``time`` first and the data rows. biooc writes SI
 units: angles in radians (``inDegrees=no``), torques in N m, forces in N.
 
+Imported OpenSim models (joints with ``coordinates``, :mod:`biooc.scenario.osim`) name the
+angle columns by the OpenSim coordinates, with the coordinate values ``q = (theta - offset) /
+scale`` (rad, ``inDegrees=no``), and their torques ``<coordinate>_moment`` (the generalised
+force on q, N m), so that the file plays back in OpenSim as a motion of the original model.
+A spherical joint (OpenSim BallJoint) keeps biooc's angle columns.
+
 A muscle example result (E1, E2; :mod:`biooc.report.example`) exports its node values:
 ``muscle_length`` l_m (m), ``muscle_cc_length`` dl_CC (m), ``muscle_force`` F_m (N) and
 ``muscle_activation`` A (1), and for E1 the height ``q`` of the mass (m).
@@ -75,17 +81,29 @@ def export_table(data: ResultData | ExampleData) -> Table:
         return example_table(data)
     n = data.n_nodes
     labels, units, cols = [], [], []
+    coords = _coordinates(data)
     for j in data.joints:
         a = data.angles[j["name"]]
         for k in range(a.shape[1]):
-            labels.append(f"{j['name']}_{k + 1}")
+            c = coords.get(j["name"])
+            if c is not None:
+                labels.append(c[k]["name"])
+                cols.append((a[:, k] - c[k].get("offset", 0.0)) / c[k].get("scale", 1.0))
+            else:
+                labels.append(f"{j['name']}_{k + 1}")
+                cols.append(a[:, k])
             units.append("rad")
-            cols.append(a[:, k])
     for j in data.joints:
         if j["name"] not in data.torques:
             continue
         tau = _hold(data.torques[j["name"]], n)
         for k in range(tau.shape[1]):
+            c = coords.get(j["name"])
+            if c is not None:
+                labels.append(f"{c[k]['name']}_moment")
+                units.append("N m")
+                cols.append(tau[:, k] * c[k].get("scale", 1.0))  # d theta / d q
+                continue
             force = j["type"] == "free" and k < 3
             labels.append(f"{j['name']}_{k + 1}_{'force' if force else 'moment'}")
             units.append("N" if force else "N m")
@@ -96,6 +114,17 @@ def export_table(data: ResultData | ExampleData) -> Table:
         cols += [_hold(m["activation"], n), _hold(m["force"], n)]
     values = np.column_stack(cols) if cols else np.zeros((n, 0))
     return Table(data.time, labels, units, values)
+
+
+def _coordinates(data: ResultData) -> dict[str, list[dict]]:
+    """Joint name -> its OpenSim coordinates (from the stored resolved scenario), for the
+    joints whose angles map one to one onto coordinates (not spherical)."""
+    joints = (data.resolved.get("model") or {}).get("joints") or []
+    return {
+        j["name"]: j["coordinates"]
+        for j in joints
+        if j.get("coordinates") and j.get("type") != "spherical"
+    }
 
 
 def _csv_text(table: Table) -> str:

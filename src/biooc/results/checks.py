@@ -225,7 +225,7 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
         lam, p = s.lam, s.p
     traj = Trajectory(
         time=s.time, q=s.q, p=p, lam=lam, tau=tau, u=np.zeros((N, chain.n_dof)),
-        integrator=s.integrator, dt=s.dt, wall_time_s=0.0,
+        integrator=s.integrator, dt=s.dt, wall_time_s=0.0, applied=extra,
     )  # fmt: skip
     diag = diagnose(chain, traj, dm)
     L = max(float(np.abs(diag.angular_momentum).max()), 1e-12)

@@ -172,6 +172,7 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
         integrator="variational",
         dt=dt,
         wall_time_s=0.0,
+        applied=extra,
     )
     return traj, controls, dm, muscles
 

@@ -1,0 +1,119 @@
+"""``biooc import`` and imported models on the command line (issue 18): the explicit model
+section equals the import, unsupported elements exit 2 with one line, and the .sto export of
+an arm26 result plays back in OpenSim (with the optional ``opensim`` package)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+
+from biooc.report.export import read_sto
+from biooc.scenario.load import load_scenario
+from tests.scenario.test_osim import ARM26, ELLIPSOID_BOUND, POINTS_AND_CYLINDERS, _renamed
+
+ROOT = Path(__file__).resolve().parents[2]
+ARM26_REACH = ROOT / "scenarios" / "arm26_reach.yaml"
+
+
+def biooc(*args, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "biooc", *map(str, args)],
+        capture_output=True, text=True, cwd=cwd, timeout=300,
+    )  # fmt: skip
+
+
+def test_import_writes_the_model_the_scenario_imports(tmp_path):
+    out = tmp_path / "arm26_model.yaml"
+    proc = biooc("import", ARM26, "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    warnings = proc.stderr.strip().splitlines()
+    assert (
+        len(warnings) == 1
+        and warnings[0].startswith("warning: dropped")
+        and "markers" in warnings[0]
+    )
+    text = out.read_text()
+    assert "# arm26.osim:" in text  # the sources of the numbers
+    scenario = yaml.safe_load(ARM26_REACH.read_text())
+    scenario["model"] = yaml.safe_load(text)["model"]
+    explicit = tmp_path / "explicit.yaml"
+    explicit.write_text(yaml.safe_dump(scenario, sort_keys=False))
+    imported = load_scenario(ARM26_REACH).spec.model
+    assert load_scenario(explicit).spec.model == imported
+
+
+def test_import_to_standard_output():
+    proc = biooc("import", ARM26)
+    assert proc.returncode == 0, proc.stderr
+    assert yaml.safe_load(proc.stdout)["model"]["bodies"][0]["name"] == "r_humerus"
+
+
+@pytest.mark.parametrize(
+    ("tag", "name", "new_tag"),
+    [
+        ("CustomJoint", "r_shoulder", "EllipsoidJoint"),
+        ("Thelen2003Muscle", "TRIlat", "McKibbenActuator"),
+    ],
+)
+def test_unsupported_joint_or_muscle_exits_2_with_one_line(tmp_path, tag, name, new_tag):
+    bad = tmp_path / "bad.osim"
+    bad.write_text(_renamed(tag, name, new_tag))
+    line = next(i for i, t in enumerate(bad.read_text().splitlines(), 1) if f"<{new_tag} " in t)
+    scenario = yaml.safe_load(ARM26_REACH.read_text())
+    scenario["model"] = {"osim": "bad.osim"}
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(scenario))
+    for args in (("import", bad), ("solve", tmp_path / "bad.yaml", "-o", tmp_path / "x.h5")):
+        proc = biooc(*args)
+        assert proc.returncode == 2, proc.stderr
+        err = [ln for ln in proc.stderr.splitlines() if not ln.startswith("warning:")]
+        assert len(err) == 1 and "Traceback" not in proc.stderr
+        assert f'<{new_tag} name="{name}">' in err[0] and f"bad.osim:{line}:" in err[0]
+
+
+def test_sto_export_names_the_opensim_coordinates(tmp_path, shipped_results):
+    result = shipped_results["arm26_reach"]
+    out = tmp_path / "arm26.sto"
+    proc = biooc("export", result, "--format", "sto", "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    header, labels, values = read_sto(out)
+    assert header["inDegrees"] == "no"
+    assert labels[:3] == ["time", "r_shoulder_elev", "r_elbow_flex"]
+    with h5py.File(result) as f:
+        for k, joint in enumerate(("r_shoulder", "r_elbow")):  # scale 1, offset 0 in arm26
+            assert values[:, 1 + k] == pytest.approx(f["joints"][joint]["angle"][:, 0], abs=1e-15)
+
+
+def test_sto_plays_back_in_opensim(tmp_path, shipped_results):
+    """OpenSim reads the export with its own TimeSeriesTable and, row by row on the original
+    model, gives the stored muscle lengths (in a process of its own: opensim's bundled CasADi
+    clashes with biooc's)."""
+    probe = subprocess.run([sys.executable, "-c", "import opensim"], capture_output=True)
+    if probe.returncode != 0:
+        pytest.skip("the optional extra biooc[opensim] (the opensim package) is absent")
+    result = shipped_results["arm26_reach"]
+    out = tmp_path / "arm26.sto"
+    assert biooc("export", result, "--format", "sto", "-o", out).returncode == 0
+    proc = subprocess.run(
+        [sys.executable, "-m", "biooc.osim_bench", "--model", ARM26, "--playback", out],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    played = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert played["in_degrees"] is False
+    worst = {}
+    with h5py.File(result) as f:
+        for name, lengths in played["lengths"].items():
+            stored = f["muscles"][name]["length"][()]
+            assert len(lengths) == len(stored)
+            worst[name] = float(np.abs(np.asarray(lengths) - stored).max())
+    for name in POINTS_AND_CYLINDERS:
+        assert worst[name] < 1e-3, worst
+    for name, (dl, _) in ELLIPSOID_BOUND.items():
+        assert worst[name] < dl, worst
