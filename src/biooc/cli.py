@@ -5,6 +5,7 @@ result files), 130 interrupted. ``--debug`` shows tracebacks."""
 
 from __future__ import annotations
 
+import os
 import sys
 from enum import Enum
 from pathlib import Path
@@ -27,8 +28,19 @@ _state = {"debug": False}
 
 
 # options several commands share
+def _file_output(value: Optional[str]) -> Optional[Path]:  # noqa: UP045
+    """A file output exactly as given: pathlib would turn ``dir/`` into the file ``dir``."""
+    if value is None:
+        return None
+    if not value or value.endswith(("/", os.sep)):
+        msg = f"{value!r} names a directory (it ends in a separator); give a file name"
+        raise typer.BadParameter(msg)
+    return Path(value)
+
+
 ResultFileOption = Annotated[
-    Optional[Path], typer.Option("-o", "--output", help="Result file (.h5).")  # noqa: UP045
+    Optional[str],  # noqa: UP045 - a str, so that a trailing separator is seen
+    typer.Option("-o", "--output", help="Result file (.h5).", callback=_file_output),
 ]
 VariantOption = Annotated[
     Optional[str], typer.Option("--variant", help="Apply a variant of the scenario.")  # noqa: UP045
@@ -173,10 +185,16 @@ def solve(
 
 @app.command()
 def compare(
-    scenario: Annotated[Path, typer.Argument(help="Scenario YAML file with a problem section.")],
     criteria: Annotated[
         str, typer.Option("--criteria", help="Comma-separated criteria, e.g. effort,jerk.")
     ],
+    scenario: Annotated[
+        Optional[Path],  # noqa: UP045
+        typer.Argument(
+            help="Scenario YAML file with a problem section (default: every shipped "
+            "optimal-control scenario, written to results/compare/)."
+        ),
+    ] = None,
     output: Annotated[
         Optional[Path], typer.Option("-o", "--output", help="Output directory.")  # noqa: UP045
     ] = None,
@@ -186,15 +204,21 @@ def compare(
     scheduler: SchedulerOption = None,
 ) -> None:
     """Solve once per criterion (in parallel); print and save (CSV) every criterion on every
-    result."""
+    result. Without a scenario: every shipped optimal-control scenario, one table.
+
+    Exit code 0 when every solve succeeds, 1 when one failed or did not converge (its row says
+    why), 2 on bad input, 130 when interrupted.
+    """
     from biooc.run import run_compare
 
     names = [c.strip() for c in criteria.split(",") if c.strip()]
     if not names:
         raise typer.BadParameter("give at least one criterion", param_hint="--criteria")
     _check_workers(workers, scheduler)
+    if scenario is None and variant is not None:
+        raise typer.BadParameter("a variant belongs to one scenario: give it", param_hint="--variant")
     try:
-        run_compare(
+        csv_path, all_succeeded = run_compare(
             scenario,
             names,
             output=output,
@@ -205,6 +229,9 @@ def compare(
         )
     except BioocError as exc:
         _fail(exc)
+    if not all_succeeded:
+        typer.echo(f"warning: a solve failed or did not converge; see {csv_path}", err=True)
+        raise typer.Exit(1)
 
 
 def _check_workers(workers: int | None, scheduler: str | None) -> None:
@@ -270,7 +297,8 @@ def sweep(
 def muscles(
     scenario: Annotated[Path, typer.Argument(help="Scenario YAML file with model.muscles.")],
     output: Annotated[
-        Optional[Path], typer.Option("-o", "--output", help="Plot file (.png).")  # noqa: UP045
+        Optional[str],  # noqa: UP045
+        typer.Option("-o", "--output", help="Plot file (.png).", callback=_file_output),
     ] = None,
     variant: VariantOption = None,
 ) -> None:
@@ -312,8 +340,13 @@ def export(
     result: Annotated[Path, typer.Argument(help="Result file (.h5).")],
     fmt: Annotated[ExportFormat, typer.Option("--format", help="csv or sto (OpenSim Storage).")],
     output: Annotated[
-        Optional[Path],  # noqa: UP045
-        typer.Option("-o", "--output", help="Output file (default: FILE with .csv or .sto)."),
+        Optional[str],  # noqa: UP045
+        typer.Option(
+            "-o",
+            "--output",
+            help="Output file (default: FILE with .csv or .sto).",
+            callback=_file_output,
+        ),
     ] = None,
 ) -> None:
     """Export joint angles, torques, activations and muscle forces as CSV or OpenSim .sto."""

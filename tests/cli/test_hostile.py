@@ -148,3 +148,207 @@ def test_a_usage_error_is_one_line_with_one_hint(args, words):
     line = assert_one_line_error(biooc_cli(*args), 2)
     assert words in line
     assert line.endswith("--help')")  # the one hint
+
+
+# ----------------------------------------------------------------------------- 2 solver options
+
+
+def _reach_with_solver(tmp_path: Path, lines: str) -> Path:
+    text = REACH.read_text()
+    assert text.count("\nsolver:\n") == 1
+    path = tmp_path / "reach.yaml"
+    path.write_text(text.replace("\nsolver:\n", "\nsolver:\n" + lines))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("lines", "words"),
+    [
+        ("  options: {output_file: VICTIM}\n", "'output_file' may not be set in a scenario"),
+        ("  options: {option_file_name: VICTIM}\n", "'option_file_name' may not be set"),
+        ("  options: {hsllib: VICTIM}\n", "it loads a library"),
+        ("  options: {print_options_documentation: 'yes'}\n", "may not be set"),
+        ("  options: {max_cpu_time: fast}\n", "'max_cpu_time' takes a number (real); found 'fast'"),
+        ("  options: {max_cpu_time: -1}\n", "'max_cpu_time' must be in (0, inf); found -1"),
+        ("  options: {acceptable_iter: 2.5}\n", "'acceptable_iter' takes an integer"),
+        ("  options: {mu_strategy: fastest}\n", "takes one of monotone, adaptive"),
+        ("  options: {mu_strategi: adaptive}\n", "did you mean 'mu_strategy'?"),
+        ("  options: {tol: 1.0e-3}\n", "use solver.tol"),
+        ("  linear_solver: superlu\n", "unknown linear solver 'superlu'"),
+    ],
+)
+def test_scenario_solver_options_are_allowlisted_and_typed(tmp_path, lines, words):
+    victim = tmp_path / "VICTIM"
+    victim.write_text("precious\n")
+    scenario = _reach_with_solver(tmp_path, lines.replace("VICTIM", str(victim)))
+    out = tmp_path / "r.h5"
+    line = assert_one_line_error(biooc_cli("solve", scenario, "--nodes", "6", "-o", out), 2)
+    assert line.startswith(f"error: {scenario}:")
+    assert "solver." in line
+    assert words in line
+    assert victim.read_text() == "precious\n"
+    assert not out.exists()
+
+
+def test_allowed_options_reach_ipopt(tmp_path):
+    from biooc.scenario.load import load_scenario
+    from biooc.solve.driver import solver_options
+
+    scenario = _reach_with_solver(tmp_path, "  options: {acceptable_iter: 3.0, mu_init: 0.01}\n")
+    opts = solver_options(load_scenario(scenario).spec).ipopt_options()
+    assert opts["acceptable_iter"] == 3 and isinstance(opts["acceptable_iter"], int)
+    assert opts["mu_init"] == 0.01
+
+
+def test_an_unavailable_linear_solver_is_refused_before_any_file_is_touched(tmp_path):
+    from biooc.solve.linear_solvers import linear_solver_available
+
+    missing = next(s for s in ("ma57", "ma27", "pardiso", "ma97") if not linear_solver_available(s))
+    scenario = _reach_with_solver(tmp_path, f"  linear_solver: {missing}\n")
+    out = tmp_path / "reach.h5"
+    earlier = b"an earlier result"
+    out.write_bytes(earlier)
+    line = assert_one_line_error(biooc_cli("solve", scenario, "--nodes", "6", "-o", out), 2)
+    assert f"solver.linear_solver: linear solver {missing!r} is not available" in line
+    assert out.read_bytes() == earlier
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["reach.h5", "reach.yaml"]
+
+
+def test_the_registry_is_the_installed_ipopts():
+    """Every option of :data:`IPOPT_REGISTRY` is registered by the installed Ipopt with the
+    same kind and bounds (read from its own options documentation)."""
+    import re
+
+    from biooc.scenario.ipopt_options import IPOPT_REGISTRY
+
+    code = (
+        "import casadi as ca\n"
+        "x = ca.SX.sym('x')\n"
+        "o = {'ipopt.print_options_documentation': 'yes', 'ipopt.print_level': 5,\n"
+        "     'ipopt.print_advanced_options': 'yes', 'print_time': 0}\n"
+        "ca.nlpsol('s', 'ipopt', {'x': x, 'f': x**2}, o)(x0=1)\n"
+    )
+    doc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60
+    ).stdout
+    number = re.compile(r"^([a-z0-9_]+)\s+(\S+)\s+(<=|<)\s+\(\s*\S+\)\s+(<=|<)\s+(\S+)\s*$", re.M)
+    string = re.compile(r'^([a-z0-9_]+)\s+\(".*"\)\s*$', re.M)
+    numbers = {m[1]: m for m in number.finditer(doc)}
+    strings = {m[1] for m in string.finditer(doc)}
+    assert len(numbers) + len(strings) == len(IPOPT_REGISTRY)
+    for name, entry in IPOPT_REGISTRY.items():
+        if entry[0] == "string":
+            assert name in strings, name
+            continue
+        m = numbers[name]
+        assert (float(m[2]), m[3] == "<", float(m[5]), m[4] == "<") == entry[1:], name
+
+
+# ----------------------------------------------------------------------------- 4 output paths
+
+
+def _special_outputs(tmp_path: Path) -> dict[str, Path]:
+    import os
+
+    fifo = tmp_path / "fifo.h5"
+    os.mkfifo(fifo)
+    dangling = tmp_path / "dangling.h5"
+    dangling.symlink_to(tmp_path / "nowhere.h5")
+    to_dir = tmp_path / "to_dir.h5"
+    (tmp_path / "adir").mkdir()
+    to_dir.symlink_to(tmp_path / "adir")
+    return {
+        "a FIFO": fifo,
+        "a dangling symlink": dangling,
+        "a symlink to a directory": to_dir,
+        "a directory": tmp_path / "adir",
+    }
+
+
+@pytest.mark.parametrize("command", ["simulate", "solve"])
+def test_an_output_that_is_not_a_regular_file_is_refused_before_the_work(tmp_path, command):
+    import os
+
+    scenario = PENDULUM if command == "simulate" else REACH
+    args = ["--duration", "0.05"] if command == "simulate" else ["--nodes", "6"]
+    for kind, out in _special_outputs(tmp_path).items():
+        before = os.lstat(out)
+        proc = biooc_cli(command, scenario, *args, "-o", out)
+        line = assert_one_line_error(proc, 2)
+        assert line.startswith(f"error: cannot write {out}: it is "), line
+        assert kind.split()[-1] in line
+        after = os.lstat(out)
+        assert (after.st_mode, after.st_ino) == (before.st_mode, before.st_ino)
+    assert leftovers(tmp_path) == []
+    assert leftovers(tmp_path / "adir") == []
+
+
+def test_a_trailing_separator_names_a_directory(tmp_path):
+    out = f"{tmp_path / 'newdir'}/"
+    line = assert_one_line_error(
+        biooc_cli("simulate", PENDULUM, "--duration", "0.05", "-o", out), 2
+    )
+    assert "names a directory" in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_symlink_to_a_regular_file_is_written_through(tmp_path):
+    target = tmp_path / "real.h5"
+    target.write_bytes(b"old")
+    link = tmp_path / "link.h5"
+    link.symlink_to(target)
+    proc = biooc_cli("simulate", PENDULUM, "--duration", "0.05", "-o", link)
+    assert proc.returncode == 0, proc.stderr
+    assert link.is_symlink()
+    assert target.read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("where", "words"),
+    [
+        ("/proc/biooc-result.h5", "cannot write /proc/biooc-result.h5: "),
+        ("NAME", "the file name is too long for the file system"),
+    ],
+)
+def test_temp_file_errors_are_one_line(tmp_path, where, words):
+    out = where if where != "NAME" else str(tmp_path / ("a" * 250 + ".h5"))
+    line = assert_one_line_error(
+        biooc_cli("simulate", PENDULUM, "--duration", "0.05", "-o", out), 2
+    )
+    assert words in line
+    assert leftovers(tmp_path) == []
+
+
+def test_a_long_valid_scenario_name_is_refused_before_the_solve(tmp_path):
+    text = REACH.read_text().replace("name: reach\n", f"name: {'r' * 300}\n", 1)
+    scenario = tmp_path / "long.yaml"
+    scenario.write_text(text)
+    (tmp_path / "results").mkdir()
+    proc = biooc_cli("solve", scenario, "--nodes", "6", cwd=tmp_path)
+    assert "too long for the file system" in assert_one_line_error(proc, 2)
+    assert list((tmp_path / "results").iterdir()) == []
+
+
+def test_a_read_only_file_system_is_one_line(tmp_path, monkeypatch):
+    import errno
+    import tempfile
+
+    from biooc.errors import ResultError
+    from biooc.results.atomic import check_output_file, write_atomically
+
+    def read_only(*args, **kwargs):
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(tempfile, "mkstemp", read_only)
+    for call in (lambda p: check_output_file(p), lambda p: write_atomically(p, print)):
+        with pytest.raises(ResultError, match="the file system is read-only"):
+            call(tmp_path / "r.h5")
+
+
+def test_a_sweep_output_that_is_a_file_is_refused(tmp_path):
+    sweep = write_sweep(tmp_path, "nodes: 6\nseeds: 1")
+    out = tmp_path / "out"
+    out.write_text("not a directory\n")
+    line = assert_one_line_error(biooc_cli("sweep", sweep, "-o", out), 2)
+    assert "it is a file, not a directory" in line
+    assert out.read_text() == "not a directory\n"

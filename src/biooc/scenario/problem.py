@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from biooc.scenario._base import Name, NonNegative, Positive, Spec, Vec3, field_error
 from biooc.scenario.limits import MAX_STEPS
@@ -266,5 +267,29 @@ class SolverSpec(Spec):
     initial_guess: Literal["interpolation", "simulation"] = "interpolation"
     print_level: int = Field(0, ge=0, le=12)
     options: dict[str, float | int | str] = Field(
-        default_factory=dict, description="Further Ipopt options, passed verbatim."
+        default_factory=dict,
+        description="Further Ipopt options: any of Ipopt's registered options but those that "
+        "name files or have their own field here, typed and bounded as Ipopt registers them "
+        "(:mod:`biooc.scenario.ipopt_options`).",
     )
+
+    @field_validator("linear_solver")
+    @classmethod
+    def _check_linear_solver(cls, v: str) -> str:
+        from biooc.scenario.ipopt_options import LINEAR_SOLVERS
+
+        if v not in LINEAR_SOLVERS:
+            msg = f"unknown linear solver {v!r}; Ipopt knows {', '.join(LINEAR_SOLVERS)}"
+            raise PydanticCustomError("biooc_solver", msg)
+        return v
+
+    @field_validator("options")
+    @classmethod
+    def _check_options(cls, v: dict[str, Any]) -> dict[str, Any]:
+        from biooc.scenario.ipopt_options import check_ipopt_option, ipopt_value
+
+        for name, value in v.items():
+            problem = check_ipopt_option(name, value)
+            if problem is not None:
+                raise field_error((name,), problem)
+        return {name: ipopt_value(name, value) for name, value in v.items()}

@@ -78,6 +78,9 @@ def _task_line(out: TaskOutcome) -> str:
 
 
 def _mkdir(path: Path) -> None:
+    from biooc.results.atomic import check_output_dir
+
+    check_output_dir(path)
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -221,8 +224,8 @@ def finish_sweep(report: SweepReport, *, quiet: bool = False) -> SweepReport:
 def preflight(spec, max_tasks: int = DEFAULT_MAX_TASKS) -> None:
     """Check a sweep against the budget (:mod:`biooc.scenario.budget`) before its grid is
     expanded: the number of tasks, the sum of N over them and the estimated memory of its
-    largest solve per scenario. A scenario that does not load is left to its tasks, which
-    fail with its message.
+    largest solve per scenario, and that Ipopt can use each scenario's linear solver. A
+    scenario that does not load is left to its tasks, which fail with its message.
 
     Raises
     ------
@@ -232,6 +235,7 @@ def preflight(spec, max_tasks: int = DEFAULT_MAX_TASKS) -> None:
     from biooc.errors import BioocError
     from biooc.scenario.budget import check_nlp_budget, check_sweep_budget
     from biooc.scenario.load import load_scenario
+    from biooc.solve.linear_solvers import check_linear_solver
 
     where = str(spec.path)
     n_tasks = spec.n_tasks
@@ -249,6 +253,8 @@ def preflight(spec, max_tasks: int = DEFAULT_MAX_TASKS) -> None:
         total_nodes += per_scenario // len(steps) * sum(steps)
         model = loaded.spec.model
         check_nlp_budget(len(model.bodies), max(steps), len(model.muscles), where=where)
+        solver = loaded.spec.solver.linear_solver
+        check_linear_solver(solver, where=f"{scenario}: solver.linear_solver")
     check_sweep_budget(n_tasks, total_nodes, max_tasks, where=where)
 
 
