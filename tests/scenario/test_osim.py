@@ -20,9 +20,11 @@ ROOT = Path(__file__).resolve().parents[2]
 ARM26 = ROOT / "models" / "arm26.osim"
 REFERENCE = json.loads((ROOT / "tests" / "data" / "arm26_opensim_reference.json").read_text())
 POINTS_AND_CYLINDERS = ("TRIlat", "TRImed", "BICshort", "BRA")
-ELLIPSOID_BOUND = {"TRIlong": (0.0065, 0.0020), "BIClong": (0.0030, 0.0015)}
+ELLIPSOID_BOUND = {"TRIlong": (0.0070, 0.0045), "BIClong": (0.0005, 0.0010)}
 """Worst length and moment arm errors (m) over the table of the muscles that wrap an
-ellipsoid (replaced by a sphere), measured: TRIlong 6.0 mm / 1.5 mm, BIClong 2.7 / 1.3 mm."""
+ellipsoid (replaced by its inscribed sphere), measured: TRIlong 6.45 mm / 4.25 mm (shoulder
+126 deg, where OpenSim wraps two objects in sequence on constrained quadrants), BIClong
+0.31 / 0.62 mm."""
 
 
 @pytest.fixture(scope="module")

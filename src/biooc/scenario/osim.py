@@ -45,10 +45,13 @@ OSIM_TO_BIOOC = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 MUSCLE_TYPES = ("Thelen2003Muscle", "Millard2012EquilibriumMuscle", "DeGrooteFregly2016Muscle")
 JOINT_TYPES = ("WeldJoint", "PinJoint", "UniversalJoint", "BallJoint", "CustomJoint")
 
-ELLIPSOID_RADIUS = "mean"
-"""How a WrapEllipsoid with unequal semi-axes becomes a sphere: the mean of its three
-semi-axes (the error against OpenSim is measured in the reference table,
-``tests/data/arm26_opensim_reference.json``, see the README)."""
+ELLIPSOID_RADIUS = "min"
+"""How a WrapEllipsoid with unequal semi-axes becomes a sphere: the inscribed sphere (radius
+the smallest semi-axis). On arm26 against OpenSim's reference table
+(``tests/data/arm26_opensim_reference.json``): BIClong within 0.31 mm (length) and 0.62 mm
+(moment arm), where the mean semi-axis gives 2.7 and 1.3 mm; TRIlong within 6.5 and 4.3 mm
+(mean: 6.0 and 1.5 mm), its error coming from the postures where OpenSim wraps TRIlongglen
+and TRIlonghh one after the other on their constrained quadrants, which biooc does not."""
 
 _DROPPED = {
     "MarkerSet": "markers",
@@ -593,7 +596,7 @@ class _Importer:
                 elif w.tag == "WrapEllipsoid":
                     dims = _floats(self.path, w.find("dimensions"), 3, w)
                     entry["kind"] = "sphere"
-                    entry["radius"] = float(np.mean(dims))
+                    entry["radius"] = float(dims.min())  # ELLIPSOID_RADIUS
                     entry["ellipsoid"] = [float(x) for x in dims]
                 else:
                     raise self.err(

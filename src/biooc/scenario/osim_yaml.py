@@ -20,7 +20,7 @@ _HEADER = """\
 # mass centre, in m. Joint angle theta = scale q + offset for each OpenSim coordinate q.
 # Muscles: biooc's Hill model with a rigid tendon (f_max = max_isometric_force, l_opt =
 # optimal_fiber_length, v_max = -max_contraction_velocity l_opt); ellipsoids become spheres
-# (radius: the mean semi-axis). Each comment names the element the numbers come from.
+# (radius: the smallest semi-axis). Each comment names the element the numbers come from.
 """
 
 
