@@ -142,7 +142,10 @@ class Pipeline:
         nodes = self._nodes.setdefault(model, nodes)  # one set of node functions per model
         key = structure_key(problem, nodes)
         if key in self.transcriptions:
-            return self.transcriptions[key], False
+            # a view with this problem's parameter values; the NLP and its solvers are shared
+            tr = self.transcriptions[key]
+            view = dataclasses.replace(tr, problem=problem, p_value=tr.params.values(problem))
+            return view, False
         tr = transcribe(problem, nodes=nodes)
         self.transcriptions[key] = tr
         self.builds[key] = self.builds.get(key, 0) + 1
@@ -170,7 +173,9 @@ class Pipeline:
         if together:
             own = {c.name for c in problem.criteria}
             extra = [dataclasses.replace(c, weight=0.0) for c in together if c.name not in own]
-            both = dataclasses.replace(problem, criteria=[*problem.criteria, *extra])
+            # in one order for every task of the group, so that their structure keys agree
+            union = sorted([*problem.criteria, *extra], key=lambda c: c.name)
+            both = dataclasses.replace(problem, criteria=union)
             solve_setup = dataclasses.replace(setup, problem=both)
         tr, built = self.transcription(solve_setup.problem)
         motion = solve_problem(

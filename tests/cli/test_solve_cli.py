@@ -165,3 +165,30 @@ def test_compare_writes_one_result_per_criterion_and_a_table(tmp_path):
     # effort optima from 13 starts at N = 8 span 8.53e-06 to 1.20e-05 (tests/solve/test_solve.py)
     assert float(by["effort"]["value:effort"]) <= float(by["jerk"]["value:effort"])
     assert float(by["jerk"]["value:jerk"]) <= float(by["effort"]["value:jerk"])
+
+
+def test_compare_without_a_scenario_runs_every_shipped_one_and_shares_builds(tmp_path, monkeypatch):
+    """Without a scenario, compare runs COMPARE_SCENARIOS (two cheap ones here) as one job;
+    on one worker, the criteria of a scenario share its build (built once per structure)."""
+    import biooc.run as run
+
+    monkeypatch.setattr(run, "COMPARE_SCENARIOS", ("reach", "steering"))
+    monkeypatch.chdir(Path(__file__).resolve().parents[2])
+    csv_path, ok = run.run_compare(
+        None, ["effort", "jerk"], nodes=6, output=tmp_path, workers=1, quiet=True
+    )
+    assert ok
+    with csv_path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["scenario"], r["criterion"]) for r in rows] == [
+        ("reach", "effort"), ("reach", "jerk"), ("steering", "effort"), ("steering", "jerk")
+    ]
+    assert [r["built"] for r in rows] == ["True", "False", "True", "False"]
+    by = {(r["scenario"], r["criterion"]): r for r in rows}
+    for scen in ("reach", "steering"):
+        for own, other in (("effort", "jerk"), ("jerk", "effort")):
+            row = by[(scen, own)]
+            assert row["status"] == "Solve_Succeeded"
+            assert float(row[f"value:{own}"]) == pytest.approx(float(row["objective"]), rel=1e-9)
+            assert float(row[f"value:{own}"]) <= float(by[(scen, other)][f"value:{own}"])
+            assert (tmp_path / f"{scen}-{own}.h5").is_file()

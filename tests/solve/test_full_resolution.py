@@ -53,7 +53,7 @@ def test_reach_refinement_changes_shrink(tmp_path):
 def test_finger_grasp_compare_effort_least_spiral_like(tmp_path):
     import csv
 
-    path = run_compare(
+    path, _ = run_compare(
         SCENARIOS / "finger_grasp.yaml",
         ["effort", "torque_change", "kinetic_energy", "jerk"],
         output=tmp_path,
@@ -73,7 +73,7 @@ def test_steering_compare_hand_on_wheel(tmp_path):
     from biooc.results.hdf5 import read_result
 
     criteria = ["effort", "torque_change", "kinetic_energy", "joint_reaction"]
-    path = run_compare(SCENARIOS / "steering.yaml", criteria, output=tmp_path, quiet=True)
+    path, _ = run_compare(SCENARIOS / "steering.yaml", criteria, output=tmp_path, quiet=True)
     import csv
     import json
 

@@ -1,8 +1,8 @@
-"""The mapped transcription (node functions over their instances, derivatives assembled per
-node function) equals the flat SX transcription it replaces: objective, constraints, their
-Jacobian and the Hessian of the Lagrangian at random points, to 1e-12 relative; and the
-functions handed to Ipopt (grad_f, jac_g, hess_lag of the scaled NLP) equal CasADi's AD of
-the flat NLP."""
+"""The derivatives handed to Ipopt (grad_f, jac_g and hess_lag of the scaled NLP, assembled
+by hand from per-node Jacobians and Hessians with constant sparse matrices) equal CasADi's
+algorithmic differentiation of the mapped objective and constraints, at random points and
+multipliers, to 1e-12 relative. (At 8cf5843 the mapped transcription was checked the same way
+against the flat SX transcription it replaced, to 1e-12; the flat one is gone.)"""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import pytest
 from biooc.scenario.build import build_problem
 from biooc.scenario.load import load_scenario
 from biooc.solve.driver import initial_guess
-from biooc.transcription import dmocc, flat
+from biooc.transcription import dmocc
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 CASES = ["reach", "reach_mintime", "steering", "finger_grasp", "arm_lift", "throw"]
@@ -33,43 +33,43 @@ def _close(a, b, rtol=1e-12):
 
 
 @pytest.fixture(scope="module", params=CASES)
-def pair(request):
+def case(request):
     loaded = load_scenario(SCENARIOS / f"{request.param}.yaml")
     setup = build_problem(loaded.spec, steps=6)
-    return setup, dmocc.transcribe(setup.problem), flat.transcribe(setup.problem)
+    return setup, dmocc.transcribe(setup.problem)
 
 
-def test_layout_blocks_and_bounds_are_the_same(pair):
-    _, tr, fl = pair
-    assert [(b.name, b.start, b.size, b.node) for b in tr.blocks] == [
-        (b.name, b.start, b.size, b.node) for b in fl.blocks
-    ]
-    assert np.array_equal(tr.lbg, fl.lbg) and np.array_equal(tr.ubg, fl.ubg)
-    assert np.array_equal(tr.lbx, fl.lbx) and np.array_equal(tr.ubx, fl.ubx)
-    assert np.allclose(tr.g_scale, fl.g_scale, rtol=1e-15)
-    assert set(tr.terms) == set(fl.terms)
+def test_every_constraint_row_belongs_to_one_block(case):
+    _, tr = case
+    covered = np.zeros(tr.g.shape[0], int)
+    for b in tr.blocks:
+        covered[b.start : b.start + b.size] += 1
+    assert np.all(covered == 1)
+    assert tr.lbg.shape == tr.ubg.shape == (tr.g.shape[0],)
+    assert np.all(tr.lbg <= tr.ubg)
 
 
-def test_values_jacobian_and_hessian_equal_the_flat_ones(pair):
-    setup, tr, fl = pair
-    x0, _ = initial_guess(setup, fl, "interpolation")
+def test_assembled_derivatives_equal_casadi_ad_of_the_mapped_nlp(case):
+    setup, tr = case
+    x0, _ = initial_guess(setup, tr, "interpolation")
     rng = np.random.default_rng(3)
-    scale = fl.g_scale
     fns = tr.nlp.functions()
-    lf_s, lg_s = ca.SX.sym("lf"), ca.SX.sym("lg", fl.g.shape[0])
-    lagrangian = lf_s * fl.f + ca.dot(lg_s, fl.g / ca.DM(scale))
-    flat_fns = ca.Function(
-        "flat",
-        [fl.x, lf_s, lg_s],
-        [fl.f, ca.gradient(fl.f, fl.x), fl.g / ca.DM(scale), ca.jacobian(fl.g / ca.DM(scale), fl.x),
-         ca.triu(ca.hessian(lagrangian, fl.x)[0])],
+    n_g = tr.g.shape[0]
+    lf, lg = ca.MX.sym("lf"), ca.MX.sym("lg", n_g)
+    g_s = tr.g_scaled
+    lagrangian = lf * tr.objective + ca.dot(lg, g_s)
+    ad = ca.Function(
+        "ad",
+        [tr.x, tr.p, lf, lg],
+        [tr.objective, ca.gradient(tr.objective, tr.x), g_s, ca.jacobian(g_s, tr.x),
+         ca.triu(ca.hessian(lagrangian, tr.x)[0])],
     )  # fmt: skip
     for _ in range(2):
         x = x0 + rng.normal(0, 1e-2, x0.size)
-        lam_f, lam_g = rng.uniform(0.5, 2.0), rng.normal(size=fl.g.shape[0])
-        f, grad, g, J, H = flat_fns(x, lam_f, lam_g)
+        lam_f, lam_g = rng.uniform(0.5, 2.0), rng.normal(size=n_g)
         p = tr.p_value.copy()
-        p[tr.params.slice("objective_scale")] = 1.0
+        p[tr.params.slice("objective_scale")] = rng.uniform(0.5, 2.0)
+        f, grad, g, J, H = ad(x, p, lam_f, lam_g)
         f_m, grad_m = fns["grad_f"](x, p)
         g_m, J_m = fns["jac_g"](x, p)
         H_m = fns["hess_lag"](x, p, lam_f, lam_g)
@@ -78,8 +78,6 @@ def test_values_jacobian_and_hessian_equal_the_flat_ones(pair):
         _close(g_m, g)
         _close(J_m, J)
         _close(H_m, H)
-        # the same banded pattern as the flat NLP
-        assert _dense(J_m).shape == _dense(J).shape
 
 
 def test_construction_does_not_grow_with_the_number_of_nodes():

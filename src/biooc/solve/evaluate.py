@@ -15,7 +15,7 @@ def criteria_values(motion: OptimalMotion, criteria: list[Criterion]) -> dict[st
     from dataclasses import replace
 
     problem = replace(motion.problem, criteria=list(criteria))
-    tr = transcribe(problem)
+    tr = transcribe(problem, nodes=motion.transcription.nodes)  # the same model's node functions
     traj, lay = motion.trajectory, tr.layout
     values = {"q": traj.q, "u": traj.u}
     if problem.n_controls:

@@ -196,7 +196,8 @@ def build_solver(tr: Transcription, ipopt_opts: dict) -> tuple[ca.Function, _Ite
     derivatives are the per-node ones of :class:`~biooc.transcription.separable.SeparableNLP`.
     """
     key = repr(sorted(ipopt_opts.items()))
-    cache = tr.__dict__.setdefault("_solvers", {})
+    # kept on the NLP, which every view of the transcription (other parameter values) shares
+    cache = tr.nlp.__dict__.setdefault("_solvers", {})
     if key not in cache:
         callback = _IterationCallback(tr.x.shape[0], tr.g.shape[0], None)
         opts: dict = {"ipopt": ipopt_opts, "print_time": False, "iteration_callback": callback}
@@ -204,6 +205,14 @@ def build_solver(tr: Transcription, ipopt_opts: dict) -> tuple[ca.Function, _Ite
         nlp = {"x": tr.x, "p": tr.p, "f": tr.objective, "g": tr.g_scaled}
         cache[key] = (ca.nlpsol("dmocc", "ipopt", nlp, opts), callback)
     return cache[key]
+
+
+def _evaluator(tr: Transcription, name: str, outputs: Callable[[], list]) -> ca.Function:
+    """A Function of (x, p) built once per NLP (shared by every view of the transcription)."""
+    cache = tr.nlp.__dict__.setdefault("_evaluators", {})
+    if name not in cache:
+        cache[name] = tr.function(name, outputs())
+    return cache[name]
 
 
 def solve_nlp(
@@ -232,7 +241,7 @@ def solve_nlp(
     if "obj_scaling_factor" not in options.extra and not feasibility:
         # objective of order one at the guess (criteria range from 1e-6 to 1e2 across models)
         p[pl.slice("objective_scale")] = 1.0
-        f0 = float(tr.function("f0", [tr.f])(x0, p))
+        f0 = float(_evaluator(tr, "f0", lambda: [tr.f])(x0, p))
         objective_scale = 1.0 / abs(f0) if 1e-12 < abs(f0) < 1e12 else 1.0
     p[pl.slice("objective_scale")] = objective_scale
     if duals is not None:
@@ -262,7 +271,7 @@ def solve_nlp(
     x = np.asarray(sol["x"]).ravel()
     g = np.asarray(sol["g"]).ravel() * scale
     names = list(tr.terms)
-    values = tr.function("terms", [tr.f, *[tr.terms[n] for n in names]])(x, p)
+    values = _evaluator(tr, "terms", lambda: [tr.f, *[tr.terms[n] for n in names]])(x, p)
     values = values if isinstance(values, (list, tuple)) else [values]
     terms = {n: float(v) for n, v in zip(names, values[1:], strict=True)}
     nlp_time = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp_"))
