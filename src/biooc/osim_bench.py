@@ -93,7 +93,8 @@ def reference_table(model_path: str | Path) -> dict:
 def playback_lengths(model_path: str | Path, sto: str | Path) -> dict:
     """OpenSim's muscle-tendon lengths (m) of a motion: each row of the .sto file, read by
     OpenSim's own ``TimeSeriesTable``, applied to the model's coordinates (by column name, in
-    the units the header declares)."""
+    the units the header declares), and per row the muscles whose OpenSim length jumps within
+    +-:data:`JUMP_DEG` of it (as in the reference table)."""
     import opensim as osim
 
     model = osim.Model(str(model_path))
@@ -103,15 +104,32 @@ def playback_lengths(model_path: str | Path, sto: str | Path) -> dict:
     degrees = table.getTableMetaDataAsString("inDegrees").strip().lower() == "yes"
     coords = [model.getCoordinateSet().get(i) for i in range(model.getCoordinateSet().getSize())]
     muscles = [model.getMuscles().get(i) for i in range(model.getMuscles().getSize())]
-    out: dict = {"in_degrees": degrees, "lengths": {m.getName(): [] for m in muscles}}
+    out: dict = {"in_degrees": degrees, "lengths": {m.getName(): [] for m in muscles},
+                 "opensim_discontinuous": []}  # fmt: skip
+
+    def lengths(values):
+        for c, v in zip(coords, values, strict=True):
+            c.setValue(state, v, False)
+        model.realizePosition(state)
+        return [m.getLength(state) for m in muscles]
+
+    d = math.radians(JUMP_DEG)
     for i in range(table.getNumRows()):
         row = table.getRowAtIndex(i)
-        for c in coords:
-            value = row[labels.index(c.getName())]
-            c.setValue(state, math.radians(value) if degrees else value, False)
-        model.realizePosition(state)
-        for m in muscles:
-            out["lengths"][m.getName()].append(m.getLength(state))
+        values = [row[labels.index(c.getName())] for c in coords]
+        values = [math.radians(v) for v in values] if degrees else values
+        mid = lengths(values)
+        for m, length in zip(muscles, mid, strict=True):
+            out["lengths"][m.getName()].append(length)
+        jumps = set()
+        for k in range(len(coords)):
+            lo, hi = list(values), list(values)
+            lo[k] -= d
+            hi[k] += d
+            for m, a, b, c in zip(muscles, lengths(lo), mid, lengths(hi), strict=True):
+                if abs(a - 2 * b + c) > JUMP_TOL:
+                    jumps.add(m.getName())
+        out["opensim_discontinuous"].append(sorted(jumps))
     return out
 
 

@@ -16,9 +16,14 @@ import yaml
 
 from biooc.report.export import read_sto
 from biooc.scenario.load import load_scenario
-from tests.scenario.test_osim import ARM26, ELLIPSOID_BOUND, POINTS_AND_CYLINDERS, _renamed
+from tests.scenario.test_osim import ARM26, POINTS_AND_CYLINDERS, _renamed
 
 ROOT = Path(__file__).resolve().parents[2]
+PLAYBACK_BOUND = {"BIClong": 2.5e-3, "TRIlong": 9e-3}
+"""m: along a motion the ellipsoid muscles differ from OpenSim by their table error plus
+OpenSim's own steps on the way (BIClong -1.7 mm at r_shoulder_elev 31.27 deg, TRIlong +2.0 mm
+at 41.61 deg, models/README.md); arm26_reach at N = 40 measured 1.14 and 1.92 mm. Rows
+next to a jump of OpenSim's length are left out."""
 ARM26_REACH = ROOT / "scenarios" / "arm26_reach.yaml"
 
 
@@ -112,8 +117,9 @@ def test_sto_plays_back_in_opensim(tmp_path, shipped_results):
         for name, lengths in played["lengths"].items():
             stored = f["muscles"][name]["length"][()]
             assert len(lengths) == len(stored)
-            worst[name] = float(np.abs(np.asarray(lengths) - stored).max())
+            ok = [name not in jumps for jumps in played["opensim_discontinuous"]]
+            worst[name] = float(np.abs(np.asarray(lengths) - stored)[ok].max())
     for name in POINTS_AND_CYLINDERS:
         assert worst[name] < 1e-3, worst
-    for name, (dl, _) in ELLIPSOID_BOUND.items():
+    for name, dl in PLAYBACK_BOUND.items():
         assert worst[name] < dl, worst

@@ -151,3 +151,119 @@ def test_malformed_xml_is_located(tmp_path):
     path.write_text('<?xml version="1.0"?>\n<OpenSimDocument Version="40000">\n<Model>\n</Mod>\n')
     with pytest.raises(ScenarioError, match=r"broken.osim:4:"):
         import_osim(path)
+
+
+def _synthetic_arm() -> str:
+    """arm26 with a UniversalJoint shoulder, a PinJoint elbow in rotated offset frames and a
+    massive body welded to the forearm: the joint types and the weld merge of the importer."""
+    text = ARM26.read_text()
+    start = text.index('<CustomJoint name="r_shoulder">')
+    end = text.index("</CustomJoint>", start) + len("</CustomJoint>")
+    shoulder = text[start:end]
+    frames = shoulder[shoulder.index("<frames>") : shoulder.index("</frames>") + len("</frames>")]
+    text = text.replace(
+        shoulder,
+        f"""<UniversalJoint name="r_shoulder">
+        <socket_parent_frame>base_offset</socket_parent_frame>
+        <socket_child_frame>r_humerus_offset</socket_child_frame>
+        <coordinates>
+          <Coordinate name="r_shoulder_x"><default_value>0.1</default_value>
+            <range>-1 1</range></Coordinate>
+          <Coordinate name="r_shoulder_y"><default_value>0</default_value>
+            <range>-0.5 0.8</range></Coordinate>
+        </coordinates>
+        {frames}
+      </UniversalJoint>""",
+    )
+    start = text.index('<CustomJoint name="r_elbow">')
+    end = text.index("</CustomJoint>", start) + len("</CustomJoint>")
+    elbow = text[start:end]
+    frames = elbow[elbow.index("<frames>") : elbow.index("</frames>") + len("</frames>")]
+    frames = frames.replace(
+        "<orientation>0 0 0</orientation>", "<orientation>0.3 -1.2 0.4</orientation>"
+    )
+    text = text.replace(
+        elbow,
+        f"""<PinJoint name="r_elbow">
+        <socket_parent_frame>r_humerus_offset</socket_parent_frame>
+        <socket_child_frame>r_ulna_radius_hand_offset</socket_child_frame>
+        <coordinates>
+          <Coordinate name="r_elbow_flex"><default_value>0.2</default_value>
+            <range>0 2</range></Coordinate>
+        </coordinates>
+        {frames}
+      </PinJoint>""",
+    )
+    weight = """<Body name="weight">
+          <mass>0.8</mass><mass_center>0 -0.05 0</mass_center>
+          <inertia>0.002 0.001 0.003 0 0 0</inertia>
+        </Body>
+      </objects>
+      <groups />
+    </BodySet>"""
+    text = text.replace("</objects>\n\t\t\t<groups />\n\t\t</BodySet>", weight, 1)
+    weld = """<WeldJoint name="hold">
+          <socket_parent_frame>hand_frame</socket_parent_frame>
+          <socket_child_frame>/bodyset/weight</socket_child_frame>
+          <frames><PhysicalOffsetFrame name="hand_frame">
+            <socket_parent>/bodyset/r_ulna_radius_hand</socket_parent>
+            <translation>0 -0.2 0</translation><orientation>0 0 0</orientation>
+          </PhysicalOffsetFrame></frames>
+        </WeldJoint>
+      </objects>
+    </JointSet>"""
+    return text.replace("</objects>\n\t\t</JointSet>", weld, 1)
+
+
+def test_joint_types_and_weld_follow_opensim(tmp_path):
+    """Pin (rotated frames), Universal and a weld merge, against OpenSim's own table (in a
+    process of its own; skipped without the optional opensim package)."""
+    import subprocess
+    import sys
+
+    if subprocess.run([sys.executable, "-c", "import opensim"], capture_output=True).returncode:
+        pytest.skip("the optional extra biooc[opensim] (the opensim package) is absent")
+    model = tmp_path / "synthetic.osim"
+    model.write_text(_synthetic_arm())
+    table_file = tmp_path / "table.json"
+    proc = subprocess.run(
+        [sys.executable, "-m", "biooc.osim_bench", "--model", model, "--out", table_file],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    table = json.loads(table_file.read_text())
+    spec = ModelSpec.model_validate(import_osim(model).model)
+    assert [j.type for j in spec.joints] == ["cardan", "revolute"]
+    assert [b.name for b in spec.bodies] == ["r_humerus", "r_ulna_radius_hand"]
+    chain = build_chain(spec)
+    muscles = build_muscles(spec)
+    coords = [c for j in spec.joints for c in j.coordinates]
+    assert [c.name for c in coords] == table["coordinates"]
+    theta = ca.SX.sym("theta", chain.n_dof)
+    q = chain.configuration(theta)
+    lengths = ca.vertcat(*[m.geometry.length(chain, q) for m in muscles])
+    masses = np.array([b.mass for b in chain.bodies])
+    centre = sum(masses[k] * q[12 * k : 12 * k + 3] for k in range(len(masses))) / masses.sum()
+    f = ca.Function("f", [theta], [lengths, centre, q[0:3], q[12:15]])
+    assert masses.sum() == pytest.approx(table["mass"], abs=1e-9)
+    default = [c.angle(c.default) for c in coords]
+    assert (
+        np.abs(np.asarray(f(default)[1]).ravel() - OSIM_TO_BIOOC @ table["mass_center"]).max()
+        < 1e-9
+    )
+    compared = 0
+    for p in table["postures"]:
+        th = [c.angle(v) for c, v in zip(coords, p["q"], strict=True)]
+        lens, _, humerus, forearm = (np.asarray(x).ravel() for x in f(th))
+        assert np.abs(humerus - OSIM_TO_BIOOC @ p["body_mass_center"]["r_humerus"]).max() < 1e-9
+        # the forearm with the welded weight: the mass-weighted centre of the two
+        c = p["body_mass_center"]
+        merged = (
+            1.534315 * np.array(c["r_ulna_radius_hand"]) + 0.8 * np.array(c["weight"])
+        ) / 2.334315
+        assert np.abs(forearm - OSIM_TO_BIOOC @ merged).max() < 1e-9
+        for k, m in enumerate(muscles):
+            if m.name in POINTS_AND_CYLINDERS and m.name not in p["opensim_discontinuous"]:
+                assert abs(lens[k] - p["length"][m.name]) < 1e-3, (m.name, p["q"])
+                compared += 1
+    assert len(table["postures"]) == 36 and compared > 100
