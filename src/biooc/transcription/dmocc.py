@@ -445,7 +445,11 @@ def _variable_bounds(problem: OptimalControlProblem, layout: DecisionLayout):
         for n in layout.nodes("u"):
             idx = np.arange(layout.slice("u", n).start, layout.slice("u", n).stop)[rotational]
             lbx[idx], ubx[idx] = -problem.max_increment, problem.max_increment
-    for block in ("a", "e", "a_node"):
+    # with activation dynamics the interval activations are the midpoints of the bounded node
+    # states: bounds on them too are redundant and cost Ipopt (arm_lift N = 10: 281
+    # iterations with them, 147 without, the same optimum)
+    bounded = ("e", "a_node") if problem.has_activation_dynamics else ("a",)
+    for block in bounded:
         for n in layout.nodes(block):
             sl = layout.slice(block, n)
             lbx[sl], ubx[sl] = problem.activation_bounds
