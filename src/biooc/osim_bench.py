@@ -21,7 +21,7 @@ import math
 import sys
 from pathlib import Path
 
-GRID = {1: (30,), 2: (6, 5), 3: (4, 3, 3)}
+GRID = {1: (30,), 2: (6, 5), 3: (4, 3, 3), 4: (3, 3, 3, 3)}
 """Grid points per coordinate (30 postures in all) by the number of coordinates."""
 
 JUMP_TOL = 5e-4

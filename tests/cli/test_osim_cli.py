@@ -27,10 +27,10 @@ next to a jump of OpenSim's length are left out."""
 ARM26_REACH = ROOT / "scenarios" / "arm26_reach.yaml"
 
 
-def biooc(*args, cwd=None) -> subprocess.CompletedProcess:
+def biooc(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "biooc", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, timeout=300,
+        capture_output=True, text=True, cwd=cwd, timeout=timeout,
     )  # fmt: skip
 
 
@@ -123,3 +123,25 @@ def test_sto_plays_back_in_opensim(tmp_path, shipped_results):
         assert worst[name] < 1e-3, worst
     for name, dl in PLAYBACK_BOUND.items():
         assert worst[name] < dl, worst
+
+
+ARM26_BEST_KNOWN = 0.531548
+"""Objective of arm26_reach at N = 40 (scenario as shipped, inscribed-sphere ellipsoids):
+Solve_Succeeded after 212 iterations here (`biooc solve scenarios/arm26_reach.yaml`)."""
+
+
+@pytest.mark.slow
+def test_arm26_reach_full_resolution(tmp_path):
+    """The shipped N = 40 solve succeeds, `biooc check` finds it sound, `biooc report`
+    accepts it, and its objective is no worse than the best known plus 5 %."""
+    out = tmp_path / "arm26_reach.h5"
+    proc = biooc("solve", ARM26_REACH, "-o", out, timeout=3600)
+    assert proc.returncode == 0, proc.stderr
+    assert "Solve_Succeeded" in proc.stdout + proc.stderr
+    assert biooc("check", out).returncode == 0
+    assert biooc("report", out, "-o", tmp_path / "report").returncode == 0
+    with h5py.File(out) as f:
+        assert f["solver"].attrs["status"] == "Solve_Succeeded"
+        assert f["solver"].attrs["objective"] <= ARM26_BEST_KNOWN * 1.05
+        for name in POINTS_AND_CYLINDERS:
+            assert np.all(np.isfinite(f["muscles"][name]["length"][()]))

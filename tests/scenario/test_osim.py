@@ -13,7 +13,8 @@ import pytest
 
 from biooc.errors import ScenarioError
 from biooc.scenario.build import build_chain, build_muscles
-from biooc.scenario.osim import OSIM_TO_BIOOC, import_osim
+from biooc.scenario.build_paths import coordinate_defaults_deg
+from biooc.scenario.osim import OSIM_TO_BIOOC, ball_angles, ball_coordinates, import_osim
 from biooc.scenario.schema import ModelSpec
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -153,17 +154,7 @@ def test_malformed_xml_is_located(tmp_path):
         import_osim(path)
 
 
-def _synthetic_arm() -> str:
-    """arm26 with a UniversalJoint shoulder, a PinJoint elbow in rotated offset frames and a
-    massive body welded to the forearm: the joint types and the weld merge of the importer."""
-    text = ARM26.read_text()
-    start = text.index('<CustomJoint name="r_shoulder">')
-    end = text.index("</CustomJoint>", start) + len("</CustomJoint>")
-    shoulder = text[start:end]
-    frames = shoulder[shoulder.index("<frames>") : shoulder.index("</frames>") + len("</frames>")]
-    text = text.replace(
-        shoulder,
-        f"""<UniversalJoint name="r_shoulder">
+_UNIVERSAL = """<UniversalJoint name="r_shoulder">
         <socket_parent_frame>base_offset</socket_parent_frame>
         <socket_child_frame>r_humerus_offset</socket_child_frame>
         <coordinates>
@@ -172,9 +163,33 @@ def _synthetic_arm() -> str:
           <Coordinate name="r_shoulder_y"><default_value>0</default_value>
             <range>-0.5 0.8</range></Coordinate>
         </coordinates>
-        {frames}
-      </UniversalJoint>""",
-    )
+        FRAMES
+      </UniversalJoint>"""
+_BALL = """<BallJoint name="r_shoulder">
+        <socket_parent_frame>base_offset</socket_parent_frame>
+        <socket_child_frame>r_humerus_offset</socket_child_frame>
+        <coordinates>
+          <Coordinate name="r_shoulder_1"><default_value>0.1</default_value>
+            <range>-0.8 0.8</range></Coordinate>
+          <Coordinate name="r_shoulder_2"><default_value>-0.2</default_value>
+            <range>-0.5 0.8</range></Coordinate>
+          <Coordinate name="r_shoulder_3"><default_value>0.3</default_value>
+            <range>-0.3 1.2</range></Coordinate>
+        </coordinates>
+        FRAMES
+      </BallJoint>"""
+
+
+def _synthetic_arm(shoulder: str) -> str:
+    """arm26 with a UniversalJoint or BallJoint shoulder, a PinJoint elbow in rotated offset
+    frames and a massive body welded to the forearm: the joint types and the weld merge."""
+    shoulder_xml = {"universal": _UNIVERSAL, "ball": _BALL}[shoulder]
+    text = ARM26.read_text()
+    start = text.index('<CustomJoint name="r_shoulder">')
+    end = text.index("</CustomJoint>", start) + len("</CustomJoint>")
+    shoulder = text[start:end]
+    frames = shoulder[shoulder.index("<frames>") : shoulder.index("</frames>") + len("</frames>")]
+    text = text.replace(shoulder, shoulder_xml.replace("FRAMES", frames))
     start = text.index('<CustomJoint name="r_elbow">')
     end = text.index("</CustomJoint>", start) + len("</CustomJoint>")
     elbow = text[start:end]
@@ -215,16 +230,17 @@ def _synthetic_arm() -> str:
     return text.replace("</objects>\n\t\t</JointSet>", weld, 1)
 
 
-def test_joint_types_and_weld_follow_opensim(tmp_path):
-    """Pin (rotated frames), Universal and a weld merge, against OpenSim's own table (in a
-    process of its own; skipped without the optional opensim package)."""
+@pytest.mark.parametrize("shoulder", ["universal", "ball"])
+def test_joint_types_and_weld_follow_opensim(tmp_path, shoulder):
+    """Pin (rotated frames), Universal or Ball and a weld merge, against OpenSim's own table
+    (in a process of its own; skipped without the optional opensim package)."""
     import subprocess
     import sys
 
     if subprocess.run([sys.executable, "-c", "import opensim"], capture_output=True).returncode:
         pytest.skip("the optional extra biooc[opensim] (the opensim package) is absent")
     model = tmp_path / "synthetic.osim"
-    model.write_text(_synthetic_arm())
+    model.write_text(_synthetic_arm(shoulder))
     table_file = tmp_path / "table.json"
     proc = subprocess.run(
         [sys.executable, "-m", "biooc.osim_bench", "--model", model, "--out", table_file],
@@ -233,7 +249,8 @@ def test_joint_types_and_weld_follow_opensim(tmp_path):
     assert proc.returncode == 0, proc.stderr
     table = json.loads(table_file.read_text())
     spec = ModelSpec.model_validate(import_osim(model).model)
-    assert [j.type for j in spec.joints] == ["cardan", "revolute"]
+    kind = {"universal": "cardan", "ball": "spherical"}[shoulder]
+    assert [j.type for j in spec.joints] == [kind, "revolute"]
     assert [b.name for b in spec.bodies] == ["r_humerus", "r_ulna_radius_hand"]
     chain = build_chain(spec)
     muscles = build_muscles(spec)
@@ -246,14 +263,20 @@ def test_joint_types_and_weld_follow_opensim(tmp_path):
     centre = sum(masses[k] * q[12 * k : 12 * k + 3] for k in range(len(masses))) / masses.sum()
     f = ca.Function("f", [theta], [lengths, centre, q[0:3], q[12:15]])
     assert masses.sum() == pytest.approx(table["mass"], abs=1e-9)
-    default = [c.angle(c.default) for c in coords]
+
+    def angles(values):
+        if shoulder == "universal":
+            return [c.angle(v) for c, v in zip(coords, values, strict=True)]
+        return [*ball_angles(values[:3]), coords[3].angle(values[3])]
+
+    default = angles([c.default for c in coords])
     assert (
         np.abs(np.asarray(f(default)[1]).ravel() - OSIM_TO_BIOOC @ table["mass_center"]).max()
         < 1e-9
     )
     compared = 0
     for p in table["postures"]:
-        th = [c.angle(v) for c, v in zip(coords, p["q"], strict=True)]
+        th = angles(p["q"])
         lens, _, humerus, forearm = (np.asarray(x).ravel() for x in f(th))
         assert np.abs(humerus - OSIM_TO_BIOOC @ p["body_mass_center"]["r_humerus"]).max() < 1e-9
         # the forearm with the welded weight: the mass-weighted centre of the two
@@ -266,4 +289,7 @@ def test_joint_types_and_weld_follow_opensim(tmp_path):
             if m.name in POINTS_AND_CYLINDERS and m.name not in p["opensim_discontinuous"]:
                 assert abs(lens[k] - p["length"][m.name]) < 1e-3, (m.name, p["q"])
                 compared += 1
-    assert len(table["postures"]) == 36 and compared > 100
+    assert len(table["postures"]) == {"universal": 36, "ball": 81}[shoulder] and compared > 100
+    if shoulder == "ball":  # the default posture is OpenSim's
+        theta = np.radians(coordinate_defaults_deg(spec)["r_shoulder"])
+        assert ball_coordinates(theta) == pytest.approx([0.1, -0.2, 0.3], abs=1e-12)

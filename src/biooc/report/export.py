@@ -15,7 +15,8 @@ Imported OpenSim models (joints with ``coordinates``, :mod:`biooc.scenario.osim`
 angle columns by the OpenSim coordinates, with the coordinate values ``q = (theta - offset) /
 scale`` (rad, ``inDegrees=no``), and their torques ``<coordinate>_moment`` (the generalised
 force on q, N m), so that the file plays back in OpenSim as a motion of the original model.
-A spherical joint (OpenSim BallJoint) keeps biooc's angle columns.
+A spherical joint (an OpenSim BallJoint) exports its OpenSim coordinates, body-fixed X-Y-Z
+angles about OpenSim's axes, converted from biooc's X-Y-Z angles about its own.
 
 A muscle example result (E1, E2; :mod:`biooc.report.example`) exports its node values:
 ``muscle_length`` l_m (m), ``muscle_cc_length`` dl_CC (m), ``muscle_force`` F_m (N) and
@@ -84,6 +85,15 @@ def export_table(data: ResultData | ExampleData) -> Table:
     coords = _coordinates(data)
     for j in data.joints:
         a = data.angles[j["name"]]
+        if j["name"] in coords and j["type"] == "spherical":  # an OpenSim BallJoint
+            from biooc.scenario.osim import ball_coordinates
+
+            values = np.array([ball_coordinates(row) for row in a])
+            for k, c in enumerate(coords[j["name"]]):
+                labels.append(c["name"])
+                units.append("rad")
+                cols.append(values[:, k])
+            continue
         for k in range(a.shape[1]):
             c = coords.get(j["name"])
             if c is not None:
@@ -99,7 +109,7 @@ def export_table(data: ResultData | ExampleData) -> Table:
         tau = _hold(data.torques[j["name"]], n)
         for k in range(tau.shape[1]):
             c = coords.get(j["name"])
-            if c is not None:
+            if c is not None and j["type"] != "spherical":
                 labels.append(f"{c[k]['name']}_moment")
                 units.append("N m")
                 cols.append(tau[:, k] * c[k].get("scale", 1.0))  # d theta / d q
@@ -117,14 +127,9 @@ def export_table(data: ResultData | ExampleData) -> Table:
 
 
 def _coordinates(data: ResultData) -> dict[str, list[dict]]:
-    """Joint name -> its OpenSim coordinates (from the stored resolved scenario), for the
-    joints whose angles map one to one onto coordinates (not spherical)."""
+    """Joint name -> its OpenSim coordinates (from the stored resolved scenario)."""
     joints = (data.resolved.get("model") or {}).get("joints") or []
-    return {
-        j["name"]: j["coordinates"]
-        for j in joints
-        if j.get("coordinates") and j.get("type") != "spherical"
-    }
+    return {j["name"]: j["coordinates"] for j in joints if j.get("coordinates")}
 
 
 def _csv_text(table: Table) -> str:

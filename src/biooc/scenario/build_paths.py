@@ -53,10 +53,12 @@ def coordinate_limits(
     model: ModelSpec, named: set[str]
 ) -> list[tuple[str, np.ndarray, np.ndarray]]:
     """(joint, lower, upper) joint-angle limits (rad) from the coordinate ranges of the joints
-    not in ``named`` (those the problem limits itself); NaN where a coordinate has no range."""
+    not in ``named`` (those the problem limits itself); NaN where a coordinate has no range.
+    A spherical joint (OpenSim BallJoint) gets none: its OpenSim coordinates are not biooc's
+    X-Y-Z angles."""
     out = []
     for j in model.joints:
-        if not j.coordinates or j.name in named:
+        if not j.coordinates or j.name in named or j.type == "spherical":
             continue
         lo, hi = [], []
         for c in j.coordinates:
@@ -74,9 +76,16 @@ def coordinate_limits(
 
 
 def coordinate_defaults_deg(model: ModelSpec) -> dict[str, list[float]]:
-    """Joint name -> angles (deg) of the coordinates' default values."""
-    return {
-        j.name: [float(np.degrees(c.angle(c.default))) for c in j.coordinates]
-        for j in model.joints
-        if j.coordinates and j.type != "spherical"
-    }
+    """Joint name -> angles (deg) of the coordinates' default values (a spherical joint's from
+    its OpenSim BallJoint coordinates, :func:`biooc.scenario.osim.ball_angles`)."""
+    from biooc.scenario.osim import ball_angles
+
+    out = {}
+    for j in model.joints:
+        if not j.coordinates:
+            continue
+        if j.type == "spherical":
+            out[j.name] = np.degrees(ball_angles([c.default for c in j.coordinates])).tolist()
+        else:
+            out[j.name] = [float(np.degrees(c.angle(c.default))) for c in j.coordinates]
+    return out

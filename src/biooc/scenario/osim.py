@@ -110,6 +110,28 @@ def body_fixed_xyz(angles: np.ndarray) -> np.ndarray:
     return rx @ ry @ rz
 
 
+def _xyz_angles(R: np.ndarray) -> np.ndarray:
+    """Angles (a, b, c) of ``R = Rx(a) Ry(b) Rz(c)``, b in [-pi/2, pi/2]."""
+    return np.array([
+        math.atan2(-R[1, 2], R[2, 2]),
+        math.atan2(R[0, 2], math.hypot(R[0, 0], R[0, 1])),
+        math.atan2(-R[0, 1], R[0, 0]),
+    ])  # fmt: skip
+
+
+def ball_coordinates(angles: np.ndarray) -> np.ndarray:
+    """OpenSim BallJoint coordinates (body-fixed X-Y-Z about OpenSim's axes, rad) of biooc's
+    spherical joint angles (intrinsic X-Y-Z about biooc's axes); offset frames unrotated."""
+    R = OSIM_TO_BIOOC.T @ body_fixed_xyz(np.asarray(angles, float)) @ OSIM_TO_BIOOC
+    return _xyz_angles(R)
+
+
+def ball_angles(coordinates: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`ball_coordinates`: biooc's spherical joint angles (rad)."""
+    R = OSIM_TO_BIOOC @ body_fixed_xyz(np.asarray(coordinates, float)) @ OSIM_TO_BIOOC.T
+    return _xyz_angles(R)
+
+
 @dataclass
 class Frame:
     """A frame fixed on an OpenSim body: the body's name ('ground' for ground) and the frame's
@@ -547,6 +569,8 @@ class _Importer:
                            "point_child": [float(x) for x in pc]}  # fmt: skip
             axes = [self.dir_to_base(pf.body, pf.R @ a) for a, *_ in j["rot"]]
             if el.tag == "BallJoint":
+                if np.abs(pf.R - np.eye(3)).max() > 1e-12:
+                    raise self.err(el, "BallJoint in a rotated offset frame: not supported")
                 entry["type"] = "spherical"
             elif len(axes) == 1:
                 entry["type"] = "revolute"
