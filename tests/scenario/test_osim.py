@@ -293,3 +293,27 @@ def test_joint_types_and_weld_follow_opensim(tmp_path, shoulder):
     if shoulder == "ball":  # the default posture is OpenSim's
         theta = np.radians(coordinate_defaults_deg(spec)["r_shoulder"])
         assert ball_coordinates(theta) == pytest.approx([0.1, -0.2, 0.3], abs=1e-12)
+
+
+def test_screened_out_wraps_never_act_within_the_ranges(monkeypatch):
+    """The (surface, segment) pairs left out by the screening change no length at random
+    postures within the coordinate ranges."""
+    from biooc.scenario import build_paths
+
+    spec = ModelSpec.model_validate(import_osim(ARM26).model)
+    chain = build_chain(spec)
+    screened = build_muscles(spec)
+    monkeypatch.setattr(build_paths, "_never_touch", lambda *a: set())
+    full = build_muscles(spec)
+    assert sum(len(m.geometry.wraps) for m in full) > sum(len(m.geometry.wraps) for m in screened)
+    theta = ca.SX.sym("theta", chain.n_dof)
+    q = chain.configuration(theta)
+    f = ca.Function("f", [theta], [
+        ca.vertcat(*[m.geometry.length(chain, q) for m in screened]),
+        ca.vertcat(*[m.geometry.length(chain, q) for m in full]),
+    ])  # fmt: skip
+    lo = np.array([c.range[0] for j in spec.joints for c in j.coordinates])
+    hi = np.array([c.range[1] for j in spec.joints for c in j.coordinates])
+    samples = lo + np.random.default_rng(5).random((2000, 2)) * (hi - lo)
+    a, b = (np.asarray(x) for x in f.map(len(samples))(samples.T))
+    assert np.array_equal(a, b)

@@ -30,10 +30,94 @@ def _fixed_excess(points: list[PathPoint], surface: WrapSurface, k: int) -> floa
     return float(ex)
 
 
+SCREEN_MARGIN = 0.005
+"""m: a (surface, segment) pair is left out when the segment stays this far outside the
+surface at every posture within the coordinate ranges (checked on a grid, with the grid's
+Lipschitz bound added, see :func:`_never_touch`)."""
+SCREEN_POINTS = 121
+"""Postures per coordinate of the screening grid (models of at most two coordinates)."""
+
+
+def _screen_postures(model: ModelSpec, chain) -> np.ndarray | None:
+    """Joint angles (n, n_dof) rad covering the coordinate ranges, or None when a joint has
+    no ranges (a spherical joint, a thesis model): then nothing is screened."""
+    lo, hi = [], []
+    for j in model.joints:
+        if (
+            not j.coordinates
+            or j.type == "spherical"
+            or any(c.range is None for c in j.coordinates)
+        ):
+            return None
+        for c in j.coordinates:
+            a, b = sorted((c.angle(c.range[0]), c.angle(c.range[1])))
+            lo.append(a)
+            hi.append(b)
+    if len(lo) != chain.n_dof or chain.n_dof > 2:
+        return None  # a grid of more coordinates is too large to be a bound: keep every pair
+    axes = [np.linspace(a, b, SCREEN_POINTS) for a, b in zip(lo, hi, strict=True)]
+    return np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+
+
+def _never_touch(model: ModelSpec, points, pairs) -> set[int]:
+    """Indices of the pairs whose segment stays :data:`SCREEN_MARGIN` outside the surface at
+    every posture within the coordinate ranges.
+
+    Every point of the path and every surface centre moves by at most ``reach |d theta_j|``
+    when joint angle j changes by ``d theta_j`` (``reach``: their largest distance from the
+    root joint plus the joints' largest, over the grid), so between grid postures (spacing
+    ``h_j``) the distance of a segment from a surface changes by at most ``reach sum_j h_j``,
+    which is added to the margin.
+    """
+    from biooc.scenario.build import build_chain
+
+    if not pairs:
+        return set()
+    chain = build_chain(model)
+    postures = _screen_postures(model, chain)
+    if postures is None:
+        return set()
+    theta = ca.SX.sym("theta", chain.n_dof)
+    q = chain.configuration(theta)
+    xs = [p.position(chain, q) for p in points]
+    root = chain.joints[0].joint_point(None)
+    gap, dist = [], [ca.norm_2(x - root) for x in xs]
+    for surface, k in pairs:
+        c, axis = surface.at(chain, q)
+        gap.append(_segment_distance(xs[k], xs[k + 1], c, axis) - surface.radius)
+        dist.append(ca.norm_2(c - root))
+    # a joint turns points about its own joint point: |x - J| <= |x - root| + |J - root|
+    joints = [
+        ca.norm_2(j.joint_point(None if j.parent is None else chain.body_q(q, j.parent)) - root)
+        for j in chain.joints
+    ]
+    reach_expr = ca.mmax(ca.vertcat(*dist)) + ca.mmax(ca.vertcat(*joints))
+    f = ca.Function("screen", [theta], [ca.vertcat(*gap), reach_expr])
+    gaps, reach = (np.asarray(v) for v in f.map(len(postures))(postures.T))
+    spacing = np.ptp(postures, axis=0) / (SCREEN_POINTS - 1)
+    margin = SCREEN_MARGIN + float(reach.max()) * float(spacing.sum())
+    return {i for i in range(len(pairs)) if np.all(gaps[i] > margin)}
+
+
+def _segment_distance(p1, p2, c, axis):
+    """Distance (m) of the segment p1-p2 from a centre point, or from an axis through it
+    (measured in the plane normal to the axis)."""
+    v1, v2 = p1 - c, p2 - c
+    if axis is not None:
+        a = axis / ca.norm_2(axis)
+        v1 = v1 - ca.dot(v1, a) * a
+        v2 = v2 - ca.dot(v2, a) * a
+    e = v2 - v1
+    t = ca.fmin(ca.fmax(-ca.dot(v1, e) / ca.fmax(ca.dot(e, e), 1e-30), 0), 1)
+    return ca.norm_2(v1 + t * e)
+
+
 def point_path_geometry(model: ModelSpec, muscle) -> PointPathGeometry:
     """The path of a muscle with via points or wraps. A surface acts on every segment of its
-    point range whose length can change; segments on the surface's own body that never touch
-    it are left out (their excess is zero at every posture)."""
+    point range whose length can change: a segment on the surface's own body that does not
+    touch it is left out (its excess is zero at every posture), and so is a segment that stays
+    :data:`SCREEN_MARGIN` clear of it at every posture of a grid over the coordinate ranges
+    (the joint limits), which OpenSim would test and never wrap."""
     surfaces = wrap_surfaces(model)
     ends = [muscle.origin, *muscle.via, muscle.insertion]
     points = [PathPoint(a.body, np.asarray(a.point, float)) for a in ends]
@@ -46,6 +130,8 @@ def point_path_geometry(model: ModelSpec, muscle) -> PointPathGeometry:
             if fixed is not None and fixed == 0.0:
                 continue
             pairs.append((surface, k))
+    clear = _never_touch(model, points, pairs)
+    pairs = [p for i, p in enumerate(pairs) if i not in clear]
     return PointPathGeometry(muscle.name, tuple(points), tuple(pairs))
 
 
