@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import platform
 import sys
 from pathlib import Path
 
@@ -248,7 +250,31 @@ def _provenance(loaded, setup) -> dict:
         "linear_solver": loaded.spec.solver.linear_solver,
         "scenario_sha256": loaded.sha256,
         "numpy_version": np.__version__,
+        "package_versions": _package_versions(),
+        "python_version": platform.python_version(),
+        "platform": platform.platform(),
+        "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE", ""),
     }
+
+
+def _package_versions() -> str:
+    """JSON {distribution: version} of biooc's runtime dependencies as installed: the
+    versions that actually ran (compare constraints.txt)."""
+    import json
+    import re
+    from importlib import metadata
+
+    names = ["biooc"]
+    for req in metadata.requires("biooc") or []:
+        if "extra ==" not in req:
+            names.append(re.split(r"[ <>=!~;\[]", req, maxsplit=1)[0])
+    versions = {}
+    for name in names:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return json.dumps(versions, sort_keys=True)
 
 
 def _ipopt_progress(label: str, quiet: bool):
