@@ -149,6 +149,16 @@ def solve(
             "status 'interrupted').",
         ),
     ] = False,
+    starts: Annotated[
+        Optional[int],  # noqa: UP045
+        typer.Option(
+            "--starts",
+            help="Solve from K deterministic starts (seed 0 the plain guess, the others "
+            "perturbed) on local worker processes and write the best feasible optimum, with "
+            "every start in solver/starts (default: the scenario's solver.starts).",
+        ),
+    ] = None,
+    workers: WorkersOption = None,
 ) -> None:
     """Solve a scenario's optimal control problem (DMOCC, Ipopt) and write an HDF5 result.
 
@@ -162,6 +172,9 @@ def solve(
     if nodes is not None and not 4 <= nodes <= MAX_STEPS:
         msg = f"must be between 4 and {MAX_STEPS}, got {nodes}"
         raise typer.BadParameter(msg, param_hint="--nodes")
+    if starts is not None and not 1 <= starts <= 64:
+        raise typer.BadParameter(f"must be between 1 and 64, got {starts}", param_hint="--starts")
+    _check_workers(workers, None)
     try:
         out, motion = run_solve(
             scenario,
@@ -171,6 +184,8 @@ def solve(
             init=init,
             variant=variant,
             keep_partial=keep_partial,
+            starts=starts,
+            workers=workers,
         )
     except BioocError as exc:
         _fail(exc)

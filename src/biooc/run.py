@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import platform
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -380,6 +381,8 @@ def run_solve(
     variant: str | None = None,
     quiet: bool = False,
     keep_partial: bool = False,
+    starts: int | None = None,
+    workers: int | None = None,
 ) -> tuple[Path, object]:
     """``biooc solve``: solve, write, print the summary; returns (file, OptimalMotion).
 
@@ -403,6 +406,15 @@ def run_solve(
 
     where = f"{loaded.path}: solver.linear_solver"
     check_linear_solver(loaded.spec.solver.linear_solver, where=where)
+    k = starts if starts is not None else loaded.spec.solver.starts
+    if k > 1:
+        if init is not None:
+            from biooc.errors import ScenarioError
+
+            msg = "--init starts from one result: give --starts 1 with it"
+            raise ScenarioError(msg, path=f"{loaded.path}: solver.starts")
+        return _run_starts(loaded, scenario, out, k, criterion=criterion, nodes=nodes,
+                           variant=variant, workers=workers, quiet=quiet)  # fmt: skip
     with stop_on_interrupt() as interrupt:
         setup, motion = solve_scenario(loaded, steps=nodes, init=init, quiet=quiet)
     if interrupt.requested:
@@ -417,6 +429,137 @@ def run_solve(
     if not quiet:
         console.print(_summary_line(loaded.spec.name, motion) + f" Wrote {out}", soft_wrap=True)
     return out, motion
+
+
+@dataclass
+class StartsOutcome:
+    """The best of K starts (``result.success`` / ``result.status`` as a motion's) and the
+    spread: one row per start (seed, status, success, iterations, objective, wall_time_s)."""
+
+    result: object
+    rows: list
+    best_seed: int | None
+
+
+def spread_line(rows: list[dict]) -> str:
+    """best, median and how many starts landed within 1 % of the best (successes only)."""
+    ok = sorted(r["objective"] for r in rows if r["success"])
+    if not ok:
+        return f"{len(rows)} starts, none succeeded"
+    best, median = ok[0], float(np.median(ok))
+    near = sum(v <= best + 0.01 * abs(best) for v in ok)
+    return (
+        f"{len(rows)} starts, {len(ok)} succeeded: best {best:.6g}, median {median:.6g}, "
+        f"{near} within 1 % of the best"
+    )
+
+
+def _run_starts(loaded, scenario: Path, out: Path, starts: int, *, criterion, nodes, variant,
+                workers, quiet):  # fmt: skip
+    """K deterministic starts (seed 0 the plain guess, the others perturbed) as tasks on local
+    worker processes; the best feasible optimum is written with ``solver/starts``."""
+    import shutil
+    import tempfile
+    from types import SimpleNamespace
+
+    import h5py
+
+    from biooc.errors import InterruptError
+    from biooc.results.atomic import write_atomically
+    from biooc.sweep.executors import default_workers, make_executor
+    from biooc.sweep.runner import execute
+    from biooc.sweep.tasks import Task
+
+    name = loaded.spec.name
+    tasks = [
+        Task(
+            scenario_path=str(scenario),
+            scenario_text=loaded.text,
+            variant=variant,
+            criterion=criterion,
+            nodes=nodes,
+            seed=seed,
+            cell="starts",
+            filename=f"start-{seed}.h5",
+        )
+        for seed in range(starts)
+    ]
+    n_workers = workers or min(starts, default_workers())
+    with tempfile.TemporaryDirectory(prefix="biooc-starts-") as tmp:
+        outcomes, interrupted = execute(
+            tasks, Path(tmp), lambda: make_executor(n_workers, None), resume=False, quiet=quiet,
+            label=f"{name} starts", line=lambda o: o.summary or f"{o.name}: failed: {o.error}",
+        )  # fmt: skip
+        if interrupted:
+            msg = f"interrupted; nothing was written ({out} is unchanged)"
+            raise InterruptError(msg)
+        rows = [
+            {
+                "seed": t.seed,
+                "status": o.status,
+                "success": bool(o.success),
+                "iterations": -1 if o.iterations is None else int(o.iterations),
+                "objective": float("nan") if o.objective is None else float(o.objective),
+                "wall_time_s": float("nan") if o.wall_time_s is None else float(o.wall_time_s),
+            }
+            for t, o in zip(tasks, outcomes, strict=True)
+        ]
+        ok = [r for r in rows if r["success"]]
+        best = min(ok, key=lambda r: r["objective"]) if ok else None
+        chosen = best or next((r for r in rows if r["status"] != "error"), None)
+        if chosen is None:
+            errors = "; ".join(f"seed {t.seed}: {o.error}" for t, o in zip(tasks, outcomes,
+                                                                           strict=True))  # fmt: skip
+            from biooc.errors import BioocError
+
+            raise BioocError(f"no start produced a result: {errors}")
+        source = Path(tmp) / f"start-{chosen['seed']}.h5"
+
+        def write(path: Path) -> None:
+            shutil.copyfile(source, path)
+            _store_starts(path, rows, chosen["seed"])
+
+        write_atomically(out, write)
+    if not quiet:
+        console.print(
+            f"{name}: best of {starts} starts is seed {chosen['seed']} ({chosen['status']}); "
+            + spread_line(rows) + f". Wrote {out}",
+            soft_wrap=True,
+        )
+    result = SimpleNamespace(success=chosen["success"], status=chosen["status"])
+    return out, StartsOutcome(result, rows, best["seed"] if best else None)
+
+
+def _store_starts(path: Path, rows: list[dict], best_seed: int) -> None:
+    """``solver/starts``: one entry per start, with units; the spread as attributes."""
+    import h5py
+
+    ok = sorted(r["objective"] for r in rows if r["success"])
+    with h5py.File(path, "a") as f:
+        if "sweep" in f:
+            del f["sweep"]  # the task bookkeeping of the worker
+        g = f["solver"].create_group("starts")
+        columns = {
+            "seed": ("1", np.array([r["seed"] for r in rows], np.int64)),
+            "success": ("1", np.array([r["success"] for r in rows], bool)),
+            "iterations": ("1", np.array([r["iterations"] for r in rows], np.int64)),
+            "objective": ("the criterion's unit", np.array([r["objective"] for r in rows])),
+            "wall_time_s": ("s", np.array([r["wall_time_s"] for r in rows])),
+        }
+        for key, (unit, data) in columns.items():
+            ds = g.create_dataset(key, data=data)
+            ds.attrs["unit"] = unit
+        ds = g.create_dataset("status", data=np.array([r["status"] for r in rows], dtype="S"))
+        ds.attrs["unit"] = "Ipopt's return status"
+        g.attrs["best_seed"] = best_seed
+        g.attrs["n_starts"] = len(rows)
+        g.attrs["n_succeeded"] = len(ok)
+        if ok:
+            g.attrs["best"] = ok[0]
+            g.attrs["median"] = float(np.median(ok))
+            g.attrs["within_1_percent"] = int(sum(v <= ok[0] + 0.01 * abs(ok[0]) for v in ok))
+        g.attrs["unit"] = "best, median: the criterion's unit; counts: 1"
+        g.attrs["summary"] = spread_line(rows)
 
 
 COMPARE_SCENARIOS = (

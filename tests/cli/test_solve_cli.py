@@ -192,3 +192,46 @@ def test_compare_without_a_scenario_runs_every_shipped_one_and_shares_builds(tmp
             assert float(row[f"value:{own}"]) == pytest.approx(float(row["objective"]), rel=1e-9)
             assert float(row[f"value:{own}"]) <= float(by[(scen, other)][f"value:{own}"])
             assert (tmp_path / f"{scen}-{own}.h5").is_file()
+
+
+def test_solve_with_starts_writes_the_best_and_every_start(tmp_path):
+    out = tmp_path / "reach.h5"
+    proc = biooc_cli(
+        "solve", SCENARIOS / "reach.yaml", "--nodes", "6", "--starts", "3", "--workers", "2",
+        "-o", out,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "3 starts" in proc.stderr + proc.stdout
+    with h5py.File(out, "r") as f:
+        g = f["solver/starts"]
+        assert list(g["seed"]) == [0, 1, 2]
+        for key in ("seed", "success", "iterations", "objective", "wall_time_s", "status"):
+            assert "unit" in g[key].attrs
+        ok = np.asarray(g["success"], bool)
+        objectives = np.asarray(g["objective"], float)
+        assert ok.any()
+        best = int(g.attrs["best_seed"])
+        assert objectives[best] == objectives[ok].min()
+        # the file is the best start's solve
+        assert f["solver"].attrs["objective"] == pytest.approx(objectives[best], rel=1e-12)
+        assert g.attrs["best"] == pytest.approx(objectives[ok].min(), rel=1e-12)
+        assert 1 <= g.attrs["within_1_percent"] <= ok.sum()
+        assert "sweep" not in f
+    check = biooc_cli("check", out)
+    assert check.returncode == 0, check.stdout + check.stderr
+    report = biooc_cli("report", out, "-o", tmp_path / "site")
+    assert report.returncode == 0, report.stderr
+    page = (tmp_path / "site" / "reach.html").read_text()
+    assert "<h2>Starts</h2>" in page and "within 1 % of the best" in page
+
+
+def test_starts_must_be_in_range_and_exclude_init(tmp_path):
+    proc = biooc_cli("solve", SCENARIOS / "reach.yaml", "--starts", "0", "-o", tmp_path / "r.h5")
+    assert "--starts" in assert_one_line_error(proc, 2)
+    previous = tmp_path / "previous.h5"
+    previous.write_bytes(b"not read: refused before")
+    proc = biooc_cli(
+        "solve", SCENARIOS / "reach.yaml", "--starts", "2", "--init", previous, "-o", tmp_path / "r.h5"
+    )  # fmt: skip
+    assert "solver.starts" in assert_one_line_error(proc, 2)
+    assert not (tmp_path / "r.h5").exists()

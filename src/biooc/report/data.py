@@ -59,6 +59,9 @@ class ResultData:
     diagnostics: dict
     solver: dict | None
     muscles: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    # a multi-start result (biooc solve --starts): one row per start and the spread's summary
+    starts: list[dict] = field(default_factory=list)
+    starts_summary: str = ""
 
     @property
     def n_nodes(self) -> int:
@@ -149,11 +152,20 @@ def _read(path: Path, f) -> ResultData:
                 {k: np.asarray(g[k], float) for k in ACTIVATION_DYNAMICS_KEYS if k in g}
             )
     solver = None
+    starts, starts_summary = [], ""
     if "solver" in f:
         solver = {
             k: (_text(v) if isinstance(v, (str, bytes)) else v)
             for k, v in f["solver"].attrs.items()
         }
+        if "starts" in f["solver"]:
+            g = f["solver/starts"]
+            cols = {k: np.asarray(g[k]) for k in g}
+            n = len(cols.get("seed", []))
+            starts = [{k: (_text(v[i]) if k == "status" else v[i].item()) for k, v in cols.items()}
+                      for i in range(n)]  # fmt: skip
+            starts_summary = _text(g.attrs.get("summary", ""))
+            solver["starts_best_seed"] = int(g.attrs.get("best_seed", -1))
     return ResultData(
         path=path,
         name=_text(f.attrs.get("scenario_name", path.stem)),
@@ -176,6 +188,8 @@ def _read(path: Path, f) -> ResultData:
         constraint_residual=np.asarray(d["constraint_residual"], float),
         diagnostics=dict(d.attrs.items()),
         solver=solver,
+        starts=starts,
+        starts_summary=starts_summary,
         muscles=muscles,
     )
 

@@ -132,6 +132,8 @@ def result_page(
     """The page of one result: summary, figures, 3D view and the scenario text."""
     parts = _heading(data, compare_link, "criteria")
     parts.append("<h2>Summary</h2>" + _definitions(summary_items(data)))
+    if data.starts:
+        parts.append(_starts_table(data))
     parts.append(
         '<h2>Motion</h2><div class="view3d" id="view3d"></div>'
         f'<script type="application/json" id="view3d-data">{view_json}</script>'
@@ -143,6 +145,27 @@ def result_page(
     )
     return shell(
         f"{data.name}: {data.path.name}", "\n".join(parts), scripts=("plotly.min.js", "report.js")
+    )
+
+
+def _starts_table(data: ResultData) -> str:
+    """The starts of a multi-start result: the spread, and one row per start (the written
+    one marked)."""
+    best = data.solver.get("starts_best_seed") if data.solver else None
+    rows = []
+    for r in data.starts:
+        mark = " (written)" if r.get("seed") == best else ""
+        rows.append(
+            "<tr>"
+            f"<td>{e(r.get('seed'))}{e(mark)}</td><td>{e(r.get('status', ''))}</td>"
+            f"<td>{number(r.get('iterations'), 'd')}</td><td>{number(r.get('objective'), '.6g')}</td>"
+            f"<td>{number(r.get('wall_time_s'), '.3g')}</td>"
+            "</tr>"
+        )
+    head = "<tr><th>seed</th><th>status</th><th>iterations</th><th>objective</th><th>wall time (s)</th></tr>"
+    return (
+        f"<h2>Starts</h2><p>{e(data.starts_summary)}</p>"
+        f'<table class="starts">{head}{"".join(rows)}</table>'
     )
 
 

@@ -266,6 +266,14 @@ class SolverSpec(Spec):
     )
     initial_guess: Literal["interpolation", "simulation"] = "interpolation"
     print_level: int = Field(0, ge=0, le=12)
+    starts: int = Field(
+        1,
+        ge=1,
+        le=64,
+        description="Deterministic starts (seed 0 the plain guess, the others perturbed), "
+        "solved on local worker processes; the best feasible optimum is written with "
+        "solver/starts (biooc solve --starts overrides it).",
+    )
     options: dict[str, float | int | str] = Field(
         default_factory=dict,
         description="Further Ipopt options: any of Ipopt's registered options but those that "
