@@ -22,8 +22,10 @@ def pytest_sessionfinish(session, exitstatus):
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 # Time steps per solve: coarse enough to keep the suite fast, fine enough that every scenario
-# stays feasible (shotput's 20 degree per-step bound needs its 15 steps).
-_TEST_STEPS = {"shotput": 15, "throw": 15}
+# stays feasible (shotput's 20 degree per-step bound needs its 15 steps) and converges:
+# arm26_reach at N = 10 ends at Ipopt's acceptable level (462 iterations), at N = 20 it
+# succeeds in about 110 iterations, 17 s.
+_TEST_STEPS = {"shotput": 15, "throw": 15, "arm26_reach": 20}
 _DEFAULT_STEPS = 10
 
 
