@@ -418,6 +418,63 @@ def _multistart_main(
     console.print(f"wrote {out}")
 
 
+CACHE_SCENARIOS = TORQUE_SCENARIOS + MUSCLE_SCENARIOS
+
+
+def _timed_command(args: list[str], env: dict) -> tuple[float, float, int]:
+    """(wall time s, peak memory MB, exit code) of one command in a child process."""
+    import os
+    import subprocess
+
+    start = time.perf_counter()
+    proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return time.perf_counter() - start, usage.ru_maxrss / 1024, proc.returncode
+
+
+def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
+    """Whole ``biooc solve`` commands per scenario, each in a fresh process: without the cache
+    (everything built), cold (an empty cache: built, then compiled before the solve,
+    ``BIOOC_COMPILE=wait``) and warm (the compiled cache filled by the cold run). Per run:
+    the whole command, Ipopt's wall time, construction = the rest (imports included),
+    iterations, objective and peak memory of the solve process (the compiler's not
+    counted)."""
+    import os
+    import sys
+    import tempfile
+
+    import h5py
+
+    rows = []
+    for name in names:
+        with tempfile.TemporaryDirectory(prefix="biooc-cache-bench-") as tmp:
+            out = Path(tmp) / "r.h5"
+            cmd = [sys.executable, "-m", "biooc", "solve", str(SCENARIOS / f"{name}.yaml"), "-o", str(out)]
+            if steps and name in steps:
+                cmd += ["--nodes", str(steps[name])]
+            runs = (
+                ("uncached", {"BIOOC_CACHE": "off"}),
+                ("cold", {"BIOOC_COMPILE": "wait"}),
+                ("warm", {"BIOOC_COMPILE": "wait"}),
+            )
+            for label, extra in runs:
+                env = dict(os.environ, BIOOC_CACHE_DIR=str(Path(tmp) / "cache"), **extra)
+                wall, mem, code = _timed_command(cmd, env)
+                row = {"scenario": name, "run": label, "exit_code": code,
+                       "whole_command_s": wall, "peak_memory_MB": mem}  # fmt: skip
+                if out.is_file():
+                    with h5py.File(out, "r") as f:
+                        a = f["solver"].attrs
+                        row.update(status=str(a["status"]), iterations=int(a["iterations"]),
+                                   objective=float(a["objective"]),
+                                   ipopt_s=float(a["wall_time_s"]))  # fmt: skip
+                        row["construction_s"] = wall - row["ipopt_s"]
+                    out.unlink()
+                rows.append(row)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", help="JSON file (results/bench.json, results/multistart.json)")
@@ -429,7 +486,9 @@ def main(argv: list[str] | None = None) -> None:
         "tests' best-known objectives; --out defaults to results/multistart.json",
     )
     parser.add_argument(
-        "--problems", help="with --multistart: comma-separated keys of COARSE_PROBLEMS"
+        "--problems",
+        help="with --multistart: comma-separated keys of COARSE_PROBLEMS; with --cache: "
+        "scenario names",
     )
     parser.add_argument(
         "--perturbation",
@@ -437,8 +496,29 @@ def main(argv: list[str] | None = None) -> None:
         default=0.1,
         help="with --multistart: size of the perturbed starts (1e-9: round-off)",
     )
+    parser.add_argument(
+        "--cache",
+        action="store_true",
+        help="only the cache table: every scenario uncached, cold and warm (whole commands); "
+        "--out defaults to results/cache_bench.json",
+    )
     args = parser.parse_args(argv)
     console = Console(width=160)
+    if args.cache:
+        names = args.problems.split(",") if args.problems else list(CACHE_SCENARIOS)
+        rows = cache_table(names)
+        cols = ("scenario", "run", "status", "iterations", "objective", "whole_command_s",
+                "ipopt_s", "construction_s", "peak_memory_MB")  # fmt: skip
+        for r in rows:
+            for c in cols:
+                r.setdefault(c, "-")
+        console.print(_table("the compiled cache: whole biooc solve commands", rows, cols))
+        out = Path(args.out or "results/cache_bench.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        payload = json.dumps(rows, indent=2)
+        write_atomically(out, lambda tmp: tmp.write_text(payload))
+        console.print(f"wrote {out}")
+        return
     if args.multistart is not None:
         out = Path(args.out or "results/multistart.json")
         _multistart_main(console, args.multistart, args.problems, args.perturbation, out)

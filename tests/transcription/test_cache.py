@@ -227,3 +227,19 @@ def test_background_compiler_fills_the_cache_and_exits(root, monkeypatch):
         time.sleep(0.1)
     assert cache.derivatives(fn, 2).source == "compiled"
     assert not [p for p in root.iterdir() if p.name.startswith(".")]
+
+
+def test_the_cache_keeps_to_its_size_limit_dropping_the_least_recently_used(root, monkeypatch):
+    base = _node_function()
+    ins = base.sx_in()
+    fns = [ca.Function("toy_xxs", ins, [k * base.call(ins)[0]]) for k in (2.0, 3.0, 4.0)]
+    for fn in fns:
+        cache.derivatives(fn, 2)
+        time.sleep(0.02)
+    sizes = [e.size_bytes for e in cache.entries(root)]
+    cache.derivatives(fns[0], 2)  # used again: the most recent now
+    monkeypatch.setenv("BIOOC_CACHE_MAX_GB", str((sum(sizes) - 1) / (1 << 30)))
+    assert cache.evict(root) == 1
+    kept = {e.key for e in cache.entries(root)}
+    assert cache.entry_key(fns[1], 2) not in kept  # the least recently used went
+    assert {cache.entry_key(fns[0], 2), cache.entry_key(fns[2], 2)} == kept

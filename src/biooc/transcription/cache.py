@@ -24,7 +24,9 @@ key, format or payload hash do not match) is discarded and rebuilt, never truste
 
 Environment: ``BIOOC_CACHE_DIR`` moves the cache (default ``$XDG_CACHE_HOME/biooc`` or
 ``~/.cache/biooc``); ``BIOOC_CACHE=off`` disables it; ``BIOOC_COMPILE`` is ``background``
-(default), ``wait`` or ``off``; ``CC`` names the C compiler (default ``cc`` or ``gcc``).
+(default), ``wait`` or ``off``; ``CC`` names the C compiler (default ``cc`` or ``gcc``);
+``BIOOC_CACHE_MAX_GB`` (default 2) bounds its size (least recently used entries go first).
+Generated C above 8 MB is not compiled, and the compiler runs with a 3 GB memory limit.
 """
 
 from __future__ import annotations
@@ -55,6 +57,13 @@ grow faster than linearly with a function's size (the Hessian of a muscle model'
 ~4 MB of C: 41 s and 1.4 GB at -O1, 11 s and 0.9 GB at -O0), and -O0 code still evaluates
 it 5x faster than CasADi's virtual machine (-O1: 13x)."""
 COMPILE_MODES = ("background", "wait", "off")
+MAX_SOURCE_BYTES = 8_000_000
+"""Larger generated C is not compiled (gcc would need several GB): it runs uncompiled."""
+COMPILER_MEMORY_BYTES = 3 << 30
+"""Address-space limit of the C compiler; a compile that needs more fails and is remembered."""
+DEFAULT_MAX_BYTES = 2 << 30
+"""The cache's size limit (``BIOOC_CACHE_MAX_GB`` changes it): beyond it the least recently
+used entries are deleted."""
 _ROLES = ("value", "jac", "hess", "grad")
 
 
@@ -226,6 +235,8 @@ def _load_serialized(root: Path, key: str) -> NodeDerivatives | None:
     except Exception:  # noqa: BLE001 - anything unreadable is rebuilt, never trusted
         _discard(entry)
         return None
+    with contextlib.suppress(OSError):
+        os.utime(entry / "meta.json")  # recently used: kept by evict()
     return NodeDerivatives(
         fns["value"], fns["jac"], fns["hess"], fns.get("grad"),
         patterns["jac"], patterns["hess"], patterns.get("grad"), source="cache",
@@ -294,7 +305,8 @@ def _store_serialized(root: Path, key: str, d: NodeDerivatives) -> None:
     except (OSError, RuntimeError):
         shutil.rmtree(tmp, ignore_errors=True)
         return
-    _install(tmp, root / key)
+    if _install(tmp, root / key):
+        evict(root, keep=key)
 
 
 def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
@@ -432,6 +444,49 @@ def compile_all(root: Path) -> int:
             lock.unlink()
 
 
+def _limit_memory() -> None:
+    import resource
+
+    with contextlib.suppress(ValueError, OSError):
+        resource.setrlimit(resource.RLIMIT_AS, (COMPILER_MEMORY_BYTES, COMPILER_MEMORY_BYTES))
+
+
+def max_bytes() -> int:
+    """The cache's size limit in bytes (``BIOOC_CACHE_MAX_GB``, default 2)."""
+    try:
+        return int(float(os.environ.get("BIOOC_CACHE_MAX_GB", "")) * (1 << 30))
+    except ValueError:
+        return DEFAULT_MAX_BYTES
+
+
+def evict(root: Path, keep: str | None = None) -> int:
+    """Delete the least recently used entries until the cache fits its size limit; returns
+    how many were deleted. ``keep`` (a key) is never deleted."""
+    items = entries(root)
+    total = sum(e.size_bytes for e in items)
+    limit = max_bytes()
+    if total <= limit:
+        return 0
+
+    def used(e: CacheEntry) -> float:
+        try:
+            return (root / e.key / "meta.json").stat().st_mtime
+        except OSError:
+            return 0.0
+
+    n = 0
+    for e in sorted(items, key=used):
+        if total <= limit:
+            break
+        if e.key == keep:
+            continue
+        _discard(root / f"{e.key}.compiled")
+        _discard(root / e.key)
+        total -= e.size_bytes
+        n += 1
+    return n
+
+
 def _matches(sx: ca.Function, compiled: ca.Function, rng: np.random.Generator) -> bool:
     args = [rng.uniform(-1.0, 1.0, sx.size_in(i)) for i in range(sx.n_in())]
     ref = [np.asarray(v) for v in sx.call([ca.DM(a) for a in args])]
@@ -474,11 +529,15 @@ def compile_entry(root: Path, key: str) -> bool:
             cg.add(f)
         cg.generate(str(tmp) + os.sep)
         source = tmp / "functions.c"
-        level = "-O1" if source.stat().st_size <= OPTIMISE_BELOW_BYTES else "-O0"
+        size = source.stat().st_size
+        if size > MAX_SOURCE_BYTES:
+            return False
+        level = "-O1" if size <= OPTIMISE_BELOW_BYTES else "-O0"
         flags = [level, *COMPILE_FLAGS]
         proc = subprocess.run(
             [cc, *flags, "-o", str(tmp / "functions.so"), str(source), "-lm"],
             capture_output=True,
+            preexec_fn=_limit_memory,
         )
         if proc.returncode != 0:
             return False
