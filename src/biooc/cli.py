@@ -1,7 +1,8 @@
 """The ``biooc`` command line. Each command parses, calls one library function and maps the
 outcome to an exit code: 0 success, 1 the computation did not succeed (Ipopt did not
 converge, Newton failed, ``check`` found a problem), 2 bad input or usage (scenario, options,
-result files), 130 interrupted. ``--debug`` shows tracebacks."""
+result files), 130 interrupted (SIGINT), 143 terminated (SIGTERM). ``--debug`` shows
+tracebacks."""
 
 from __future__ import annotations
 
@@ -83,8 +84,9 @@ def _main(
     _state["debug"] = debug
 
 
-EXIT_CODES = (0, 1, 2, 130)
-"""The documented exit codes: success, not converged/failed, bad input or usage, interrupted."""
+EXIT_CODES = (0, 1, 2, 130, 143)
+"""The documented exit codes: success, not converged/failed, bad input or usage, interrupted
+(SIGINT), terminated (SIGTERM)."""
 
 
 def _fail(exc: BioocError) -> None:
@@ -231,7 +233,9 @@ def compare(
         raise typer.BadParameter("give at least one criterion", param_hint="--criteria")
     _check_workers(workers, scheduler)
     if scenario is None and variant is not None:
-        raise typer.BadParameter("a variant belongs to one scenario: give it", param_hint="--variant")
+        raise typer.BadParameter(
+            "a variant belongs to one scenario: give it", param_hint="--variant"
+        )
     try:
         csv_path, all_succeeded = run_compare(
             scenario,
@@ -379,7 +383,9 @@ def import_model(
     output: Annotated[
         Optional[str],  # noqa: UP045
         typer.Option(
-            "-o", "--output", help="YAML file to write (default: standard output).",
+            "-o",
+            "--output",
+            help="YAML file to write (default: standard output).",
             callback=_file_output,
         ),
     ] = None,
@@ -450,22 +456,21 @@ def cache_clear() -> None:
     typer.echo(f"removed {n} entries from {cache_dir()}")
 
 
-def _interrupt(signum, frame) -> None:
-    raise InterruptError("interrupted (SIGINT)")
-
-
 def main() -> None:
-    """Console-script entry point. Ctrl-C raises :class:`~biooc.errors.InterruptError` (exit
-    130) rather than click's ``Aborted!`` (exit 1); ``biooc solve`` replaces this handler
-    while Ipopt runs, so that Ipopt stops at its next iteration."""
-    import signal
+    """Console-script entry point. Ctrl-C (SIGINT) and SIGTERM raise
+    :class:`~biooc.errors.InterruptError` (exit 130 or 143) rather than click's
+    ``Aborted!`` (exit 1), and stop the command within a second wherever it is
+    (:mod:`biooc.interrupts`); ``biooc solve`` replaces the handler while Ipopt runs, so that
+    Ipopt stops at its next iteration."""
+    from biooc import interrupts
 
-    signal.signal(signal.SIGINT, _interrupt)
+    interrupts.install()  # SIGINT and SIGTERM, with a watchdog for long C++ calls
     try:
         code = app(standalone_mode=False)
     except (KeyboardInterrupt, InterruptError):
-        typer.echo("error: interrupted", err=True)
-        sys.exit(130)
+        name = interrupts.signal_name(interrupts.exit_code() - 128)
+        typer.echo(f"error: interrupted ({name})", err=True)
+        sys.exit(interrupts.exit_code())
     except Exception as exc:
         if not _is_click_error(exc):
             raise

@@ -2,7 +2,7 @@
 
 Exit codes: 0 success; 1 the computation did not succeed (Ipopt did not converge, Newton
 failed, ``biooc check`` found a problem); 2 bad input or usage (scenario, options, missing,
-corrupt or foreign result files); 130 interrupted (Ctrl-C).
+corrupt or foreign result files); 130 interrupted (Ctrl-C, SIGINT), 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -57,10 +57,19 @@ class GuessError(BioocError):
 
 
 class InterruptError(BioocError):
-    """Raised when the user interrupts a computation (SIGINT, Ctrl-C); nothing was written
-    except, on request, a clearly named partial result."""
+    """Raised when the user interrupts a computation (SIGINT, Ctrl-C, or SIGTERM); nothing
+    was written except, on request, a clearly named partial result. Exit code 130 for
+    SIGINT, 143 for SIGTERM (128 + the signal that arrived, :mod:`biooc.interrupts`)."""
 
     exit_code = 130
+
+    def __init__(self, msg: str, *, path: str | None = None) -> None:
+        super().__init__(msg, path=path)
+        import sys
+
+        interrupts = sys.modules.get("biooc.interrupts")
+        if interrupts is not None and interrupts.last_signal() is not None:
+            self.exit_code = interrupts.exit_code()
 
 
 def with_file(exc: BioocError, file: object) -> BioocError:

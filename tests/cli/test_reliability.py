@@ -46,9 +46,11 @@ def _verbose_copy(tmp_path: Path, scenario: Path) -> Path:
     return path
 
 
-def _interrupt_mid_solve(scenario: Path, *args: str | Path) -> tuple[subprocess.Popen, str]:
-    """Start ``biooc solve``, wait until Ipopt has done three iterations, send SIGINT; returns
-    the finished process and its stderr."""
+def _interrupt_mid_solve(
+    scenario: Path, *args: str | Path, sig: int = signal.SIGINT
+) -> tuple[subprocess.Popen, str]:
+    """Start ``biooc solve``, wait until Ipopt has done three iterations, send ``sig``
+    (SIGINT); returns the finished process and its stderr."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "biooc", "solve", str(scenario), *map(str, args)],
         stdout=subprocess.PIPE,
@@ -63,7 +65,7 @@ def _interrupt_mid_solve(scenario: Path, *args: str | Path) -> tuple[subprocess.
                 break
         else:
             pytest.fail(f"Ipopt never iterated: {proc.stderr.read() if proc.stderr else ''}")
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(sig)
         _, stderr = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
@@ -86,6 +88,18 @@ def test_sigint_mid_solve_writes_nothing_and_keeps_the_old_file(tmp_path, shippe
     assert out.read_bytes() == earlier  # byte-identical
     assert leftovers(tmp_path) == []
     assert sorted(p.name for p in tmp_path.iterdir()) == ["weight_lift.h5", "weight_lift.yaml"]
+
+
+def test_sigterm_mid_solve_is_handled_like_sigint_with_exit_143(tmp_path):
+    scenario = _verbose_copy(tmp_path, WEIGHT_LIFT)
+    out = tmp_path / "weight_lift.h5"
+    proc, stderr = _interrupt_mid_solve(scenario, "--nodes", 10, "-o", out, sig=signal.SIGTERM)
+    assert proc.returncode == 143, stderr
+    [line] = stderr.splitlines()
+    assert line.startswith("error: interrupted after ")
+    assert "nothing was written" in line
+    assert not out.exists()
+    assert leftovers(tmp_path) == []
 
 
 def test_sigint_with_keep_partial_writes_a_clearly_named_partial_file(tmp_path):

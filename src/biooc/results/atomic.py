@@ -21,6 +21,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
+from biooc import interrupts
 from biooc.errors import ResultError
 
 _KINDS = {
@@ -136,6 +137,12 @@ def write_atomically(path: str | Path, write: Callable[[Path], None]) -> Path:
     """
     path = Path(path)
     target = check_output_file(path, probe=False)
+    with interrupts.protect():  # the interrupt watchdog waits for the temporary file's fate
+        _write_via_temp(path, target, write)
+    return path
+
+
+def _write_via_temp(path: Path, target: Path, write: Callable[[Path], None]) -> None:
     directory = target.parent if str(target.parent) else Path(".")
     try:
         fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(target), suffix=".tmp", dir=directory)
@@ -153,4 +160,3 @@ def write_atomically(path: str | Path, write: Callable[[Path], None]) -> Path:
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
-    return path

@@ -169,9 +169,14 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
     from biooc.mechanics.simulate import Trajectory, diagnose
     from biooc.results.hdf5 import read_result
 
+    from biooc.results.sound import unsound_reasons
+
     path = Path(path)
-    with read_result(path) as f:
+    with read_result(path, sound=False) as f:
         kind = str(f.attrs["kind"])
+        reasons = unsound_reasons(f)
+    if reasons:  # NaN, Inf, shapes, sizes: nothing to recompute from (issue 15.3)
+        return CheckReport(path, problems=reasons)
     if kind == "muscle_example":
         from biooc.results.example_checks import check_example
 

@@ -233,18 +233,21 @@ class ResultFile(h5py.File):
         return False
 
 
-def read_result(path: str | Path) -> ResultFile:
+def read_result(path: str | Path, *, sound: bool = True) -> ResultFile:
     """Open a result file read-only.
 
     Use it as a context manager (``with read_result(p) as f:``): a read inside the block
     that fails on a truncated or corrupt file, or a missing dataset, becomes a
-    :class:`ResultError` too.
+    :class:`ResultError` too. With ``sound`` (the default) the file must also pass
+    :func:`biooc.results.sound.unsound_reasons` (finite, shapes consistent with ``time``,
+    datasets within the budget); ``biooc check`` opens it without, to report each reason.
 
     Raises
     ------
     ResultError
         If it is missing, a directory, not HDF5 (judged by its first bytes), truncated or
-        corrupt, or not a result of biooc. The message is one line naming the file.
+        corrupt, not a result of biooc, or (``sound``) not sound. The message is one line
+        naming the file.
     """
     path = Path(path)
     if not path.exists():
@@ -279,6 +282,22 @@ def read_result(path: str | Path) -> ResultFile:
         f.close()
         msg = f"{path}: not a biooc result (root attribute 'kind' missing)"
         raise ResultError(msg)
+    if sound:
+        from biooc.results.sound import unsound_reasons
+
+        try:
+            reasons = unsound_reasons(f)
+        except (OSError, KeyError) as exc:
+            reasons = [f"cannot be read ({' '.join(str(exc).split())})"]
+        if reasons:
+            f.close()
+            more = (
+                f" (and {len(reasons) - 1} more; biooc check lists them)"
+                if len(reasons) > 1
+                else ""
+            )
+            msg = f"{path}: unsound result: {reasons[0]}{more}"
+            raise ResultError(msg)
     return f
 
 

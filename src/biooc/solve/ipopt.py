@@ -47,9 +47,11 @@ _interrupt = InterruptState()  # the state the iteration callbacks look at
 
 @contextlib.contextmanager
 def stop_on_interrupt():
-    """Within the block, SIGINT during an Ipopt solve sets ``requested`` instead of raising,
-    and every :func:`solve_nlp` stops Ipopt at its next iteration (status ``interrupted``);
-    SIGINT outside Ipopt (building the transcription) raises :class:`InterruptError` at once.
+    """Within the block, SIGINT (or SIGTERM) during an Ipopt solve sets ``requested``
+    instead of raising, and every :func:`solve_nlp` stops Ipopt at its next iteration
+    (status ``interrupted``); outside Ipopt (building the transcription) it raises
+    :class:`InterruptError` at once, and :mod:`biooc.interrupts` ends the process within a
+    second if that exception is lost in a CasADi call.
 
     Yields the block's :class:`InterruptState` (it keeps its value after the block); the
     previous SIGINT handler is restored on exit. Outside the main thread, where Python
@@ -60,19 +62,23 @@ def stop_on_interrupt():
     _interrupt = state
     previous = None
     if threading.current_thread() is threading.main_thread():
+        from biooc import interrupts
 
         def handler(signum, frame) -> None:
+            interrupts.note(signum)
             state.requested = True
-            if not state.solving:
-                msg = "interrupted before Ipopt started; nothing was written"
-                raise InterruptError(msg)
+            if state.solving:  # the iteration callback stops Ipopt: in hand
+                interrupts.acknowledge()
+                return
+            msg = "interrupted before Ipopt started; nothing was written"
+            raise InterruptError(msg)
 
-        previous = signal.signal(signal.SIGINT, handler)
+        previous = {s: signal.signal(s, handler) for s in interrupts.SIGNALS}
     try:
         yield state
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
+        for s, h in (previous or {}).items():
+            signal.signal(s, h)
         _interrupt = InterruptState()
 
 

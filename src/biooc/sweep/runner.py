@@ -20,6 +20,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from biooc.errors import InterruptError
 from biooc.scenario.budget import DEFAULT_MAX_TASKS
 from biooc.sweep.spec import SweepError, SweepInterruptedError, load_sweep
 from biooc.sweep.summary import (
@@ -170,9 +171,12 @@ def execute(
                 if not quiet:
                     progress.console.print(line(out), soft_wrap=True, highlight=False)
     except BaseException as exc:
-        # Ctrl-C: KeyboardInterrupt, or the CLI's SIGINT handler's error (exit code 130)
-        if not (isinstance(exc, KeyboardInterrupt) or getattr(exc, "exit_code", None) == 130):
+        # Ctrl-C: KeyboardInterrupt, or the CLI's SIGINT/SIGTERM handler's error (130, 143)
+        if not isinstance(exc, KeyboardInterrupt | InterruptError):
             raise
+        from biooc import interrupts
+
+        interrupts.acknowledge()  # the summary of the finished tasks is written next
         interrupted = True
     finally:
         executor.close()

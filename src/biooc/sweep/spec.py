@@ -30,7 +30,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from biooc.errors import BioocError, ScenarioError
+from biooc.errors import BioocError, InterruptError, ScenarioError
 from biooc.scenario._base import field_error, refuse_booleans
 
 __all__ = ["SweepError", "SweepFile", "SweepInterruptedError", "SweepSpec", "load_sweep"]
@@ -44,11 +44,9 @@ class SweepError(BioocError):
     exit_code = 2
 
 
-class SweepInterruptedError(BioocError):
-    """Raised after Ctrl-C stopped a sweep, once the results of the finished tasks and the
-    summary are written (a rerun resumes)."""
-
-    exit_code = 130
+class SweepInterruptedError(InterruptError):
+    """Raised after Ctrl-C (or SIGTERM) stopped a sweep, once the results of the finished
+    tasks and the summary are written (a rerun resumes). Exit code 130 (143 for SIGTERM)."""
 
 
 Name = Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]+$", min_length=1)]

@@ -295,6 +295,10 @@ def outcome_from_file(task: Task, path: Path) -> TaskOutcome | None:
             g, s = f["sweep"].attrs, f["solver"].attrs
             if str(g.get("task_key", "")) != task.key:
                 return None
+            from biooc.results.sound import unsound_reasons
+
+            if unsound_reasons(f):  # NaN in q, a broken shape: solve it again
+                return None
             return TaskOutcome(
                 key=task.key,
                 name=task.name,

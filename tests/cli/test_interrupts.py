@@ -1,0 +1,152 @@
+"""SIGINT and SIGTERM stop every command within a second (issue 15.5), with exit code 130
+or 143 and nothing half-written: early in ``simulate`` (while CasADi builds the Newton
+chunks, where SWIG swallowed the handler's exception), in the middle of the loop, inside a
+long C call (the watchdog of :mod:`biooc.interrupts`), but never inside an atomic write."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.cli.test_cli import PENDULUM, leftovers
+
+LIMIT_S = 1.5  # the documented second, plus the test's own scheduling on a loaded machine
+
+
+def _start(*args: str | Path, code: str | None = None) -> subprocess.Popen:
+    cmd = [sys.executable, "-c", code] if code else [sys.executable, "-m", "biooc", *args]
+    return subprocess.Popen(
+        [*cmd, *map(str, args)] if code else cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _signal_and_time(proc: subprocess.Popen, sig: int) -> tuple[float, str, str]:
+    """Send ``sig``; returns (seconds until the process ended, stdout, stderr)."""
+    start = time.monotonic()
+    proc.send_signal(sig)
+    try:
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return time.monotonic() - start, out, err
+
+
+def _wait_for(proc: subprocess.Popen, library: str, timeout: float = 60) -> None:
+    maps = Path(f"/proc/{proc.pid}/maps")
+    deadline = time.monotonic() + timeout
+    while proc.poll() is None and time.monotonic() < deadline:
+        if library in maps.read_text():
+            return
+        time.sleep(0.02)
+    pytest.fail(f"{library} was never loaded")
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+@pytest.mark.parametrize("after_s", [0.0, 0.3, 1.5])
+def test_simulate_stops_within_a_second_at_any_time(tmp_path, sig, code, after_s):
+    """``after_s`` after CasADi is loaded: while the chain and the Newton chunks are built
+    (a SIGINT there was lost before), and during the stepping loop."""
+    out = tmp_path / "p.h5"
+    proc = _start("simulate", PENDULUM, "--dt", "1e-4", "--duration", "4", "-o", out)
+    _wait_for(proc, "casadi")
+    time.sleep(after_s)
+    elapsed, _, stderr = _signal_and_time(proc, sig)
+    assert proc.returncode == code, stderr
+    assert elapsed < LIMIT_S, elapsed
+    assert "Traceback" not in stderr
+    [line] = stderr.splitlines()
+    assert line.startswith("error: interrupted")
+    assert not out.exists()
+    assert leftovers(tmp_path) == []
+
+
+WATCHDOG = textwrap.dedent(
+    """
+    import os, sys, time
+    import casadi as ca
+    import numpy as np
+    from biooc import interrupts
+    x = ca.SX.sym("x", 60)
+    e = x
+    for _ in range(6):
+        e = ca.sin(ca.mtimes(ca.DM(np.random.default_rng(0).random((60, 60))), e)) + e
+    interrupts.install()
+    print("ready", flush=True)
+    if sys.argv[1] == "c_call":  # one long CasADi call (several s) that Python cannot interrupt
+        try:
+            ca.hessian(ca.sumsqr(e), x)
+        except Exception:
+            pass
+        print("the call ended", flush=True)
+    elif sys.argv[1] == "swallowed":  # SWIG swallows the handler's exception
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            try:
+                time.sleep(0.01)
+            except Exception:
+                pass
+    else:  # an atomic write in progress (a temporary file) is waited for
+        tmp = sys.argv[2]
+        try:
+            with interrupts.protect():
+                open(tmp, "w").close()
+                try:
+                    ca.hessian(ca.sumsqr(e), x)  # the slow write
+                finally:
+                    os.unlink(tmp)
+        except Exception:
+            sys.exit(interrupts.exit_code())
+    print("not stopped", flush=True)
+    """
+)
+
+
+@pytest.mark.parametrize("case", ["c_call", "swallowed"])
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_the_watchdog_ends_what_python_cannot_interrupt(case, sig, code):
+    proc = _start(case, code=WATCHDOG)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(0.3)  # inside the call
+    elapsed, out, err = _signal_and_time(proc, sig)
+    assert proc.returncode == code, err
+    assert elapsed < LIMIT_S
+    assert "not stopped" not in out
+    assert "the call ended" not in out
+    assert err.strip() == f"error: interrupted ({signal.Signals(sig).name})"
+
+
+def test_the_watchdog_waits_for_an_atomic_write(tmp_path):
+    """A signal during a protected write: the watchdog does not end the process while the
+    temporary file exists; the write's own cleanup runs, then the process exits with 143."""
+    tmp = tmp_path / ".r.h5.tmp"
+    proc = _start("protected", tmp, code=WATCHDOG)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(0.3)
+    _, out, err = _signal_and_time(proc, signal.SIGTERM)
+    assert proc.returncode == 143, err
+    assert not tmp.exists()  # not cut short at the watchdog's grace time
+    assert "not stopped" not in out
+
+
+def test_install_is_only_for_the_main_thread():
+    import threading
+
+    from biooc import interrupts
+
+    before = signal.getsignal(signal.SIGTERM)
+    t = threading.Thread(target=interrupts.install)
+    t.start()
+    t.join()
+    assert signal.getsignal(signal.SIGTERM) is before
+    assert not interrupts._installed
