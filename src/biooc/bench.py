@@ -475,6 +475,47 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
     return rows
 
 
+_SCALING_CHILD = """
+import json, resource, sys, time
+from biooc.pipeline import pipeline
+from biooc.solve.ipopt import build_solver
+from biooc.solve.driver import solver_options
+pipe = pipeline()
+loaded = pipe.load(sys.argv[1])
+setup = pipe.build(loaded, int(sys.argv[2]))
+start = time.perf_counter()
+tr, _ = pipe.transcription(setup.problem)
+build_solver(tr, solver_options(loaded.spec).ipopt_options())
+construction = time.perf_counter() - start
+motion = pipe.solve(loaded, setup).motion
+res = motion.result
+print(json.dumps({"construction_s": construction, "ipopt_s": res.wall_time_s,
+                  "iterations": res.iterations, "status": res.status, "objective": res.objective,
+                  "peak_memory_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def scaling_table(name: str = "reach", steps=(13, 26, 52, 104, 208)) -> list[dict]:
+    """Construction (transcription, derivative functions and the Ipopt solver, with the
+    derivative cache off), Ipopt's time per iteration and peak memory against N, each N in a
+    fresh process."""
+    import os
+    import subprocess
+    import sys
+
+    rows = []
+    env = dict(os.environ, BIOOC_CACHE="off")
+    for n in steps:
+        proc = subprocess.run(
+            [sys.executable, "-c", _SCALING_CHILD, str(SCENARIOS / f"{name}.yaml"), str(n)],
+            capture_output=True, text=True, env=env, check=True,
+        )  # fmt: skip
+        row = {"scenario": name, "steps": n, **json.loads(proc.stdout.strip().splitlines()[-1])}
+        row["ipopt_per_iteration_ms"] = 1e3 * row["ipopt_s"] / max(row["iterations"], 1)
+        rows.append(row)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", help="JSON file (results/bench.json, results/multistart.json)")
@@ -502,8 +543,23 @@ def main(argv: list[str] | None = None) -> None:
         help="only the cache table: every scenario uncached, cold and warm (whole commands); "
         "--out defaults to results/cache_bench.json",
     )
+    parser.add_argument(
+        "--scaling", action="store_true",
+        help="only the construction / Ipopt-per-iteration / memory table of reach against N",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     console = Console(width=160)
+    if args.scaling:
+        rows = scaling_table()
+        cols = ("steps", "status", "iterations", "objective", "construction_s", "ipopt_s",
+                "ipopt_per_iteration_ms", "peak_memory_MB")  # fmt: skip
+        console.print(_table("reach against N", rows, cols))
+        out = Path(args.out or "results/scaling_bench.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        payload = json.dumps(rows, indent=2)
+        write_atomically(out, lambda tmp: tmp.write_text(payload))
+        console.print(f"wrote {out}")
+        return
     if args.cache:
         names = args.problems.split(",") if args.problems else list(CACHE_SCENARIOS)
         rows = cache_table(names)
