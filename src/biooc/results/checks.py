@@ -636,6 +636,11 @@ def _replay_line(path: Path, r: dict) -> str:
         + "; "
         + fine
     )
+    if "continuous_activation_max" in r:
+        text += (
+            f"; activation ODE integrated with the mechanics: activations at most "
+            f"{r['continuous_activation_max']:.3e} from the stored ones"
+        )
     if "defect_max_m" in r:
         text += (
             f"; one interval of the continuous dynamics from each node: end effector at most "
