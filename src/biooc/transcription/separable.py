@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sps
 
 from biooc.transcription.cache import NodeDerivatives, derivatives
 
@@ -106,17 +105,18 @@ def _assembly(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray, uppe
     n_nz = int(new.sum())
     u_c, u_r = rc[0, new], rc[1, new]
     sparsity = ca.Sparsity.triplet(n_rows, n_cols, u_r.tolist(), u_c.tolist())
-    A = sps.csc_matrix(
-        (np.ones(order.size), (slot, local[order])), shape=(n_nz, rows.size)
-    )
-    return sparsity, _dm(A)
+    return sparsity, _ones_dm(n_nz, rows.size, slot, local[order])
 
 
-def _dm(A: sps.spmatrix) -> ca.DM:
-    A = sps.csc_matrix(A)
-    A.sort_indices()
-    sp = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
-    return ca.DM(sp, A.data.tolist())
+def _ones_dm(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray) -> ca.DM:
+    """The sparse 0/1 matrix with ones at the distinct (rows, cols) (no scipy: importing
+    scipy.sparse costs a solve 0.15-0.5 s)."""
+    rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
+    order = np.lexsort((rows, cols))  # column-major
+    r, c = rows[order], cols[order]
+    indptr = np.searchsorted(c, np.arange(n_cols + 1))
+    sp = ca.Sparsity(n_rows, n_cols, indptr.tolist(), r.tolist())
+    return ca.DM(sp, np.ones(r.size).tolist())
 
 
 def _mask_factor(mask: np.ndarray, factor) -> ca.MX:
@@ -155,8 +155,8 @@ class SeparableNLP:
             if blk.dynamic:
                 dyn_rows[blk.rows.ravel()] = True
         rows = np.concatenate(g_rows)
-        A_g = sps.csc_matrix((np.ones(rows.size), (rows, np.arange(rows.size))), shape=(n_g, rows.size))
-        self.g = ca.mtimes(_dm(A_g), ca.vertcat(*values))
+        A_g = _ones_dm(n_g, rows.size, rows, np.arange(rows.size))
+        self.g = ca.mtimes(A_g, ca.vertcat(*values))
         self.dynamic_rows = dyn_rows
         self.factor = _mask_factor(dyn_rows, dynamic_factor)
         self._dynamic_factor = dynamic_factor
