@@ -35,7 +35,8 @@ def _requirements(extra: str | None) -> list[str]:
     for req in metadata.requires("biooc") or []:
         name = re.split(r"[ <>=!~;\[]", req, maxsplit=1)[0]
         marker = req.partition(";")[2]
-        if (extra is None and "extra ==" not in marker) or (extra and f'extra == "{extra}"' in marker):
+        plain = extra is None and "extra ==" not in marker
+        if plain or (extra and f'extra == "{extra}"' in marker):
             out.append(_norm(name))
     return out
 

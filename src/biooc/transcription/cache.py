@@ -122,7 +122,8 @@ def _sparsity_to_json(sp: ca.Sparsity) -> list:
 
 def _sparsity_from_json(data: list) -> ca.Sparsity:
     n_rows, n_cols, rows, cols = data
-    return ca.Sparsity.triplet(int(n_rows), int(n_cols), [int(r) for r in rows], [int(c) for c in cols])
+    rows, cols = [int(r) for r in rows], [int(c) for c in cols]
+    return ca.Sparsity.triplet(int(n_rows), int(n_cols), rows, cols)
 
 
 @dataclass
@@ -149,7 +150,10 @@ class NodeDerivatives:
         return out
 
     def patterns(self) -> dict:
-        data = {"jac": _sparsity_to_json(self.jac_sparsity), "hess": _sparsity_to_json(self.hess_sparsity)}
+        data = {
+            "jac": _sparsity_to_json(self.jac_sparsity),
+            "hess": _sparsity_to_json(self.hess_sparsity),
+        }
         if self.grad_sparsity is not None:
             data["grad"] = _sparsity_to_json(self.grad_sparsity)
         return data
@@ -232,7 +236,7 @@ def _load_serialized(root: Path, key: str) -> NodeDerivatives | None:
         data = ca.StringDeserializer((entry / meta["file"]).read_text())
         fns = {role: data.unpack() for role in meta["roles"]}
         patterns = {k: _sparsity_from_json(v) for k, v in meta["patterns"].items()}
-    except Exception:  # noqa: BLE001 - anything unreadable is rebuilt, never trusted
+    except Exception:  # anything unreadable is rebuilt, never trusted
         _discard(entry)
         return None
     with contextlib.suppress(OSError):
@@ -254,7 +258,7 @@ def _load_compiled(root: Path, key: str, base: NodeDerivatives) -> NodeDerivativ
     lib = str(entry / meta["file"])
     try:
         ext = {role: ca.external(f.name(), lib) for role, f in base.functions().items()}
-    except Exception:  # noqa: BLE001
+    except Exception:  # a library that does not load is rebuilt
         _discard(entry)
         return None
     return NodeDerivatives(
@@ -594,10 +598,8 @@ def entries(root: Path | None = None) -> list[CacheEntry]:
             meta = {}
         compiled = root / f"{entry.name}.compiled"
         size = _size(entry) + (_size(compiled) if compiled.is_dir() else 0)
-        out.append(
-            CacheEntry(entry.name, str(meta.get("name", "?")), size, compiled.is_dir(),
-                       str(meta.get("created", "?")))  # fmt: skip
-        )
+        name, created = str(meta.get("name", "?")), str(meta.get("created", "?"))
+        out.append(CacheEntry(entry.name, name, size, compiled.is_dir(), created))
     return out
 
 

@@ -64,14 +64,21 @@ def make_block(name: str, fn: ca.Function, inputs: list, n: int, **kw) -> Block:
     is_x = tuple(isinstance(a, np.ndarray) for a in inputs)
     cache = _WRAPPERS.setdefault(id(fn), (fn, {}))[1]
     if is_x not in cache:
-        ins = fn.sx_in() if fn.is_a("SXFunction") else [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+        if fn.is_a("SXFunction"):
+            ins = fn.sx_in()
+        else:
+            ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
         order = [i for i, x in enumerate(is_x) if x] + [i for i, x in enumerate(is_x) if not x]
         tag = "".join("x" if x else "s" for x in is_x)
         cache[is_x] = ca.Function(
             f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins), _CSE
         )
     wrapped = cache[is_x]
-    xs = [np.asarray(a, int).reshape(-1, n) if np.asarray(a).size else np.zeros((0, n), int) for a, x in zip(inputs, is_x) if x]
+    xs = [
+        np.asarray(a, int).reshape(-1, n) if np.asarray(a).size else np.zeros((0, n), int)
+        for a, x in zip(inputs, is_x, strict=True)
+        if x
+    ]
     shared = [a for a, x in zip(inputs, is_x, strict=True) if not x]
     return Block(name, wrapped, xs, shared, n, **kw)
 
@@ -97,10 +104,7 @@ def _assembly(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray, uppe
     local = np.flatnonzero(keep)
     order = np.lexsort((r, c))  # column-major: by column, then row
     rc = np.stack([c[order], r[order]])
-    if rc.shape[1]:
-        new = np.r_[True, np.any(rc[:, 1:] != rc[:, :-1], axis=0)]
-    else:
-        new = np.zeros(0, bool)
+    new = np.r_[True, np.any(rc[:, 1:] != rc[:, :-1], axis=0)] if rc.shape[1] else np.zeros(0, bool)
     slot = np.cumsum(new) - 1
     n_nz = int(new.sum())
     u_c, u_r = rc[0, new], rc[1, new]
