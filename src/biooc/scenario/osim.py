@@ -748,7 +748,10 @@ def expand_osim_model(data: dict, scenario: Path) -> dict:
     ref = model["osim"]
     if not isinstance(ref, str) or not ref:
         raise ScenarioError("must be the path of an .osim file", path=f"{scenario}: model.osim")
-    imported = import_osim(Path(scenario).parent / ref)
+    try:
+        imported = import_osim(Path(scenario).parent / ref)
+    except ScenarioError as exc:
+        raise ScenarioError(str(exc), path=f"{scenario}: model.osim") from None
     warning = imported.warning()
     if warning:
         import logging
