@@ -69,6 +69,35 @@ def _stop(proc: subprocess.Popen) -> None:
             proc.wait(timeout=15)
 
 
+def start_dask(tmp: Path, n_workers: int) -> tuple[str, list[subprocess.Popen]]:
+    """A ``dask scheduler`` and ``n_workers`` single-threaded workers (each with its nanny)
+    from this venv, logging into ``tmp``; returns (address, processes), scheduler first.
+    The caller stops them (:func:`_stop`)."""
+    dask = Path(sys.executable).parent / "dask"
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    processes: list[subprocess.Popen] = []
+
+    def start(name: str, *args: str) -> None:
+        log = (tmp / f"{name}.log").open("w")
+        processes.append(
+            subprocess.Popen(
+                [str(dask), *args],
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                cwd=tmp,
+                env={**os.environ, "PYTHONWARNINGS": "ignore"},
+            )
+        )
+        log.close()
+
+    start("scheduler", "scheduler", "--host", "127.0.0.1", "--port", address.rsplit(":")[-1],
+          "--no-dashboard")  # fmt: skip
+    for k in range(n_workers):
+        start(f"worker{k}", "worker", address, "--nthreads", "1", "--nworkers", "1",
+              "--no-dashboard", "--local-directory", str(tmp / f"w{k}"))  # fmt: skip
+    return address, processes
+
+
 @pytest.fixture(scope="session")
 def dask_cluster(tmp_path_factory):
     """A scheduler and two single-threaded workers (each with its nanny), from this venv;

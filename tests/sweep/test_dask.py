@@ -74,3 +74,90 @@ def test_a_worker_killed_mid_sweep_loses_no_task(dask_cluster, local_sweep, tmp_
         assert not out.worker.endswith(f":{killed[0]}")
     # the nanny replaced the killed worker
     client.wait_for_workers(2, timeout=60)
+
+
+# ----------------------------------------------------------------------------- lost clusters
+# (issue 15.6) a scheduler killed mid-sweep, or a cluster without workers, ends the sweep
+# after BIOOC_DASK_TIMEOUT_S with one line (exit 1) and a summary of what finished
+
+
+def _connected(address: str, n_workers: int, timeout: float = 120) -> None:
+    from dask.distributed import Client
+
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with Client(address, timeout=5, set_as_default=False) as client:
+                if n_workers:
+                    client.wait_for_workers(n_workers, timeout=timeout)
+                return
+        except OSError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.5)
+
+
+def test_a_cluster_without_workers_ends_the_sweep_after_the_timeout(tmp_path, monkeypatch):
+    from biooc.sweep.spec import ClusterLostError
+    from tests.sweep.conftest import _stop, start_dask
+
+    address, processes = start_dask(tmp_path, n_workers=0)
+    try:
+        _connected(address, 0)
+        monkeypatch.setenv("BIOOC_DASK_TIMEOUT_S", "2")
+        sweep = write_sweep(tmp_path / "sweep.yaml", [0.0], name="no_workers")
+        start = time.monotonic()
+        with pytest.raises(ClusterLostError) as info:
+            run_sweep(sweep, output=tmp_path / "out", scheduler=address, quiet=True)
+        assert time.monotonic() - start < 60
+    finally:
+        for proc in processes:
+            _stop(proc)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"the Dask scheduler at {address} has had no worker for 2 s; ")
+    assert f"0 of {SEEDS} tasks finished" in message
+    summary = (tmp_path / "out" / "summary.csv").read_text().splitlines()
+    assert len(summary) == 1 + SEEDS
+    assert all("not run: the Dask scheduler" in row for row in summary[1:])
+
+
+def test_a_scheduler_killed_mid_sweep_ends_it_with_one_line_and_the_summary(tmp_path):
+    import subprocess
+    import sys
+
+    from tests.sweep.conftest import _stop, start_dask
+
+    address, processes = start_dask(tmp_path, n_workers=1)
+    out = tmp_path / "out"
+    try:
+        _connected(address, 1)
+        sweep = write_sweep(tmp_path / "sweep.yaml", [0.0], name="killed")
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "biooc", "sweep", sweep, "-o", out, "--scheduler", address],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "BIOOC_DASK_TIMEOUT_S": "3"},
+        )
+        deadline = time.monotonic() + 300
+        while not list((out / "tasks").glob("*.h5")) and time.monotonic() < deadline:
+            assert proc.poll() is None, proc.communicate()
+            time.sleep(0.1)
+        finished = sorted(p.name for p in (out / "tasks").glob("*.h5"))
+        assert finished, "no task finished"
+        processes[0].send_signal(signal.SIGKILL)  # the scheduler
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        for p in processes:
+            _stop(p)
+    assert proc.returncode == 1, stderr
+    assert "Traceback" not in stderr
+    last = stderr.splitlines()[-1]
+    assert last.startswith(f"error: lost the Dask scheduler at {address} (no connection for 3 s)")
+    assert "lists the others as not run" in last
+    rows = (out / "summary.csv").read_text().splitlines()[1:]
+    assert len(rows) == SEEDS
+    done = [r for r in rows if ",True," in r]
+    assert len(done) >= len(finished)
+    assert all("not run: lost the Dask scheduler" in r for r in rows if r not in done)

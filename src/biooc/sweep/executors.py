@@ -9,8 +9,12 @@ a task that still cannot run comes back as a failed outcome with the reason.
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import math
 import multiprocessing
 import os
+import time
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -21,6 +25,12 @@ from biooc.sweep.tasks import Task, TaskOutcome, init_worker, run_task
 __all__ = ["DaskExecutor", "LocalExecutor", "default_workers", "make_executor"]
 
 POOL_RESTARTS = 3
+
+DASK_TIMEOUT_S = 30.0
+"""Seconds a sweep waits for a lost Dask scheduler to come back, or for a cluster without
+workers to get one, before it ends (``BIOOC_DASK_TIMEOUT_S`` replaces it)."""
+
+POLL_S = 1.0  # how often the cluster's health is looked at while tasks run
 
 
 def default_workers() -> int:
@@ -107,11 +117,30 @@ class LocalExecutor:
             self._pool = None
 
 
+def dask_timeout_s() -> float:
+    """How long a sweep waits for a lost Dask scheduler or for a worker before it gives up
+    (s): :data:`DASK_TIMEOUT_S`, or the environment variable ``BIOOC_DASK_TIMEOUT_S``."""
+    raw = os.environ.get("BIOOC_DASK_TIMEOUT_S", "")
+    try:
+        value = float(raw) if raw.strip() else DASK_TIMEOUT_S
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        msg = f"environment variable BIOOC_DASK_TIMEOUT_S={raw!r} must be a positive number of s"
+        raise SweepError(msg)
+    return value
+
+
 class DaskExecutor:
     """Tasks submitted to a running Dask distributed scheduler through ``Client``.
 
     The workers must run the same biooc (and CasADi, Ipopt) as the client: results are
     then identical to a local run's. Result files come back to the client as bytes.
+
+    When the scheduler cannot be reached, or has no worker, for :func:`dask_timeout_s`
+    (default :data:`DASK_TIMEOUT_S`), the tasks that did not finish come back as failed
+    outcomes ("not run") and :attr:`lost` says why; the sweep writes its summary and ends
+    with that line (exit code 1).
     """
 
     def __init__(self, address: str, *, timeout_s: float = 20.0) -> None:
@@ -120,6 +149,10 @@ class DaskExecutor:
         except ImportError as exc:  # pragma: no cover - a dependency of biooc
             msg = f"--scheduler needs dask.distributed ({exc})"
             raise SweepError(msg) from exc
+        self.timeout_s = dask_timeout_s()
+        # distributed logs every failed reconnection with its traceback; the sweep says it
+        # in one line instead
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
         try:
             self.client = Client(address, timeout=timeout_s, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -127,14 +160,37 @@ class DaskExecutor:
             raise SweepError(" ".join(msg.split())) from None
         self.address = address
         self.description = f"Dask scheduler {address}"
+        self.lost = ""
+        self._slots = 1
+        self._slots = self.slots
 
     @property
     def slots(self) -> int:
-        return max(1, sum(self.client.nthreads().values()))
+        """Threads of the cluster's workers (the last known number once it is lost)."""
+        with contextlib.suppress(Exception):  # the client's cached view: no round trip
+            workers = self.client.scheduler_info().get("workers", {}).values()
+            self._slots = max(1, sum(int(w.get("nthreads", 1)) for w in workers))
+        return self._slots
+
+    def _trouble(self) -> str:
+        """What is wrong with the cluster now, or ""."""
+        if self.client.status != "running":
+            return (
+                f"lost the Dask scheduler at {self.address} (no connection for "
+                f"{self.timeout_s:g} s)"
+            )
+        workers = self.client.scheduler_info().get("workers", {})
+        if not workers:
+            return (
+                f"the Dask scheduler at {self.address} has had no worker for {self.timeout_s:g} s"
+            )
+        return ""
 
     def run(self, tasks: list[Task]) -> Iterator[tuple[Task, TaskOutcome]]:
-        """Submit every task, yield each as it finishes."""
+        """Submit every task, yield each as it finishes; when the cluster is lost, yield the
+        others as not run."""
         import uuid
+        from concurrent.futures import CancelledError
 
         from dask.distributed import as_completed
 
@@ -143,22 +199,56 @@ class DaskExecutor:
             self.client.submit(run_task, t, key=f"biooc-{t.name}-{run_id}", pure=False): t
             for t in tasks
         }
+        ready = as_completed(list(futures), loop=self.client.loop)
+        pending, orphaned = set(futures), []
+        trouble_since = None
+        checked = time.monotonic()
         try:
-            for fut in as_completed(list(futures), loop=self.client.loop):
-                task = futures[fut]
-                try:
-                    outcome = fut.result()
-                except Exception as exc:  # e.g. KilledWorker: its workers died too often
-                    outcome = _failed(task, " ".join(f"dask: {type(exc).__name__}: {exc}".split()))
-                fut.release()
-                yield task, outcome
+            while pending or orphaned:
+                done = []
+                with contextlib.suppress(Exception):  # the connection may be gone
+                    if ready.has_ready():
+                        done = ready.next_batch(block=False)
+                if not done:
+                    time.sleep(POLL_S / 10)
+                for fut in done:
+                    pending.discard(fut)
+                    task = futures[fut]
+                    try:
+                        outcome = fut.result()
+                    except CancelledError:  # the scheduler went away with it
+                        orphaned.append(task)
+                        continue
+                    except Exception as exc:  # e.g. KilledWorker: its workers died too often
+                        text = f"dask: {type(exc).__name__}: {exc}"
+                        outcome = _failed(task, " ".join(text.split()))
+                    with contextlib.suppress(Exception):
+                        fut.release()
+                    yield task, outcome
+                if time.monotonic() - checked < POLL_S:
+                    continue
+                checked = time.monotonic()
+                trouble = self._trouble()
+                if not trouble:
+                    trouble_since = None
+                    if not (orphaned and not pending):
+                        continue
+                    trouble, trouble_since = "the Dask scheduler cancelled the tasks", -math.inf
+                trouble_since = time.monotonic() if trouble_since is None else trouble_since
+                if time.monotonic() - trouble_since >= self.timeout_s:
+                    self.lost = trouble
+                    for task in [*orphaned, *(futures[f] for f in pending)]:
+                        yield task, _failed(task, f"not run: {trouble}")
+                    return
         finally:
             for fut in futures:
-                if not fut.done():
-                    fut.cancel()
+                with contextlib.suppress(Exception):
+                    if not fut.done():
+                        fut.cancel()
 
     def close(self) -> None:
-        self.client.close()
+        with contextlib.suppress(Exception):
+            self.client.close(timeout=5)
 
 
 def make_executor(workers: int | None = None, scheduler: str | None = None):

@@ -22,7 +22,7 @@ from rich.table import Table
 
 from biooc.errors import InterruptError
 from biooc.scenario.budget import DEFAULT_MAX_TASKS
-from biooc.sweep.spec import SweepError, SweepInterruptedError, load_sweep
+from biooc.sweep.spec import ClusterLostError, SweepError, SweepInterruptedError, load_sweep
 from biooc.sweep.summary import (
     best_per_cell,
     copy_atomic,
@@ -283,6 +283,9 @@ def run_sweep(
         The scheduler cannot be reached or the output directory cannot be created.
     SweepInterruptedError
         After Ctrl-C, once the results and the summary of the finished tasks are written.
+    ClusterLostError
+        When the Dask scheduler or every worker was lost for longer than the timeout, once
+        the results and the summary (the tasks that did not finish as not run) are written.
     """
     from biooc.sweep.executors import make_executor
 
@@ -290,15 +293,23 @@ def run_sweep(
     preflight(spec, max_tasks)
     tasks = expand_sweep(spec)
     out_dir = Path(output) if output else spec.output_dir()
-    outcomes, interrupted = execute(
-        tasks,
-        out_dir,
-        lambda: make_executor(workers, scheduler),
-        quiet=quiet,
-        label=spec.file.name,
-    )
+    made = []
+
+    def make():
+        made.append(make_executor(workers, scheduler))
+        return made[-1]
+
+    outcomes, interrupted = execute(tasks, out_dir, make, quiet=quiet, label=spec.file.name)
     report = SweepReport(out_dir=out_dir, tasks=tasks, outcomes=outcomes, interrupted=interrupted)
     finish_sweep(report, quiet=quiet)
+    lost = getattr(made[0], "lost", "") if made else ""
+    if lost and not interrupted:
+        done = sum(o is not None and not o.error.startswith("not run: ") for o in outcomes)
+        msg = (
+            f"{lost}; {done} of {len(tasks)} tasks finished, {report.summary_files[0]} lists "
+            "the others as not run; run again to resume"
+        )
+        raise ClusterLostError(msg)
     if interrupted:
         done = sum(o is not None for o in outcomes)
         msg = (

@@ -33,7 +33,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from biooc.errors import BioocError, InterruptError, ScenarioError
 from biooc.scenario._base import field_error, refuse_booleans
 
-__all__ = ["SweepError", "SweepFile", "SweepInterruptedError", "SweepSpec", "load_sweep"]
+__all__ = [
+    "ClusterLostError",
+    "SweepError",
+    "SweepFile",
+    "SweepInterruptedError",
+    "SweepSpec",
+    "load_sweep",
+]
 
 
 class SweepError(BioocError):
@@ -42,6 +49,14 @@ class SweepError(BioocError):
     summary.)"""
 
     exit_code = 2
+
+
+class ClusterLostError(BioocError):
+    """Raised after a sweep on a Dask cluster lost its scheduler or every worker for longer
+    than the timeout (:func:`biooc.sweep.executors.dask_timeout_s`), once the results of the
+    finished tasks and the summary (the others as not run) are written. Exit code 1."""
+
+    exit_code = 1
 
 
 class SweepInterruptedError(InterruptError):
