@@ -110,3 +110,78 @@ def test_absurd_numbers_never_reach_the_numerics(tmp_path, old, new):
     assert old in text
     path.write_text(text.replace(old, new))
     assert "plausible range" in _error(path)
+
+
+# ----------------------------------------------------------------------------- corpus
+
+_ODD = [1e300, -1e300, 1e-300, -1e-300, 1e12, 1e13, -5.0, 0.0, 1e-9, 3.0e8]
+
+
+def _numeric_paths(node, prefix=()):
+    if isinstance(node, dict):
+        for k, v in node.items():
+            if k not in ("variants", "criterion_overrides"):
+                yield from _numeric_paths(v, (*prefix, k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _numeric_paths(v, (*prefix, i))
+    elif isinstance(node, int | float) and not isinstance(node, bool):
+        yield prefix
+
+
+def _build_corpus():
+    import yaml
+
+    docs = {p.stem: yaml.safe_load(p.read_text()) for p in sorted(SCENARIOS.glob("*.yaml"))}
+    return {k: v for k, v in docs.items() if isinstance(v.get("model"), dict)}
+
+
+_CORPUS = _build_corpus()
+
+
+def test_odd_magnitudes_never_reach_the_numerics_as_tracebacks(tmp_path_factory):
+    """Every numeric leaf of the shipped models (masses, sizes, points, gravity, bounds,
+    weights, time steps) set to a magnitude near the float limit, zero or a negative value:
+    the scenario loads and builds, or fails with one located error; never LinAlgError,
+    OverflowError or a NaN mass matrix."""
+    import copy
+
+    import numpy as np
+    import yaml
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    from biooc.errors import BioocError
+    from biooc.scenario.build import build_chain, build_simulation
+
+    tmp = tmp_path_factory.mktemp("magnitudes")
+
+    @settings(
+        max_examples=150,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+    @given(data=st.data())
+    def run(data):
+        name = data.draw(st.sampled_from(sorted(_CORPUS)))
+        doc = copy.deepcopy(_CORPUS[name])
+        paths = [p for p in _numeric_paths(doc) if p[0] in ("model", "simulation", "problem")]
+        path = data.draw(st.sampled_from(paths))
+        node = doc
+        for part in path[:-1]:
+            node = node[part]
+        node[path[-1]] = data.draw(st.sampled_from(_ODD))
+        file = tmp / "odd.yaml"
+        file.write_text(yaml.safe_dump(doc, sort_keys=False))
+        try:
+            spec = load_scenario(file).spec
+            chain = build_chain(spec.model)
+            assert np.all(np.isfinite(chain.mass_matrix))
+            if spec.simulation is not None:
+                build_simulation(spec, duration=3 * spec.simulation.dt)
+        except BioocError as exc:
+            assert "\n" not in str(exc)
+
+    run()

@@ -157,7 +157,11 @@ def test_unreachable_scheduler_is_a_one_line_error():
         DaskExecutor("tcp://127.0.0.1:9", timeout_s=1.0)
 
 
-def test_ctrl_c_stops_the_workers_and_writes_the_summary(tmp_path):
+@pytest.mark.parametrize(
+    ("signame", "code"),
+    [("SIGINT", 130), ("SIGTERM", 143)],  # Ctrl-C to the group; a job manager's SIGTERM
+)
+def test_ctrl_c_stops_the_workers_and_writes_the_summary(tmp_path, signame, code):
     import os
     import signal
     import subprocess
@@ -182,9 +186,12 @@ def test_ctrl_c_stops_the_workers_and_writes_the_summary(tmp_path):
                 break
         workers = psutil.Process(proc.pid).children(recursive=True)
         assert workers, "no worker process"
-        os.killpg(proc.pid, signal.SIGINT)
+        if signame == "SIGINT":
+            os.killpg(proc.pid, signal.SIGINT)
+        else:  # to the sweep's own process only: it stops its workers
+            proc.send_signal(signal.SIGTERM)
         rest = proc.stderr.read()
-        assert proc.wait(timeout=60) == 130, "".join(lines) + rest
+        assert proc.wait(timeout=60) == code, "".join(lines) + rest
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
