@@ -90,6 +90,10 @@ EXIT_CODES = (0, 1, 2, 130, 143)
 
 
 def _fail(exc: BioocError) -> None:
+    if isinstance(exc, InterruptError):  # exiting now: the interrupt watchdog may stand down
+        from biooc import interrupts
+
+        interrupts.acknowledge()
     if _state["debug"]:
         raise exc
     typer.echo(f"error: {exc}", err=True)
