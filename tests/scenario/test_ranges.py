@@ -185,3 +185,20 @@ def test_odd_magnitudes_never_reach_the_numerics_as_tracebacks(tmp_path_factory)
             assert "\n" not in str(exc)
 
     run()
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "words"),
+    [
+        ("mass: 0.05", "mass: 1.0e+300", "example.mass: point mass 1e+300 kg is outside"),
+        ("gearing: 1.0", "gearing: 1.0e+9", "example.gearing: gearing 1e+09 is outside"),
+        ("mass: 0.05", "mass: true", "example.mass: expected a number, found the YAML boolean"),
+    ],
+)
+def test_muscle_example_files_have_ranges_too(tmp_path, old, new, words):
+    """A point mass of 1e300 kg on the rat muscle ran Newton for minutes."""
+    from biooc.scenario.example import load_example
+
+    path = _mutated(tmp_path, SCENARIOS / "examples" / "e1a.yaml", old, new)
+    with pytest.raises(ScenarioError, match=words.replace("+", r"\+")):
+        load_example(path)

@@ -95,6 +95,13 @@ class ExampleScenario(Spec):
     simulation: ExampleSimulation
     output: ExampleOutput = Field(default_factory=ExampleOutput)
 
+    @model_validator(mode="after")
+    def _check_ranges(self) -> ExampleScenario:
+        from biooc.scenario.ranges import check_example
+
+        check_example(self)
+        return self
+
 
 @dataclass(frozen=True)
 class LoadedExample:

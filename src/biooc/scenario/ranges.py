@@ -16,6 +16,8 @@ a position                   :data:`POSITION_M`    joint points, targets, refere
 gravity                      :data:`GRAVITY`       model.gravity, per component
 torque bound                 :data:`TORQUE_NM`     problem.actuation (null: unbounded)
 criterion weight             :data:`WEIGHT`        problem.criteria (0 switches one off)
+muscle example               MASS_KG, GEARING,     example.mass, .gearing, .period
+                             PERIOD_S
 any other number             :data:`ANY_NUMBER`    every number of the document
 ===========================  ====================  ========================================
 """
@@ -36,6 +38,8 @@ POSITION_M = 100.0
 GRAVITY = 1000.0  # m/s^2, per component
 TORQUE_NM = (0.0, 1e6)  # exclusive lower end: a bound must admit some torque
 WEIGHT = (0.0, 1e9)
+GEARING = (1e-3, 1e3)  # 1, muscle examples
+PERIOD_S = (1e-3, 1e3)  # s, the square-wave stimulus of the arm example
 ANY_NUMBER = 1e12
 """Largest magnitude of any number in a scenario (the ranges above are tighter)."""
 
@@ -163,3 +167,22 @@ def check_scenario(scenario) -> None:
         for name, position in scenario.simulation.initial.position.items():
             _position(("simulation", "initial", "position", name), position)
     _every_number(scenario, ())
+
+
+def check_example(example_scenario) -> None:
+    """The ranges of a muscle example file (:mod:`biooc.scenario.example`): the point
+    mass, the gearing, the stimulus period and every other number.
+
+    Raises
+    ------
+    pydantic_core.PydanticCustomError
+        ``biooc_field`` with the location and the range.
+    """
+    ex = example_scenario.example
+    if getattr(ex, "mass", None) is not None:
+        _range(("example", "mass"), "point mass", ex.mass, *MASS_KG, "kg")
+    if getattr(ex, "gearing", None) is not None:
+        _range(("example", "gearing"), "gearing", ex.gearing, *GEARING, "")
+    if getattr(ex, "period", None) is not None:
+        _range(("example", "period"), "stimulus period", ex.period, *PERIOD_S, "s")
+    _every_number(example_scenario, ())
