@@ -12,7 +12,6 @@ from biooc.mechanics.simulate import simulate_variational
 from biooc.transcription.layout import DecisionLayout
 from biooc.transcription.problem import OptimalControlProblem
 
-
 IK_LENGTH_SCALE = 1e-3
 """m: unit of the target residual in the least-squares inverse kinematics."""
 IK_TOL = 1e-7
