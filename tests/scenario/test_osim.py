@@ -317,3 +317,23 @@ def test_screened_out_wraps_never_act_within_the_ranges(monkeypatch):
     samples = lo + np.random.default_rng(5).random((2000, 2)) * (hi - lo)
     a, b = (np.asarray(x) for x in f.map(len(samples))(samples.T))
     assert np.array_equal(a, b)
+
+
+def test_inverse_kinematics_of_a_point_on_two_coordinates():
+    """Three target equations, two coordinates: least squares finds the posture the target
+    was made from, and a target off the reachable surface is refused with its miss."""
+    import dataclasses
+
+    from biooc.errors import GuessError
+    from biooc.scenario.build import build_problem
+    from biooc.scenario.load import load_scenario
+    from biooc.transcription.guess import inverse_kinematics
+
+    setup = build_problem(load_scenario(ROOT / "scenarios" / "arm26_reach.yaml").spec)
+    problem = setup.problem
+    theta = inverse_kinematics(problem, setup.theta_start)
+    assert theta == pytest.approx(np.radians([45.0, 90.0]), abs=1e-6)
+    target = problem.final_points[0]
+    off = dataclasses.replace(target, target=target.target + np.array([0.0, 0.0, 0.002]))
+    with pytest.raises(GuessError, match="misses by"):
+        inverse_kinematics(problem, setup.theta_start, targets=[off])
