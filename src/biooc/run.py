@@ -735,6 +735,16 @@ def run_muscles(scenario: Path, *, output: Path | None = None, variant: str | No
         msg = "the model has no muscles"
         raise ScenarioError(msg, path=f"{scenario}: model.muscles")
     chain = build_chain(loaded.spec.model)
+    elbow = chain.joint_by_name.get("elbow")
+    if elbow is None or elbow.kind != "cardan":
+        # the sweep is the thesis' elbow (flexion, pronation); an imported OpenSim model's
+        # moment arms are checked against OpenSim's own (python -m biooc.osim_bench)
+        known = ", ".join(f"{j.name} ({j.kind})" for j in chain.joints)
+        msg = (
+            "biooc muscles sweeps the thesis' elbow, a cardan joint named 'elbow'; this model "
+            f"has none (joints: {known})"
+        )
+        raise ScenarioError(msg, path=f"{scenario}: model.joints")
     sweep = sweep_moment_arms(chain, muscles)
     table = Table(title=f"{loaded.spec.name}: moment arms at 90 deg flexion, neutral pronation")
     for col in ("muscle", "axis", "model (cm)", "Murray 1995 (cm)", "check"):

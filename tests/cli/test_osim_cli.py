@@ -145,3 +145,10 @@ def test_arm26_reach_full_resolution(tmp_path):
         assert f["solver"].attrs["objective"] <= ARM26_BEST_KNOWN * 1.05
         for name in POINTS_AND_CYLINDERS:
             assert np.all(np.isfinite(f["muscles"][name]["length"][()]))
+
+
+def test_muscles_command_refuses_a_model_without_the_thesis_elbow(tmp_path):
+    proc = biooc("muscles", ARM26_REACH, "-o", tmp_path / "m.png")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    [err] = [ln for ln in proc.stderr.splitlines() if not ln.startswith("warning:")]
+    assert "cardan joint named 'elbow'" in err and "r_elbow (revolute)" in err
