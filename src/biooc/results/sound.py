@@ -92,23 +92,22 @@ def unsound_reasons(f, *, max_total_bytes: float | None = None) -> list[str]:
             f"{max_total_bytes / 1e9:.3g} GB"
         )
         return reasons
-    values = {}
+    values = {}  # only time is kept; the others are read one block at a time
     for name, ds in readable.items():
         try:
-            values[name] = np.asarray(ds[()])
+            bad, big = _scan(ds)
+            if name == "time":
+                values[name] = np.asarray(ds[()])
         except (OSError, TypeError, ValueError) as exc:
             reasons.append(f"dataset {name} cannot be read ({' '.join(str(exc).split())})")
-    for name, a in values.items():
-        bad = _nonfinite(a)
+            continue
         if bad and (kind, name) not in MAY_BE_NAN:
             reasons.append(f"dataset {name} has {bad} NaN or Inf value{'s' * (bad > 1)}")
-        elif a.dtype.kind == "f" and a.size and not name.startswith("solver/"):
-            big = float(np.nanmax(np.abs(a), initial=0.0))
-            if big > MAX_MAGNITUDE:
-                reasons.append(
-                    f"dataset {name} holds {big:.3g}, beyond any plausible value "
-                    f"(|x| <= {MAX_MAGNITUDE:g})"
-                )
+        elif big > MAX_MAGNITUDE and not name.startswith("solver/"):
+            reasons.append(
+                f"dataset {name} holds {big:.3g}, beyond any plausible value "
+                f"(|x| <= {MAX_MAGNITUDE:g})"
+            )
     for gname, g in groups.items():
         for key, value in g.attrs.items():
             try:
@@ -121,6 +120,28 @@ def unsound_reasons(f, *, max_total_bytes: float | None = None) -> list[str]:
                 reasons.append(f"attribute {key} of {where} is {shown}, not finite")
     reasons += _shape_reasons(values, datasets)
     return reasons
+
+
+_BLOCK = 2**22  # values per read: 32 MB of float64
+
+
+def _scan(ds) -> tuple[int, float]:
+    """(non-finite values, largest finite magnitude) of a dataset, read in blocks along
+    its first axis."""
+    if ds.dtype.kind not in "fc":
+        return 0, 0.0
+    if not ds.shape:
+        a = np.asarray(ds[()])
+        return _nonfinite(a), float(np.nanmax(np.abs(a), initial=0.0)) if a.size else 0.0
+    rows = max(1, _BLOCK // max(1, int(np.prod(ds.shape[1:], dtype=float))))
+    bad, big = 0, 0.0
+    for start in range(0, ds.shape[0], rows):
+        a = np.asarray(ds[start : start + rows])
+        bad += _nonfinite(a)
+        finite = np.abs(a[np.isfinite(a)])
+        if finite.size:
+            big = max(big, float(finite.max()))
+    return bad, big
 
 
 def _shape_reasons(values: dict[str, np.ndarray], datasets: dict) -> list[str]:
@@ -137,14 +158,16 @@ def _shape_reasons(values: dict[str, np.ndarray], datasets: dict) -> list[str]:
         return ["dataset time is not strictly increasing (a zero or negative time step)"]
     n = t.size
     out = []
-    q = values.get("q")
-    if q is not None and (q.ndim != 2 or q.shape[0] != n or q.shape[1] % 12 or not q.shape[1]):
+    q = datasets.get("q")
+    if q is not None and (
+        len(q.shape) != 2 or q.shape[0] != n or q.shape[1] % 12 or not q.shape[1]
+    ):
         out.append(f"dataset q has shape {q.shape}; expected ({n}, 12 per body) like time")
-    for name, a in values.items():
-        if name.startswith(_NOT_PER_NODE) or name == "q" or a.ndim == 0:
+    for name, ds in datasets.items():
+        if name.startswith(_NOT_PER_NODE) or name == "q" or not ds.shape:
             continue
-        if a.shape[0] not in (n, n - 1):
+        if ds.shape[0] not in (n, n - 1):
             out.append(
-                f"dataset {name} has {a.shape[0]} rows; expected {n} (nodes) or {n - 1} (steps)"
+                f"dataset {name} has {ds.shape[0]} rows; expected {n} (nodes) or {n - 1} (steps)"
             )
     return out
