@@ -96,15 +96,35 @@ def _mutated(source: Path, tmp_path: Path, mutate) -> Path:
     return path
 
 
+def _invoke(*args):
+    """``biooc ARGS`` in this process (CliRunner; the real process is tested below)."""
+    from typer.testing import CliRunner
+
+    from biooc.cli import app
+
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
 @pytest.mark.parametrize("case", sorted(MUTATIONS))
 def test_check_reports_an_unsound_file_as_a_problem(case, sound_results, tmp_path):
     mutate, words = MUTATIONS[case]
     path = _mutated(sound_results["reach"], tmp_path, mutate)
+    result = _invoke("check", path)
+    assert result.exit_code == 1, result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+    problems = [line for line in result.stdout.splitlines() if ": problem: " in line]
+    assert problems and any(words in line for line in problems), result.stdout
+
+
+def test_a_real_process_check_and_report_of_an_unsound_file(sound_results, tmp_path):
+    path = _mutated(sound_results["reach"], tmp_path, _nan_in_q)
     proc = biooc_cli("check", path)
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr
-    problems = [line for line in proc.stdout.splitlines() if ": problem: " in line]
-    assert problems and any(words in line for line in problems), proc.stdout
+    assert f"{path}: problem: dataset q has 1 NaN or Inf value" in proc.stdout
+    line = assert_one_line_error(biooc_cli("report", path, "-o", tmp_path / "site"), 2)
+    assert f"{path}: unsound result: dataset q has 1 NaN or Inf value" in line
+    assert not (tmp_path / "site").exists()
 
 
 @pytest.mark.parametrize("case", sorted(MUTATIONS))
@@ -118,8 +138,11 @@ def test_readers_refuse_an_unsound_file_in_one_line(case, command, sound_results
         "export": ["export", path, "--format", "csv"],
         "init": ["solve", REACH, "--nodes", "6", "--init", path, "-o", tmp_path / "r.h5"],
     }[command]
-    line = assert_one_line_error(biooc_cli(*args), 2)
-    assert f"{path}: unsound result: " in line
+    result = _invoke(*args)
+    assert result.exit_code == 2, result.output
+    assert isinstance(result.exception, SystemExit | None)
+    [line] = result.stderr.splitlines()
+    assert line.startswith(f"error: {path}: unsound result: ")
     assert words in line
     assert {p.name for p in tmp_path.iterdir()} == before  # nothing written
 
