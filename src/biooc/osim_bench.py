@@ -30,9 +30,21 @@ flagged as not continuous at a posture."""
 JUMP_DEG = 0.25
 
 
+def _opensim():
+    """The opensim module, with its log file sink removed (it would write opensim.log into
+    the working directory) and only warnings and errors on the console."""
+    import opensim as osim
+
+    logger = getattr(osim, "Logger", None)
+    if logger is not None:
+        logger.removeFileSink()
+        logger.setLevelString("warn")
+    return osim
+
+
 def reference_table(model_path: str | Path) -> dict:
     """The reference table of ``model_path`` computed by OpenSim (see the module docstring)."""
-    import opensim as osim
+    osim = _opensim()
 
     model = osim.Model(str(model_path))
     state = model.initSystem()
@@ -95,7 +107,7 @@ def playback_lengths(model_path: str | Path, sto: str | Path) -> dict:
     OpenSim's own ``TimeSeriesTable``, applied to the model's coordinates (by column name, in
     the units the header declares), and per row the muscles whose OpenSim length jumps within
     +-:data:`JUMP_DEG` of it (as in the reference table)."""
-    import opensim as osim
+    osim = _opensim()
 
     model = osim.Model(str(model_path))
     state = model.initSystem()
