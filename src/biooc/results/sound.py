@@ -28,7 +28,10 @@ MAX_MAGNITUDE = 1e12
 """Largest magnitude of a trajectory or diagnostic value (SI units); Ipopt's own multipliers
 (``solver/``) may be larger."""
 
-MAY_BE_NAN = {("muscle_example", "diagnostics/energy_error_state")}
+MAY_BE_NAN = {
+    ("muscle_example", "diagnostics/energy_error_state"),
+    ("muscle_example", "diagnostics/energy_error_percent"),  # Eerr (6.16): NaN where W = 0
+}
 """(kind, dataset) pairs whose NaN entries mean "undefined here" by design."""
 
 _NOT_PER_NODE = ("model/", "solver/", "scenario", "sweep/", "time")
