@@ -149,7 +149,7 @@ def _scan(ds) -> tuple[int, float]:
 
 def _shape_reasons(values: dict[str, np.ndarray], datasets: dict) -> list[str]:
     if "time" not in datasets:
-        return ["dataset time is missing"]
+        return []  # a missing dataset: the reader's "incomplete biooc result ('time')"
     if "time" not in values:
         return []  # already reported
     t = values["time"]
