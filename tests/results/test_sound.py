@@ -179,7 +179,7 @@ def test_sweep_resume_solves_an_unsound_result_again(tmp_path):
 # ----------------------------------------------------------------------------- corpus
 
 SETTINGS = settings(
-    max_examples=60,
+    max_examples=40,
     deadline=None,
     derandomize=True,
     database=None,

@@ -168,7 +168,6 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
     from biooc.mechanics.discrete import DiscreteMechanics, node_multipliers
     from biooc.mechanics.simulate import Trajectory, diagnose
     from biooc.results.hdf5 import read_result
-
     from biooc.results.sound import unsound_reasons
 
     path = Path(path)
