@@ -352,3 +352,21 @@ def test_a_sweep_output_that_is_a_file_is_refused(tmp_path):
     line = assert_one_line_error(biooc_cli("sweep", sweep, "-o", out), 2)
     assert "it is a file, not a directory" in line
     assert out.read_text() == "not a directory\n"
+
+
+def test_ipopt_refusing_its_options_is_an_error_not_a_result(tmp_path):
+    """A linear solver that reaches Ipopt past the checks (a library caller's
+    SolverOptions) and that Ipopt cannot load ends in Invalid_Option at iteration 0: a
+    ScenarioError (exit 2), never a SolverResult that could be written over a file."""
+    from biooc.errors import ScenarioError
+    from biooc.scenario.build import build_problem
+    from biooc.scenario.load import load_scenario
+    from biooc.solve.driver import solve_problem, solver_options
+    from biooc.solve.linear_solvers import linear_solver_available
+
+    missing = next(s for s in ("ma57", "ma27", "pardiso") if not linear_solver_available(s))
+    spec = load_scenario(REACH).spec
+    options = solver_options(spec)
+    options.linear_solver = missing
+    with pytest.raises(ScenarioError, match="Invalid_Option"):
+        solve_problem(build_problem(spec, steps=6), options)
