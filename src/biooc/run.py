@@ -590,6 +590,11 @@ def _compare_tasks(scenario: Path, criteria: list[str], nodes, variant, prefix: 
 
     where = f"{base.path}: solver.linear_solver"
     check_linear_solver(base.spec.solver.linear_solver, where=where)
+    if base.spec.problem is not None:  # the budget before any task runs (exit 2)
+        from biooc.scenario.budget import check_nlp_budget
+
+        model, steps = base.spec.model, nodes or base.spec.problem.steps
+        check_nlp_budget(len(model.bodies), steps, len(model.muscles), where=str(base.path))
     tasks = [
         Task(
             scenario_path=str(scenario),
