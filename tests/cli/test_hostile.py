@@ -370,3 +370,14 @@ def test_ipopt_refusing_its_options_is_an_error_not_a_result(tmp_path):
     options.linear_solver = missing
     with pytest.raises(ScenarioError, match="Invalid_Option"):
         solve_problem(build_problem(spec, steps=6), options)
+
+
+def test_compare_over_the_memory_budget_is_refused_before_any_task(tmp_path):
+    out = tmp_path / "cmp"
+    proc = biooc_cli_2gb(
+        "compare", REACH, "--criteria", "effort,jerk", "--nodes", "20", "-o", out,
+        env={"BIOOC_MAX_MEMORY_GB": "0.1"},
+    )  # fmt: skip
+    line = assert_one_line_error(proc, 2)
+    assert "N = 20 steps and 3 bodies needs an estimated" in line
+    assert not out.exists()
