@@ -516,6 +516,14 @@ def scaling_table(name: str = "reach", steps=(13, 26, 52, 104, 208)) -> list[dic
     return rows
 
 
+def _save_rows(console: Console, out: Path, rows: list[dict]) -> None:
+    """Write benchmark rows as JSON, atomically."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    payload = json.dumps(rows, indent=2)
+    write_atomically(out, lambda tmp: tmp.write_text(payload))
+    console.print(f"wrote {out}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", help="JSON file (results/bench.json, results/multistart.json)")
@@ -554,11 +562,7 @@ def main(argv: list[str] | None = None) -> None:
         cols = ("steps", "status", "iterations", "objective", "construction_s", "ipopt_s",
                 "ipopt_per_iteration_ms", "peak_memory_MB")  # fmt: skip
         console.print(_table("reach against N", rows, cols))
-        out = Path(args.out or "results/scaling_bench.json")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        payload = json.dumps(rows, indent=2)
-        write_atomically(out, lambda tmp: tmp.write_text(payload))
-        console.print(f"wrote {out}")
+        _save_rows(console, Path(args.out or "results/scaling_bench.json"), rows)
         return
     if args.cache:
         names = args.problems.split(",") if args.problems else list(CACHE_SCENARIOS)
@@ -569,11 +573,7 @@ def main(argv: list[str] | None = None) -> None:
             for c in cols:
                 r.setdefault(c, "-")
         console.print(_table("the compiled cache: whole biooc solve commands", rows, cols))
-        out = Path(args.out or "results/cache_bench.json")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        payload = json.dumps(rows, indent=2)
-        write_atomically(out, lambda tmp: tmp.write_text(payload))
-        console.print(f"wrote {out}")
+        _save_rows(console, Path(args.out or "results/cache_bench.json"), rows)
         return
     if args.multistart is not None:
         out = Path(args.out or "results/multistart.json")

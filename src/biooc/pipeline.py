@@ -68,20 +68,26 @@ def _model_hash(nodes) -> str:
 def structure_key(problem, nodes) -> str:
     """The key under which a transcription of ``problem`` is reused: the model (through its
     node functions ``nodes``) and every problem field except the NLP parameters' values."""
+    blob = _fields_repr(problem, skip=()) + _model_hash(nodes)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _fields_repr(problem, skip: tuple[str, ...]) -> str:
+    """The problem's fields but the model (in the node functions), ``skip`` and the NLP
+    parameters' values (criterion weights, final-point targets, a fixed dt's value)."""
     data = {}
     for f in dataclasses.fields(problem):
-        if f.name in ("chain", "muscles"):
-            continue  # in the node functions
+        if f.name in ("chain", "muscles", *skip):
+            continue
         value = getattr(problem, f.name)
         if f.name == "criteria":
-            value = [(c.name, _canonical(c.options)) for c in value]  # weights are parameters
+            value = [(c.name, _canonical(c.options)) for c in value]
         elif f.name == "final_points":
-            value = [(fp.body, _canonical(fp.point)) for fp in value]  # targets are parameters
+            value = [(fp.body, _canonical(fp.point)) for fp in value]
         elif f.name == "dt":
-            value = value is not None  # a fixed dt is a parameter
+            value = value is not None
         data[f.name] = _canonical(value)
-    blob = repr(sorted(data.items())) + _model_hash(nodes)
-    return hashlib.sha256(blob.encode()).hexdigest()
+    return repr(sorted(data.items()))
 
 
 @dataclass
@@ -232,20 +238,13 @@ class Pipeline:
 
 
 def _without_criteria_key(problem) -> str:
-    """The problem's fields but its criteria (and the model by identity of its chain's
-    structure): criteria with equal keys can be transcribed together."""
+    """The problem's fields but its criteria (whether they lift the multipliers counts):
+    criteria with equal keys can be transcribed together."""
     from biooc.transcription.criteria import CRITERIA
 
-    data = {}
-    for f in dataclasses.fields(problem):
-        if f.name in ("chain", "muscles", "criteria"):
-            continue
-        value = getattr(problem, f.name)
-        if f.name == "final_points":
-            value = [(fp.body, _canonical(fp.point)) for fp in value]
-        data[f.name] = _canonical(value)
     lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria if c.name in CRITERIA)
-    return hashlib.sha256((repr(sorted(data.items())) + str(lam)).encode()).hexdigest()
+    blob = _fields_repr(problem, skip=("criteria",)) + str(lam)
+    return hashlib.sha256(blob.encode()).hexdigest()
 
 
 _PIPELINE: Pipeline | None = None
