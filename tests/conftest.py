@@ -41,7 +41,8 @@ def shipped_results(tmp_path_factory) -> dict[str, Path]:
     Returns a mapping of scenario file stem to its result file. Solves use a coarse mesh
     (``_TEST_STEPS``); simulations run for 0.5 s.
     """
-    from biooc.run import run_simulation, run_solve
+    from biooc.run.simulate import run_simulation
+    from biooc.run.solve import run_solve
     from biooc.scenario.load import load_scenario
 
     out_dir = tmp_path_factory.mktemp("shipped")
@@ -61,7 +62,7 @@ def shipped_results(tmp_path_factory) -> dict[str, Path]:
 def activation_dynamics_result(tmp_path_factory) -> Path:
     """arm_lift with ``--variant activation_dynamics`` (issue 17) at N = 10, solved once per
     session: the result file the activation checks, the replay and the report tests read."""
-    from biooc.run import run_solve
+    from biooc.run.solve import run_solve
 
     out = tmp_path_factory.mktemp("activation") / "arm_lift_activation_dynamics.h5"
     run_solve(

@@ -54,7 +54,7 @@ def test_every_dependency_is_pinned_and_installed_at_its_pin(extra):
 def test_a_result_records_the_versions_that_ran(tmp_path):
     import h5py
 
-    from biooc.run import run_solve
+    from biooc.run.solve import run_solve
 
     out, _ = run_solve(ROOT / "scenarios" / "reach.yaml", output=tmp_path / "r.h5", nodes=6,
                        quiet=True)  # fmt: skip

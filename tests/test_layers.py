@@ -157,6 +157,14 @@ def upward_imports(graph: dict[str, set[str]]) -> list[str]:
 
 def violations(src: Path = SRC) -> list[str]:
     graph = import_graph(src)
+    found = []
+    for module in sorted(graph):
+        try:
+            layer_of(module)
+        except LookupError as exc:
+            found.append(str(exc))
+    if found:
+        return found
     found = [f"cycle: {' <-> '.join(c)}" for c in cycles(graph)]
     found += [f"upward import: {u}" for u in upward_imports(graph)]
     return found

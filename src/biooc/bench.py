@@ -128,7 +128,8 @@ def report_speed(n_results: int = 10) -> dict:
     import tempfile
 
     from biooc.report.bench import bench_report
-    from biooc.run import run_simulation, run_solve
+    from biooc.run.simulate import run_simulation
+    from biooc.run.solve import run_solve
     from biooc.scenario.load import load_scenario
 
     with tempfile.TemporaryDirectory(prefix="biooc-bench-") as tmp:

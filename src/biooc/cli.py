@@ -115,7 +115,7 @@ def simulate(
     variant: VariantOption = None,
 ) -> None:
     """Forward-simulate a scenario and write an HDF5 result."""
-    from biooc.run import run_simulation
+    from biooc.run.simulate import run_simulation
 
     for hint, value in (("--dt", dt), ("--duration", duration)):
         if value is not None and not 0 < value < float("inf"):
@@ -172,7 +172,7 @@ def solve(
     written, with solver/success = false), 2 on bad input, 130 when interrupted (Ctrl-C stops
     Ipopt at its next iteration; nothing is written unless --keep-partial).
     """
-    from biooc.run import run_solve
+    from biooc.run.solve import run_solve
     from biooc.scenario.limits import MAX_STEPS
 
     if nodes is not None and not 4 <= nodes <= MAX_STEPS:
@@ -230,7 +230,7 @@ def compare(
     Exit code 0 when every solve succeeds, 1 when one failed or did not converge (its row says
     why), 2 on bad input, 130 when interrupted.
     """
-    from biooc.run import run_compare
+    from biooc.run.compare import run_compare
 
     names = [c.strip() for c in criteria.split(",") if c.strip()]
     if not names:
@@ -327,7 +327,7 @@ def muscles(
 ) -> None:
     """Moment arms and lengths of the muscles over the elbow's range, checked against Murray
     et al. (1995); flags jumps (paths flipping sides); plots them."""
-    from biooc.run import run_muscles
+    from biooc.run.muscles import run_muscles
 
     try:
         run_muscles(scenario, output=output, variant=variant)
@@ -345,7 +345,7 @@ def report(
 ) -> None:
     """Summarise result files and build a static report site (index, one page per result with
     figures and a 3D view, a comparison page per scenario); works offline from file://."""
-    from biooc.run import report_results
+    from biooc.run.report import report_results
 
     try:
         report_results(results, output=output)
@@ -373,7 +373,7 @@ def export(
     ] = None,
 ) -> None:
     """Export joint angles, torques, activations and muscle forces as CSV or OpenSim .sto."""
-    from biooc.run import run_export
+    from biooc.run.report import run_export
 
     try:
         run_export(result, fmt.value, output=output)
@@ -446,7 +446,7 @@ app.add_typer(cache_app, name="cache")
 def cache_info() -> None:
     """Show where the cache is, its entries (node function, compiled or not, size) and the
     compiler used."""
-    from biooc.run import show_cache
+    from biooc.run.cache import show_cache
 
     show_cache()
 

@@ -22,13 +22,23 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import os
+import platform
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Pipeline", "Solved", "pipeline", "structure_key"]
+__all__ = [
+    "Pipeline",
+    "Solved",
+    "pipeline",
+    "provenance",
+    "structure_key",
+    "summary_line",
+    "write_motion",
+]
 
 
 def _canonical(value) -> object:
@@ -256,3 +266,62 @@ def pipeline() -> Pipeline:
     if _PIPELINE is None:
         _PIPELINE = Pipeline()
     return _PIPELINE
+
+
+def provenance(loaded, setup) -> dict:
+    import casadi
+
+    from biooc import __version__
+    from biooc.solve.ipopt import ipopt_version
+
+    return {
+        "biooc_version": __version__,
+        "casadi_version": casadi.__version__,
+        "ipopt_version": ipopt_version(),
+        "linear_solver": loaded.spec.solver.linear_solver,
+        "scenario_sha256": loaded.sha256,
+        "numpy_version": np.__version__,
+        "package_versions": _package_versions(),
+        "python_version": platform.python_version(),
+        "platform": platform.platform(),
+        "openblas_coretype": os.environ.get("OPENBLAS_CORETYPE", ""),
+    }
+
+
+def _package_versions() -> str:
+    """JSON {distribution: version} of biooc's runtime dependencies as installed: the
+    versions that actually ran (compare constraints.txt)."""
+    import json
+    import re
+    from importlib import metadata
+
+    names = ["biooc"]
+    for req in metadata.requires("biooc") or []:
+        if "extra ==" not in req:
+            names.append(re.split(r"[ <>=!~;\[]", req, maxsplit=1)[0])
+    versions = {}
+    for name in names:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return json.dumps(versions, sort_keys=True)
+
+
+def write_motion(out: Path, loaded, setup, motion) -> Path:
+    """Write an optimal control result atomically."""
+    solved = Solved(loaded, setup, motion, built=False)
+    return pipeline().write(out, solved, provenance(loaded, setup))
+
+
+def summary_line(name: str, motion) -> str:
+    res, d = motion.result, motion.diagnostics
+    L = max(np.abs(d.angular_momentum).max(), 1e-300)
+    return (
+        f"{name}: {res.status} after {res.iterations} iterations in {res.wall_time_s:.2f} s; "
+        f"objective {res.objective:.6g}; constraint violation {res.constraint_violation:.1e}; "
+        f"final point error {motion.final_point_error:.1e} m, final momentum "
+        f"{motion.final_momentum:.1e} N s; max |g| {d.max_constraint_residual:.1e}, momentum "
+        f"residual {d.max_momentum_residual / L:.1e} rel.; constraints on the stored "
+        f"trajectory: " + ", ".join(f"{k} {v:.1e}" for k, v in motion.recovered_violations.items())
+    )

@@ -8,7 +8,7 @@ import h5py
 import numpy as np
 import pytest
 
-from biooc.run import run_simulation
+from biooc.run.simulate import run_simulation
 from biooc.scenario.example import is_example_file, load_example
 from tests.cli.test_cli import assert_one_line_error, biooc_cli
 

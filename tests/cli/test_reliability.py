@@ -226,7 +226,7 @@ def test_solving_twice_gives_bitwise_identical_datasets(tmp_path, shipped_result
     """reach at N = 10 solved again exactly as the session fixture solved it: every dataset
     is bitwise identical, and so is every attribute except the timings and the creation
     time (``TIMING_ATTRIBUTES``)."""
-    from biooc.run import run_solve
+    from biooc.run.solve import run_solve
 
     again = tmp_path / "reach.h5"
     run_solve(REACH, output=again, nodes=10, quiet=True)
@@ -250,7 +250,7 @@ def test_solving_twice_gives_bitwise_identical_datasets(tmp_path, shipped_result
     ],
 )
 def test_derived_output_names_stay_in_their_directory(tmp_path, parts, expected):
-    from biooc.run import derived_output
+    from biooc.run.console import derived_output
 
     base = tmp_path / "results" / "reach.h5"
     out = derived_output(base, *parts)

@@ -170,7 +170,7 @@ def test_compare_writes_one_result_per_criterion_and_a_table(tmp_path):
 def test_compare_without_a_scenario_runs_every_shipped_one_and_shares_builds(tmp_path, monkeypatch):
     """Without a scenario, compare runs COMPARE_SCENARIOS (two cheap ones here) as one job;
     on one worker, the criteria of a scenario share its build (built once per structure)."""
-    import biooc.run as run
+    import biooc.run.compare as run
 
     monkeypatch.setattr(run, "COMPARE_SCENARIOS", ("reach", "steering"))
     monkeypatch.chdir(Path(__file__).resolve().parents[2])

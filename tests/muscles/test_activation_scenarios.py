@@ -13,7 +13,7 @@ import pytest
 from biooc.muscles.activation import deactivation_excess
 from biooc.results.activation import TOL_DEACTIVATION
 from biooc.results.checks import check_result
-from biooc.run import run_solve
+from biooc.run.solve import run_solve
 from tests.muscles.test_throw_shape import BEST_KNOWN
 from tests.optimum import assert_first_order_conditions
 

@@ -23,7 +23,7 @@ import pytest
 
 from biooc.muscles import hill
 from biooc.muscles.actuation import MuscleSet
-from biooc.run import write_motion
+from biooc.pipeline import write_motion
 from biooc.scenario.build import build_problem
 from biooc.scenario.load import load_scenario
 from biooc.solve.driver import solve_problem, solver_options

@@ -64,7 +64,7 @@ def make_evil(source: Path, target: Path) -> Path:
 def example_results(tmp_path_factory) -> dict[str, Path]:
     """Muscle example results: ``e1a`` (variational), ``e1a-rk4`` and ``e2a`` (0.05 s of the
     arm lift), as written by ``biooc simulate scenarios/examples/...``."""
-    from biooc.run import run_simulation
+    from biooc.run.simulate import run_simulation
 
     out = tmp_path_factory.mktemp("examples")
     runs = {

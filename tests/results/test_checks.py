@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 from biooc.cli import app
 from biooc.results.checks import check_result
-from biooc.run import run_solve
+from biooc.run.solve import run_solve
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 import biooc
 from biooc.cli import app
 from biooc.errors import ResultError
-from biooc.run import run_simulation
+from biooc.run.simulate import run_simulation
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

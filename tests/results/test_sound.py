@@ -24,7 +24,8 @@ REACH = SCENARIOS / "reach.yaml"
 @pytest.fixture(scope="module")
 def sound_results(tmp_path_factory) -> dict[str, Path]:
     """A reach optimum at N = 6 and a short pendulum simulation."""
-    from biooc.run import run_simulation, run_solve
+    from biooc.run.simulate import run_simulation
+    from biooc.run.solve import run_solve
 
     tmp = tmp_path_factory.mktemp("sound")
     reach, pendulum = tmp / "reach.h5", tmp / "pendulum.h5"

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from biooc.run import run_compare, run_solve
+from biooc.run.compare import run_compare
+from biooc.run.solve import run_solve
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from biooc.run import write_motion
+from biooc.pipeline import write_motion
 from biooc.scenario.build import build_problem
 from biooc.scenario.load import load_scenario
 from biooc.solve.driver import solve_problem, solver_options

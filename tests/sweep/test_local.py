@@ -66,7 +66,7 @@ def test_one_result_per_task_storing_its_key(local_sweep):
 
 def test_seed_zero_equals_a_plain_solve(local_sweep, tmp_path):
     """Solving in a worker process changes nothing: seed 0 is ``biooc solve``'s optimum."""
-    from biooc.run import run_solve
+    from biooc.run.solve import run_solve
 
     task, out = next(
         (t, o) for t, o in zip(local_sweep.tasks, local_sweep.outcomes, strict=True)

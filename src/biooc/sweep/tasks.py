@@ -199,8 +199,7 @@ def _solve_into(task: Task, out: TaskOutcome) -> None:
     import h5py
     import numpy as np
 
-    from biooc.pipeline import pipeline
-    from biooc.run import _summary_line, write_motion
+    from biooc.pipeline import pipeline, summary_line, write_motion
     from biooc.scenario.load import load_scenario
 
     pipe = pipeline()  # kept by the worker from task to task: builds are reused
@@ -255,7 +254,7 @@ def _solve_into(task: Task, out: TaskOutcome) -> None:
         out.metrics["log_spiral_rms_m"] = log_spiral_rms(
             pts, np.asarray(spiral.center), np.asarray(spiral.normal)
         )
-    out.summary = _summary_line(task.name, motion)
+    out.summary = summary_line(task.name, motion)
     with tempfile.TemporaryDirectory(prefix="biooc-task-") as tmp:
         path = Path(tmp) / "result.h5"
         write_motion(path, loaded, setup, motion)

@@ -1,0 +1,115 @@
+"""``biooc report`` (a table of result files and the report site) and ``biooc export``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+from rich.table import Table
+
+from biooc.run.console import console
+
+
+def _solver_cells(f) -> tuple[str, str, str]:
+    """(status, criterion, objective) of an optimal control result, blanks otherwise."""
+    if "solver" not in f:
+        return "", "", ""
+    s = f["solver"].attrs
+    return str(s["status"]), str(s["criterion"]), f"{s['objective']:.6g}"
+
+
+def report_results(paths: list[Path], *, output: Path | None = None, site: bool = True) -> None:
+    """Print a table summarising result files, then (``site``) build the report site in
+    ``output`` (default ``report/`` beside the first file), see :mod:`biooc.report.site`.
+
+    Raises
+    ------
+    ResultError
+        If a file is missing, not a biooc result, or lacks a dataset or attribute the table
+        needs.
+    """
+    from biooc.errors import ResultError
+    from biooc.results.hdf5 import read_result
+
+    table = Table(title="biooc results")
+    for col in (
+        "file",
+        "scenario",
+        "kind",
+        "integrator",
+        "steps",
+        "max |g|",
+        "max momentum res.",
+        "energy drift (J)",
+        "max |Echec| (J)",
+        "wall time (s)",
+        "solver status",
+        "criterion",
+        "objective",
+    ):
+        table.add_column(col)
+    for path in paths:
+        with read_result(path) as f:
+            try:
+                d = f["diagnostics"]
+                E = np.asarray(d["energy_total"])
+                if str(f.attrs["kind"]) == "muscle_example":
+                    # E changes by the muscle work; its balance error is Echec (6.14)
+                    echec = np.max(np.abs(np.asarray(d["energy_error"])))
+                    residuals = ("", "", "", f"{echec:.2e}")
+                else:
+                    residuals = (
+                        f"{d.attrs['max_constraint_residual']:.2e}",
+                        f"{d.attrs['max_momentum_residual']:.2e}",
+                        f"{E[-1] - E[0]:+.3e}",
+                        "",
+                    )
+                row = (
+                    Path(path).name,
+                    str(f.attrs["scenario_name"]),
+                    str(f.attrs["kind"]),
+                    str(f.attrs.get("integrator", "")),
+                    str(len(f["time"]) - 1),
+                    *residuals,
+                    f"{d.attrs['wall_time_s']:.2f}",
+                    *_solver_cells(f),
+                )
+            except KeyError as exc:
+                msg = f"{path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"
+                raise ResultError(msg) from exc
+            table.add_row(*row)
+    Console(width=None if sys.stdout.isatty() else 220).print(table)
+    if site:
+        _build_report_site(paths, output)
+
+
+def _build_report_site(paths: list[Path], output: Path | None) -> None:
+    from biooc.report.site import build_site
+
+    out = Path(output) if output else Path(paths[0]).parent / "report"
+    with Progress(
+        TextColumn("[bold]report[/]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.description}"),
+        console=console,
+        transient=True,
+        disable=not console.is_terminal,
+    ) as bar:
+        task = bar.add_task("", total=len(paths))
+        site = build_site(
+            paths, out, progress=lambda label: bar.update(task, advance=1, description=label)
+        )
+    console.print(f"wrote {len(site.pages)} pages and {site.n_figures} figures to {site.index}")
+
+
+def run_export(path: Path, fmt: str, *, output: Path | None = None) -> Path:
+    """``biooc export``: a result as CSV or OpenSim Storage (.sto); returns the file."""
+    from biooc.report.export import export_result
+
+    out = export_result(path, fmt, output)
+    console.print(f"wrote {out}")
+    return out
