@@ -1,0 +1,510 @@
+"""The one reader of result files: a file of any kind read into a typed :class:`StoredResult`.
+
+:mod:`biooc.results.hdf5` (and :mod:`biooc.examples.result`) write the layout their
+docstrings describe; this module is the only code that reads it, so the string keys of the
+layout stay inside ``results/``. Every consumer (``check``, ``report``, ``export``, ``solve
+--init``, the sweep's resume, the results table) works on the dataclasses below.
+
+:func:`read_result` validates before it reads: the file exists, starts with the HDF5
+signature, opens, carries the root attribute ``kind`` (a :class:`Kind`) and, with ``sound``
+(the default), passes :func:`biooc.results.sound.unsound_reasons`. Any failure, a missing
+dataset or attribute while reading included, is one :class:`~biooc.errors.ResultError` whose
+message is one line naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from biooc.errors import ResultError
+
+__all__ = [
+    "Kind",
+    "Provenance",
+    "StoredJoint",
+    "StoredModel",
+    "StoredResult",
+    "StoredScenario",
+    "StoredSolver",
+    "StoredSweep",
+    "read_result",
+    "read_unsound_reasons",
+]
+
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+class Kind(str, Enum):
+    """The root attribute ``kind`` of a result file."""
+
+    SIMULATION = "simulation"
+    OPTIMAL_CONTROL = "optimal_control"
+    MUSCLE_EXAMPLE = "muscle_example"  # the thesis examples E1, E2 (results/example_result.py)
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """The root attributes: who wrote the file, when, and with which integrator.
+    ``example`` is the example's kind (``point_mass``, ``arm_lift``) of a muscle example,
+    else ""."""
+
+    biooc_version: str
+    scenario_name: str
+    created: str
+    integrator: str
+    example: str = ""
+
+
+@dataclass(frozen=True)
+class StoredScenario:
+    """The ``scenario`` dataset: the YAML text as loaded and, as attributes, the resolved
+    YAML (what the result was computed from), its sha256, the variant and the source path."""
+
+    text: str
+    resolved: str
+    sha256: str
+    variant: str
+    source: str
+
+    def resolved_mapping(self, path: Path) -> dict:
+        """The resolved YAML parsed (``{}`` when empty).
+
+        Raises
+        ------
+        ResultError
+            If it does not parse or is not a mapping (message naming ``path``).
+        """
+        import yaml
+
+        try:
+            resolved = yaml.safe_load(self.resolved) or {}
+        except yaml.YAMLError as exc:
+            msg = f"{path}: unreadable biooc result ({exc})"
+            raise ResultError(" ".join(msg.split())) from exc
+        if not isinstance(resolved, dict):
+            msg = f"{path}: unreadable biooc result (the stored resolved scenario is not a mapping)"
+            raise ResultError(msg)
+        return resolved
+
+
+@dataclass(frozen=True)
+class StoredModel:
+    """The ``model`` group: body names, masses (K,) kg, principal inertias (K, 3) kg m^2,
+    gravity (3,) m/s^2, the reference point (3,) m and the joint list (plain dicts: name,
+    type, parent, child, points in m, axes, formulation, n_dof)."""
+
+    bodies: list[str]
+    mass: np.ndarray
+    inertia: np.ndarray
+    gravity: np.ndarray
+    reference_point: np.ndarray
+    joints: list[dict]
+
+
+@dataclass(frozen=True)
+class StoredJoint:
+    """``joints/<j>``: its minimal coordinates ``angle`` (N+1, r_J) rad, the ``torque``
+    (N, r_J) N m where actuated, and the reactions (N+1, 3) N, N m where stored."""
+
+    name: str
+    type: str
+    angle: np.ndarray
+    torque: np.ndarray | None = None
+    reaction_force: np.ndarray | None = None
+    reaction_torque: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class StoredSolver:
+    """The ``solver`` group of an optimal control result: its attributes (status, success,
+    iterations, objective, criterion, terms, options, provenance; text decoded), the NLP
+    decision vector ``x`` and Ipopt's multipliers, and of a multi-start solve the ``starts``
+    columns (seed, objective, status, ...) with their attributes (summary, best_seed, ...)."""
+
+    attrs: dict[str, Any]
+    x: np.ndarray | None = None
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    starts: dict[str, np.ndarray] = field(default_factory=dict)
+    starts_attrs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class StoredSweep:
+    """The ``sweep`` group a sweep task adds: the task key, its inputs, cell, seed and
+    perturbation, the criteria values and metrics, the summary line and the worker."""
+
+    task_key: str
+    task: dict
+    cell: str
+    seed: int
+    perturbation: float
+    values: dict
+    metrics: dict
+    summary: str
+    worker: str
+
+
+@dataclass
+class StoredResult:
+    """One result file, read. Arrays in SI units (the layout of :mod:`biooc.results.hdf5`).
+
+    Every kind has ``kind``, ``provenance``, ``scenario``, ``time`` (N+1,) s and the
+    ``diagnostics`` datasets and attributes. A simulation or optimal control result
+    (``is_director``) also has ``model``, ``q``, ``p`` (N+1, 12K), ``multipliers`` (N+1, m),
+    ``com[body]`` (N+1, 3), ``joints``; an optimal control result ``controls`` (N, n_c) N m,
+    ``control_joints`` (joint -> [start, stop] columns), ``time_step`` s, ``solver``, and with
+    muscles ``muscles[name][key]`` (activation, force, velocity, fl, fv per interval; length,
+    directions, path_kind per node; with activation dynamics excitation, activation_node).
+    A muscle example (E1, E2) has ``coordinates`` (N+1, n) and ``muscle[key]`` (N+1,) for
+    length, cc_length, force, activation instead.
+    """
+
+    path: Path
+    kind: Kind
+    provenance: Provenance
+    scenario: StoredScenario
+    time: np.ndarray
+    diagnostics: dict[str, np.ndarray]
+    diagnostics_attrs: dict[str, Any]
+    model: StoredModel | None = None
+    q: np.ndarray | None = None
+    p: np.ndarray | None = None
+    multipliers: np.ndarray | None = None
+    com: dict[str, np.ndarray] = field(default_factory=dict)
+    joints: dict[str, StoredJoint] = field(default_factory=dict)
+    controls: np.ndarray | None = None
+    control_joints: dict[str, list[int]] = field(default_factory=dict)
+    time_step: float | None = None
+    muscles: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    solver: StoredSolver | None = None
+    sweep: StoredSweep | None = None
+    coordinates: np.ndarray | None = None
+    muscle: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.time) - 1
+
+    @property
+    def is_director(self) -> bool:
+        """A result of the director-formulation chain (simulation or optimal control)."""
+        return self.kind is not Kind.MUSCLE_EXAMPLE
+
+    @property
+    def dt(self) -> float:
+        """The time step (s): the stored ``time_step`` of an optimal control result, else
+        the first step of the time grid."""
+        if self.time_step is not None:
+            return self.time_step
+        return float(self.time[1] - self.time[0])
+
+    @property
+    def torques(self) -> dict[str, np.ndarray]:
+        """The stored joint torques (N, r_J), actuated joints only."""
+        return {n: j.torque for n, j in self.joints.items() if j.torque is not None}
+
+
+# ------------------------------------------------------------------------------ opening
+
+
+def _text(value) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _attrs(obj) -> dict[str, Any]:
+    """The attributes of an HDF5 object, text decoded."""
+    return {k: (_text(v) if isinstance(v, (str, bytes)) else v) for k, v in obj.attrs.items()}
+
+
+def _get(group, key: str):
+    """``group[key]``; a missing object raises KeyError naming its full path."""
+    if key not in group:
+        raise KeyError(f"missing {group.name.rstrip('/')}/{key}".replace(" /", " "))
+    return group[key]
+
+
+def _attr(obj, key: str):
+    if key not in obj.attrs:
+        where = obj.name.strip("/")
+        raise KeyError(f"missing attribute {key}" + (f" of {where}" if where else ""))
+    return obj.attrs[key]
+
+
+def _array(group, key: str, shape: tuple = ()) -> np.ndarray:
+    """A dataset as float array, checked against the expected leading shape."""
+    a = np.asarray(_get(group, key), float)
+    if a.shape[: len(shape)] != shape:
+        msg = f"{group.name.rstrip('/')}/{key} has shape {a.shape}, expected {shape}".lstrip("/")
+        raise ValueError(msg)
+    return a
+
+
+def _open(path: Path):
+    """The file opened read-only after the checks every reader needs; returns (h5py file,
+    Kind). The caller closes the file."""
+    import h5py
+
+    if not path.exists():
+        msg = f"{path}: no such result file"
+        raise ResultError(msg)
+    if not path.is_file():
+        msg = f"{path}: not a file"
+        raise ResultError(msg)
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(len(_HDF5_SIGNATURE))
+    except OSError as exc:
+        msg = f"{path}: cannot read ({exc.strerror or exc})"
+        raise ResultError(msg) from exc
+    if head != _HDF5_SIGNATURE:
+        what = "empty file" if not head else "not an HDF5 file (no HDF5 signature)"
+        msg = f"{path}: {what}; expected a biooc result (.h5)"
+        raise ResultError(msg)
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        detail = " ".join(str(exc).split())
+        msg = f"{path}: truncated or corrupt HDF5 file ({detail})"
+        raise ResultError(msg) from exc
+    try:
+        kind = f.attrs.get("kind")
+    except OSError as exc:
+        f.close()
+        msg = f"{path}: corrupt HDF5 file ({' '.join(str(exc).split())})"
+        raise ResultError(msg) from exc
+    if kind is None:
+        f.close()
+        msg = f"{path}: not a biooc result (root attribute 'kind' missing)"
+        raise ResultError(msg)
+    try:
+        return f, Kind(_text(kind))
+    except ValueError:
+        f.close()
+        known = ", ".join(k.value for k in Kind)
+        msg = f"{path}: not a biooc result of a known kind ({_text(kind)!r}; known: {known})"
+        raise ResultError(msg) from None
+
+
+def _reasons(f) -> list[str]:
+    from biooc.results.sound import unsound_reasons
+
+    try:
+        return unsound_reasons(f)
+    except (OSError, KeyError) as exc:
+        return [f"cannot be read ({' '.join(str(exc).split())})"]
+
+
+def _damaged(path: Path, exc: BaseException) -> ResultError:
+    detail = " ".join(str(exc.args[0] if exc.args else exc).split())
+    if isinstance(exc, OSError):
+        return ResultError(f"{path}: corrupt biooc result ({detail})")
+    if isinstance(exc, KeyError):
+        return ResultError(f"{path}: incomplete biooc result ({detail})")
+    return ResultError(f"{path}: unreadable biooc result ({detail})")
+
+
+def read_unsound_reasons(path: str | Path) -> list[str]:
+    """Why the result file ``path`` is not sound (:func:`biooc.results.sound.
+    unsound_reasons`); empty when it is. ``biooc check`` reports each as a problem.
+
+    Raises
+    ------
+    ResultError
+        If it is missing, not HDF5, truncated or corrupt, or not a biooc result.
+    """
+    path = Path(path)
+    f, _ = _open(path)
+    with f:
+        return _reasons(f)
+
+
+def read_result(path: str | Path, *, sound: bool = True, arrays: bool = True) -> StoredResult:
+    """Read a result file of any :class:`Kind`.
+
+    With ``sound`` (the default) the file must pass :func:`biooc.results.sound.
+    unsound_reasons` (finite, shapes consistent with ``time``, datasets within the budget).
+    Without ``arrays`` only the attributes, the scenario and ``time`` are read (the
+    trajectory fields stay empty): for a table of many files or the sweep's resume.
+
+    Raises
+    ------
+    ResultError
+        If it is missing, a directory, not HDF5 (judged by its first bytes), truncated or
+        corrupt, not a result of biooc, (``sound``) not sound, or lacks a dataset or
+        attribute of its layout. The message is one line naming the file.
+    """
+    path = Path(path)
+    f, kind = _open(path)
+    with f:
+        if sound:
+            reasons = _reasons(f)
+            if reasons:
+                more = (
+                    f" (and {len(reasons) - 1} more; biooc check lists them)"
+                    if len(reasons) > 1
+                    else ""
+                )
+                msg = f"{path}: unsound result: {reasons[0]}{more}"
+                raise ResultError(msg)
+        try:
+            return _read(path, f, kind, arrays)
+        except (OSError, KeyError, ValueError, TypeError) as exc:
+            raise _damaged(path, exc) from exc
+
+
+def _read(path: Path, f, kind: Kind, arrays: bool) -> StoredResult:
+    d = _get(f, "diagnostics")
+    diagnostics_attrs = _attrs(d)
+    sc = _get(f, "scenario")
+    scenario = StoredScenario(
+        text=_text(sc[()]),
+        resolved=_text(sc.attrs.get("resolved", "")),
+        sha256=_text(sc.attrs.get("sha256", "")),
+        variant=_text(sc.attrs.get("variant", "")),
+        source=_text(sc.attrs.get("source", "")),
+    )
+    provenance = Provenance(
+        biooc_version=_text(f.attrs.get("biooc_version", "")),
+        scenario_name=_text(f.attrs.get("scenario_name", path.stem)),
+        created=_text(f.attrs.get("created", "")),
+        integrator=_text(f.attrs.get("integrator", "")),
+        example=_text(_attr(f, "example")) if kind is Kind.MUSCLE_EXAMPLE else "",
+    )
+    time = np.asarray(_get(f, "time"), float)
+    out = StoredResult(
+        path=path,
+        kind=kind,
+        provenance=provenance,
+        scenario=scenario,
+        time=time,
+        diagnostics={},
+        diagnostics_attrs=diagnostics_attrs,
+    )
+    if "solver" in f:
+        out.solver = StoredSolver(attrs=_attrs(f["solver"]))
+    if "sweep" in f:
+        out.sweep = _read_sweep(f["sweep"])
+    if not arrays:
+        return out
+    if kind is Kind.MUSCLE_EXAMPLE:
+        _read_example(f, out)
+    else:
+        _read_director(f, out)
+    return out
+
+
+def _read_sweep(g) -> StoredSweep:
+    a = g.attrs
+    return StoredSweep(
+        task_key=_text(_attr(g, "task_key")),
+        task=json.loads(_text(a.get("task", "{}"))),
+        cell=_text(a.get("cell", "")),
+        seed=int(a.get("seed", 0)),
+        perturbation=float(a.get("perturbation", 0.0)),
+        values=json.loads(_text(_attr(g, "values"))),
+        metrics=json.loads(_text(_attr(g, "metrics"))),
+        summary=_text(_attr(g, "summary")),
+        worker=_text(_attr(g, "worker")),
+    )
+
+
+def _read_director(f, out: StoredResult) -> None:
+    d = f["diagnostics"]
+    out.diagnostics = {k: np.asarray(d[k]) for k in d}
+    m = _get(f, "model")
+    joints = json.loads(_text(_get(m, "joints")[()]))
+    out.model = StoredModel(
+        bodies=[_text(b) for b in _get(m, "bodies")[()]],
+        mass=np.asarray(_get(m, "mass"), float),
+        inertia=np.asarray(_get(m, "inertia"), float),
+        gravity=np.asarray(_get(m, "gravity"), float),
+        reference_point=np.asarray(_get(m, "reference_point"), float),
+        joints=joints,
+    )
+    out.q = np.asarray(_get(f, "q"), float)
+    out.p = np.asarray(_get(f, "p"), float)
+    out.multipliers = np.asarray(_get(f, "multipliers"), float)
+    bodies = _get(f, "bodies")
+    out.com = {name: np.asarray(_get(g, "com"), float) for name, g in bodies.items()}
+    jg = _get(f, "joints")
+    for j in joints:
+        g = _get(jg, j["name"])
+
+        def optional(key: str, g=g) -> np.ndarray | None:
+            return np.asarray(g[key], float) if key in g else None
+
+        reaction = optional("reaction_force")
+        out.joints[j["name"]] = StoredJoint(
+            name=j["name"],
+            type=_text(g.attrs.get("type", j.get("type", ""))),
+            angle=np.asarray(_get(g, "angle"), float),
+            torque=optional("torque"),
+            reaction_force=reaction,
+            reaction_torque=None
+            if reaction is None
+            else np.asarray(_get(g, "reaction_torque"), float),
+        )
+    if "controls" in f:
+        c = f["controls"]
+        out.controls = np.asarray(_get(c, "tau"), float)
+        out.control_joints = json.loads(_text(c.attrs.get("joints", "{}")))
+    if "time_step" in f:
+        out.time_step = float(f["time_step"][()])
+    if "muscles" in f:
+        out.muscles = {name: {k: np.asarray(g[k]) for k in g} for name, g in f["muscles"].items()}
+    if "solver" in f:
+        s = f["solver"]
+
+        def vector(key: str) -> np.ndarray | None:
+            return np.asarray(s[key]) if key in s else None
+
+        starts, starts_attrs = {}, {}
+        if "starts" in s:
+            starts = {k: np.asarray(v) for k, v in s["starts"].items()}
+            starts_attrs = _attrs(s["starts"])
+        out.solver = StoredSolver(
+            attrs=_attrs(s),
+            x=vector("x"),
+            lam_x=vector("lam_x"),
+            lam_g=vector("lam_g"),
+            starts=starts,
+            starts_attrs=starts_attrs,
+        )
+
+
+EXAMPLE_MUSCLE_KEYS = ("length", "cc_length", "force", "activation")
+"""The per-node series of the ``muscle`` group of a muscle example result."""
+
+_EXAMPLE_PER_STEP = ("muscle_work", "energy_error", "energy_error_percent", "energy_error_state")
+
+
+def _read_example(f, out: StoredResult) -> None:
+    time = out.time
+    if time.ndim != 1 or len(time) < 2:
+        msg = f"time has shape {time.shape}, expected at least two nodes"
+        raise ValueError(msg)
+    nodes, steps = (len(time),), (len(time) - 1,)
+    coordinates = _array(f, "coordinates", nodes)
+    out.coordinates = coordinates.reshape(len(time), -1)
+    m = _get(f, "muscle")
+    out.muscle = {k: _array(m, k, nodes) for k in EXAMPLE_MUSCLE_KEYS}
+    d = f["diagnostics"]
+    diag = {"energy_total": _array(d, "energy_total", nodes)}
+    diag.update({k: _array(d, k, steps) for k in _EXAMPLE_PER_STEP})
+    if "angular_momentum" in d:
+        L = _array(d, "angular_momentum", nodes)
+        diag["angular_momentum"] = L.reshape(len(time), 3)
+        diag["angular_momentum_error"] = _array(d, "angular_momentum_error", steps).reshape(
+            len(time) - 1, 3
+        )
+    out.diagnostics = diag
