@@ -35,6 +35,7 @@ __all__ = [
     "Solved",
     "pipeline",
     "provenance",
+    "read_previous_solve",
     "structure_key",
     "summary_line",
     "write_motion",
@@ -198,7 +199,7 @@ class Pipeline:
             solve_setup,
             solver_options(loaded.spec),
             guess=loaded.spec.solver.initial_guess,
-            init_file=init,
+            init=None if init is None else read_previous_solve(init),
             feasibility_first=loaded.spec.solver.feasibility_first,
             report=report,
             perturb_seed=seed,
@@ -306,6 +307,36 @@ def _package_versions() -> str:
         except metadata.PackageNotFoundError:
             versions[name] = "not installed"
     return json.dumps(versions, sort_keys=True)
+
+
+def read_previous_solve(path: Path):
+    """A previous result file as the start of a solve (``--init``): a
+    :class:`~biooc.solve.driver.PreviousSolve`.
+
+    Raises
+    ------
+    ResultError
+        If the file cannot be read (:func:`biooc.results.read.read_result`) or is not a
+        result of the director chain (a muscle example).
+    """
+    from biooc.errors import ResultError
+    from biooc.results.read import read_result
+    from biooc.solve.driver import PreviousSolve
+
+    stored = read_result(path)
+    if not stored.is_director:
+        msg = f"{path}: a {stored.kind} result has no director trajectory to start from"
+        raise ResultError(msg)
+    solver = stored.solver
+    return PreviousSolve(
+        path=path,
+        q=stored.q,
+        time=stored.time,
+        controls=stored.controls,
+        x=None if solver is None else solver.x,
+        lam_x=None if solver is None else solver.lam_x,
+        lam_g=None if solver is None else solver.lam_g,
+    )
 
 
 def write_motion(out: Path, loaded, setup, motion) -> Path:

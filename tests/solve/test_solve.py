@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from biooc.pipeline import write_motion
+from biooc.pipeline import read_previous_solve, write_motion
 from biooc.scenario.build import build_problem
 from biooc.scenario.load import load_scenario
 from biooc.solve.driver import solve_problem, solver_options
@@ -127,7 +127,7 @@ def reach_result(tmp_path_factory):
 @pytest.fixture(scope="module")
 def warm_reach(reach_result):
     path, previous = reach_result
-    _, _, motion = solve("reach", COARSE["reach"][0], init_file=path)
+    _, _, motion = solve("reach", COARSE["reach"][0], init=read_previous_solve(path))
     return previous, motion
 
 
@@ -166,7 +166,7 @@ def test_non_convergence_is_a_result():
 def test_a_result_on_another_grid_is_resampled_as_guess(reach_result):
     path, _ = reach_result
     nodes = COARSE["reach"][0] + 4
-    _, _, motion = solve("reach", nodes, init_file=path)
+    _, _, motion = solve("reach", nodes, init=read_previous_solve(path))
     assert motion.result.success
     assert motion.guess.startswith("result ")
     assert motion.trajectory.n_steps == nodes

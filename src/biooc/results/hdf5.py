@@ -391,6 +391,37 @@ def _write_muscles(f: h5py.File, muscles: dict) -> None:
                 _dataset(g, key, values[key], unit, description)
 
 
+def add_sweep_group(
+    path: str | Path,
+    *,
+    task_key: str,
+    task: dict,
+    cell: str,
+    seed: int,
+    perturbation: float,
+    values: dict,
+    metrics: dict,
+    summary: str,
+    worker: str,
+) -> None:
+    """Add to the result ``path`` the ``sweep`` group of a sweep task: its key and inputs
+    (JSON), the evaluated criteria and metrics (JSON), and its seed (1) and perturbation (1)
+    as attributes. The file is modified in place (a task's result in its own temporary
+    directory)."""
+    with h5py.File(path, "a") as f:
+        g = f.create_group("sweep")
+        g.attrs["task_key"] = task_key
+        g.attrs["task"] = json.dumps(task, default=str)
+        g.attrs["cell"] = cell
+        g.attrs["seed"] = seed
+        g.attrs["perturbation"] = perturbation
+        g.attrs["values"] = json.dumps(values)
+        g.attrs["metrics"] = json.dumps(metrics)
+        g.attrs["summary"] = summary
+        g.attrs["worker"] = worker
+        g.attrs["unit"] = "seed and perturbation: 1; values: the criteria's units; metrics: m"
+
+
 def write_hdf5(path: str | Path, fill: Callable[[h5py.File], None]) -> Path:
     """Create the HDF5 file ``path`` by ``fill(h5py.File)``, atomically
     (:func:`biooc.results.atomic.write_atomically`).

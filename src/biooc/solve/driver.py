@@ -10,6 +10,7 @@ import casadi as ca
 import numpy as np
 
 from biooc.errors import GuessError
+from biooc.mechanics.bodies import BODY_COORDINATES
 from biooc.mechanics.discrete import DiscreteMechanics, node_multipliers
 from biooc.mechanics.simulate import Diagnostics, Trajectory, diagnose
 from biooc.muscles.actuation import muscle_states
@@ -55,12 +56,28 @@ def solver_options(spec) -> SolverOptions:
     )
 
 
-def initial_guess(setup, tr: Transcription, kind: str, init_file: Path | None = None):
+@dataclass(frozen=True)
+class PreviousSolve:
+    """A previous result to start from (``--init``), read by the caller: its configurations
+    ``q`` (N+1, n_q), ``time`` (N+1,) s, ``controls`` (N, n_c) or None, and the NLP point
+    ``x`` with Ipopt's multipliers ``lam_x``, ``lam_g`` when the file stores them. ``path``
+    names it in messages."""
+
+    path: Path
+    q: np.ndarray
+    time: np.ndarray
+    controls: np.ndarray | None = None
+    x: np.ndarray | None = None
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+
+
+def initial_guess(setup, tr: Transcription, kind: str, init: PreviousSolve | None = None):
     """Decision vector to start from and a description of where it came from."""
     problem = setup.problem
     dt = problem.dt if problem.dt is not None else float(np.mean(problem.dt_bounds))
-    if init_file is not None:
-        return guess_from_result(problem, tr, init_file), f"result {init_file}"
+    if init is not None:
+        return guess_from_result(problem, tr, init), f"result {init.path}"
     if kind == "simulation":
         return simulation_guess(problem, tr.layout, dt), "forward simulation"
     theta_end = setup.theta_start
@@ -71,31 +88,24 @@ def initial_guess(setup, tr: Transcription, kind: str, init_file: Path | None = 
     )
 
 
-def warm_start_from_result(tr: Transcription, path: Path):
+def warm_start_from_result(tr: Transcription, init: PreviousSolve):
     """(x, (lam_x, lam_g)) stored by a previous solve of the same NLP, or None when the file
     has none or its sizes differ (then :func:`guess_from_result` resamples it)."""
-    from biooc.results.hdf5 import read_result
-
-    with read_result(path) as f:
-        if "solver/x" not in f or "solver/lam_g" not in f:
-            return None
-        x, lam_x, lam_g = (np.asarray(f[f"solver/{k}"]) for k in ("x", "lam_x", "lam_g"))
+    if init.x is None or init.lam_g is None:
+        return None
+    x, lam_x, lam_g = init.x, init.lam_x, init.lam_g
     if x.size != tr.layout.size or lam_g.size != tr.g.shape[0]:
         return None
     return x, (lam_x, lam_g)
 
 
-def guess_from_result(problem: OptimalControlProblem, tr: Transcription, path: Path):
+def guess_from_result(problem: OptimalControlProblem, tr: Transcription, init: PreviousSolve):
     """A previous result as the initial guess (resampled in time when N differs)."""
-    from biooc.results.hdf5 import read_result
-
-    with read_result(path) as f:
-        q = np.asarray(f["q"])
-        time = np.asarray(f["time"])
-        controls = np.asarray(f["controls/tau"]) if "controls/tau" in f else None
+    path, q, time, controls = init.path, init.q.copy(), init.time, init.controls
     if q.shape[1] != problem.chain.n_q:
         msg = (
-            f"{path}: its model has {q.shape[1] // 12} bodies, the problem {problem.chain.n_bodies}"
+            f"{path}: its model has {q.shape[1] // BODY_COORDINATES} bodies, "
+            f"the problem {problem.chain.n_bodies}"
         )
         raise GuessError(msg)
     N = problem.n_steps
@@ -282,7 +292,7 @@ def solve_problem(
     options: SolverOptions,
     *,
     guess: str = "interpolation",
-    init_file: Path | None = None,
+    init: PreviousSolve | None = None,
     feasibility_first: bool = False,
     report: Callable[[int, float, float], None] | None = None,
     perturb_seed: int | None = None,
@@ -297,13 +307,13 @@ def solve_problem(
     """
     problem = setup.problem
     tr = transcription if transcription is not None else transcribe(problem)
-    warm = warm_start_from_result(tr, init_file) if init_file is not None else None
+    warm = warm_start_from_result(tr, init) if init is not None else None
     duals = None
     if warm is not None:
         x0, duals = warm
-        origin = f"warm start from {init_file} (primal and dual)"
+        origin = f"warm start from {init.path} (primal and dual)"
     else:
-        x0, origin = initial_guess(setup, tr, guess, init_file)
+        x0, origin = initial_guess(setup, tr, guess, init)
     if perturb_seed:
         x0 = perturb_guess(problem, tr.layout, x0, int(perturb_seed), perturbation)
         duals = None  # the multipliers of an optimum do not fit a perturbed point
@@ -321,9 +331,7 @@ def solve_problem(
     diag = diagnose(problem.chain, traj, dm)
     errors = [0.0]
     for fp in problem.final_points:
-        k = problem.chain.body_index[fp.body]
-        qb = traj.q[-1, 12 * k : 12 * k + 12]
-        x_end = qb[0:3] + fp.point[0] * qb[3:6] + fp.point[1] * qb[6:9] + fp.point[2] * qb[9:12]
+        x_end = problem.chain.body_point_numeric(traj.q[-1], fp.body, fp.point)
         errors.append(float(np.abs(x_end - fp.target).max()))
     qs = ca.SX.sym("q", problem.chain.n_q)
     P = np.asarray(ca.Function("P", [qs], [problem.chain.null_space(qs)])(traj.q[-1]))

@@ -196,10 +196,10 @@ def run_task(task: Task) -> TaskOutcome:
 def _solve_into(task: Task, out: TaskOutcome) -> None:
     import tempfile
 
-    import h5py
     import numpy as np
 
     from biooc.pipeline import pipeline, summary_line, write_motion
+    from biooc.results.hdf5 import add_sweep_group
     from biooc.scenario.load import load_scenario
 
     pipe = pipeline()  # kept by the worker from task to task: builds are reused
@@ -258,61 +258,54 @@ def _solve_into(task: Task, out: TaskOutcome) -> None:
     with tempfile.TemporaryDirectory(prefix="biooc-task-") as tmp:
         path = Path(tmp) / "result.h5"
         write_motion(path, loaded, setup, motion)
-        with h5py.File(path, "a") as f:
-            write_task_group(f, task, out)
+        add_sweep_group(
+            path,
+            task_key=task.key,
+            task=task.inputs(),
+            cell=task.cell,
+            seed=task.seed,
+            perturbation=task.perturbation,
+            values=out.values,
+            metrics=out.metrics,
+            summary=out.summary,
+            worker=out.worker,
+        )
         out.result = path.read_bytes()
-
-
-def write_task_group(f, task: Task, out: TaskOutcome) -> None:
-    """The ``sweep`` group of a task's result: its key and inputs (JSON), the evaluated
-    criteria and metrics (JSON), and its seed (1) and perturbation (1) as attributes."""
-    g = f.create_group("sweep")
-    g.attrs["task_key"] = task.key
-    inputs = task.inputs()
-    g.attrs["task"] = json.dumps(inputs, default=str)
-    g.attrs["cell"] = task.cell
-    g.attrs["seed"] = task.seed
-    g.attrs["perturbation"] = task.perturbation
-    g.attrs["values"] = json.dumps(out.values)
-    g.attrs["metrics"] = json.dumps(out.metrics)
-    g.attrs["summary"] = out.summary
-    g.attrs["worker"] = out.worker
-    g.attrs["unit"] = "seed and perturbation: 1; values: the criteria's units; metrics: m"
 
 
 def outcome_from_file(task: Task, path: Path) -> TaskOutcome | None:
     """The outcome stored in an existing result of ``task``, or None when the file is
-    missing, unreadable, incomplete or belongs to another task (then the task runs)."""
-    import h5py
+    missing, unreadable, unsound, incomplete or belongs to another task (then the task
+    runs)."""
+    from biooc.errors import ResultError
+    from biooc.results.read import read_result
 
     if not path.is_file():
         return None
     try:
-        with h5py.File(path, "r") as f:
-            if "sweep" not in f or "solver" not in f or "q" not in f:
-                return None
-            g, s = f["sweep"].attrs, f["solver"].attrs
-            if str(g.get("task_key", "")) != task.key:
-                return None
-            from biooc.results.sound import unsound_reasons
-
-            if unsound_reasons(f):  # NaN in q, a broken shape: solve it again
-                return None
-            return TaskOutcome(
-                key=task.key,
-                name=task.name,
-                status=str(s["status"]),
-                success=bool(s["success"]),
-                objective=float(s["objective"]),
-                iterations=int(s["iterations"]),
-                wall_time_s=float(s["wall_time_s"]),
-                values=json.loads(g["values"]),
-                metrics=json.loads(g["metrics"]),
-                summary=str(g["summary"]),
-                worker=str(g["worker"]),
-                resumed=True,
-            )
-    except (OSError, KeyError, ValueError):
+        stored = read_result(path)  # NaN in q, a broken shape: unsound, solve it again
+    except ResultError:
+        return None
+    g, solver = stored.sweep, stored.solver
+    if g is None or solver is None or stored.q is None or g.task_key != task.key:
+        return None
+    s = solver.attrs
+    try:
+        return TaskOutcome(
+            key=task.key,
+            name=task.name,
+            status=str(s["status"]),
+            success=bool(s["success"]),
+            objective=float(s["objective"]),
+            iterations=int(s["iterations"]),
+            wall_time_s=float(s["wall_time_s"]),
+            values=g.values,
+            metrics=g.metrics,
+            summary=g.summary,
+            worker=g.worker,
+            resumed=True,
+        )
+    except (KeyError, ValueError):
         return None
 
 
