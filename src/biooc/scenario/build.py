@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -222,9 +223,10 @@ def _screen_smooth_paths(chain, muscles: list, limits: list) -> list:
     surfaces they can touch within those limits (exact: the others contribute nothing)."""
     import dataclasses
 
+    from biooc.muscles.geometry import PathKind
     from biooc.muscles.smooth_path import screen_surfaces
 
-    smooth = [m for m in muscles if m.geometry.path == "smooth"]
+    smooth = [m for m in muscles if m.geometry.path is PathKind.SMOOTH]
     if not smooth:
         return muscles
     bounds = {lim.joint: (lim.lower, lim.upper) for lim in limits}
@@ -236,7 +238,7 @@ def _screen_smooth_paths(chain, muscles: list, limits: list) -> list:
         group = [
             i
             for i, m in enumerate(out)
-            if m.geometry.path == "smooth" and m.geometry.wrap.joint == joint
+            if m.geometry.path is PathKind.SMOOTH and m.geometry.wrap.joint == joint
         ]
         sl = chain.dof_slices[joint]
 
@@ -254,28 +256,30 @@ def _screen_smooth_paths(chain, muscles: list, limits: list) -> list:
 
 
 def build_muscles(model: ModelSpec) -> list:
-    """The model's muscles as :class:`~biooc.transcription.problem.Muscle` (geometry and Hill
+    """The model's muscles as :class:`~biooc.muscles.actuation.Muscle` (geometry and Hill
     parameters); PCSA converted from cm^2 to m^2."""
     if not model.muscles:
         return []
-    from biooc.muscles.geometry import Attachment, MuscleGeometry
-    from biooc.transcription.problem import Muscle
+    from biooc.muscles.actuation import Muscle
+    from biooc.muscles.geometry import Attachment, MuscleGeometry, PathKind
 
     out = []
+    chain_of = functools.cache(lambda: build_chain(model))
     for i, m in enumerate(model.muscles):
         if m.via or m.wraps:
             from biooc.scenario.build_paths import point_path_geometry
 
-            out.append(Muscle(point_path_geometry(model, m), _hill_parameters(m)))
+            out.append(Muscle(point_path_geometry(model, m, chain_of), _hill_parameters(m)))
             continue
         if model.muscle_path is not None:
             m = m.model_copy(update={"path": model.muscle_path})
+        path = PathKind(m.path)
         geometry = MuscleGeometry(
             m.name,
             Attachment(m.origin.body, np.asarray(m.origin.point, float), m.origin.joint),
             Attachment(m.insertion.body, np.asarray(m.insertion.point, float), m.insertion.joint),
-            m.path,
-            None if m.path == "line" else _wrap_surfaces(model, m, i),
+            path,
+            None if path is PathKind.LINE else _wrap_surfaces(model, m, i),
         )
         out.append(Muscle(geometry, _hill_parameters(m)))
     return out

@@ -59,7 +59,7 @@ def _screen_postures(model: ModelSpec, chain) -> np.ndarray | None:
     return np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
 
 
-def _never_touch(model: ModelSpec, points, pairs) -> set[int]:
+def _never_touch(model: ModelSpec, chain_of, points, pairs) -> set[int]:
     """Indices of the pairs whose segment stays :data:`SCREEN_MARGIN` outside the surface at
     every posture within the coordinate ranges.
 
@@ -69,11 +69,9 @@ def _never_touch(model: ModelSpec, points, pairs) -> set[int]:
     ``h_j``) the distance of a segment from a surface changes by at most ``reach sum_j h_j``,
     which is added to the margin.
     """
-    from biooc.scenario.build import build_chain
-
     if not pairs:
         return set()
-    chain = build_chain(model)
+    chain = chain_of()
     postures = _screen_postures(model, chain)
     if postures is None:
         return set()
@@ -112,12 +110,13 @@ def _segment_distance(p1, p2, c, axis):
     return ca.norm_2(v1 + t * e)
 
 
-def point_path_geometry(model: ModelSpec, muscle) -> PointPathGeometry:
+def point_path_geometry(model: ModelSpec, muscle, chain_of) -> PointPathGeometry:
     """The path of a muscle with via points or wraps. A surface acts on every segment of its
     point range whose length can change: a segment on the surface's own body that does not
     touch it is left out (its excess is zero at every posture), and so is a segment that stays
     :data:`SCREEN_MARGIN` clear of it at every posture of a grid over the coordinate ranges
-    (the joint limits), which OpenSim would test and never wrap."""
+    (the joint limits), which OpenSim would test and never wrap. ``chain_of()`` returns the
+    model's :class:`~biooc.mechanics.chain.Chain` (built only when a segment needs the screen)."""
     surfaces = wrap_surfaces(model)
     ends = [muscle.origin, *muscle.via, muscle.insertion]
     points = [PathPoint(a.body, np.asarray(a.point, float)) for a in ends]
@@ -130,7 +129,7 @@ def point_path_geometry(model: ModelSpec, muscle) -> PointPathGeometry:
             if fixed is not None and fixed == 0.0:
                 continue
             pairs.append((surface, k))
-    clear = _never_touch(model, points, pairs)
+    clear = _never_touch(model, chain_of, points, pairs)
     pairs = [p for i, p in enumerate(pairs) if i not in clear]
     return PointPathGeometry(muscle.name, tuple(points), tuple(pairs))
 

@@ -1,4 +1,5 @@
-"""Cross references and physical sanity of a scenario's ``problem`` section, checked by
+"""Cross references between the sections of a scenario (criterion overrides, problem and
+simulation against the model) and physical sanity of its ``problem`` section, checked by
 :class:`~biooc.scenario.schema.Scenario` before anything is built: names of bodies, joints
 and criteria (with "did you mean"), angle counts, and targets within the reach of the chain.
 """
@@ -7,13 +8,86 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from biooc.scenario._base import GROUND, field_error, unknown_name
+from biooc.scenario.loads import HarmonicLoad, TableLoad
 
 if TYPE_CHECKING:
-    from biooc.scenario.problem import ProblemSpec
-    from biooc.scenario.schema import ModelSpec
+    from biooc.model import ModelSpec
+    from biooc.problem import ProblemSpec
+    from biooc.simulation import SimulationSpec
+
+
+def check_scenario_references(
+    model: ModelSpec,
+    problem: ProblemSpec | None,
+    simulation: SimulationSpec | None,
+    criterion_overrides: dict[str, Any],
+) -> None:
+    """Names across sections: criterion overrides name known criteria; the problem's and the
+    simulation's joints, bodies and loads are the model's, with the right widths."""
+    from biooc.transcription.criteria import CRITERIA
+
+    for name in criterion_overrides:
+        if name not in CRITERIA:
+            msg = unknown_name("criterion", "criteria", name, list(CRITERIA))
+            raise field_error(("criterion_overrides", name), msg)
+    if problem is not None:
+        check_problem_references(model, problem)
+    if simulation is None:
+        return
+    joints = {j.name: j for j in model.joints}
+    base = ("simulation", "initial")
+    initial = simulation.initial
+    sections: list[tuple[str, dict[str, Any], str]] = [
+        ("angles_deg", initial.angles_deg, "n_angles"),
+        ("position", initial.position, ""),
+        ("velocity", initial.velocity, "n_dof"),
+    ]
+    for key, entries, count in sections:
+        for name, values in entries.items():
+            loc = (*base, key, name)
+            if name not in joints:
+                raise field_error(loc, unknown_name("joint", "joints", name, list(joints)))
+            joint = joints[name]
+            if not count:
+                if joint.type != "free":
+                    msg = f"position is for free joints only; joint {name!r} is {joint.type}"
+                    raise field_error(loc, msg)
+                continue
+            expected = getattr(joint, count)
+            if len(values) != expected:
+                msg = (
+                    f"{joint.type} joint {name!r} takes {expected} {key} values, "
+                    f"found {len(values)}"
+                )
+                raise field_error(loc, msg)
+    for i, load in enumerate(simulation.loads):
+        loc = ("simulation", "loads", i)
+        if load.joint not in joints:
+            msg = unknown_name("joint", "joints", load.joint, list(joints))
+            raise field_error((*loc, "joint"), msg)
+        joint = joints[load.joint]
+        n = joint.n_dof
+        torque = load.torque
+        widths: list[tuple[tuple[str | int, ...], int]]
+        if isinstance(torque, TableLoad):
+            widths = [(("values", r), len(row)) for r, row in enumerate(torque.values)]
+        elif isinstance(torque, HarmonicLoad):
+            widths = [(("amplitude",), len(torque.amplitude))]
+            if torque.offset is not None:
+                widths.append((("offset",), len(torque.offset)))
+        else:
+            widths = [((), torque.width())]
+        for sub, width in widths:
+            if width != n:
+                msg = (
+                    f"{joint.type} joint {load.joint!r} has {n} dof, so its load needs "
+                    f"{n} components, found {width}"
+                )
+                raise field_error((*loc, "torque", *sub), msg)
+    return
 
 
 def check_problem_references(model: ModelSpec, problem: ProblemSpec) -> None:
