@@ -261,7 +261,7 @@ def throw_speed_study(
 
 
 # The coarse problems whose best-known objectives the tests use as bounds
-# (tests/solve/test_solve.py, tests/muscles/test_muscle_oc.py, tests/muscles/test_throw_shape.py):
+# (tests/solve/test_solve.py, tests/integration/test_muscle_oc.py, tests/muscles/test_throw_shape.py):
 # name -> keyword arguments of _solve.
 COARSE_PROBLEMS = {
     "reach": {"name": "reach", "steps": 10},

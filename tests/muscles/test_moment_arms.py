@@ -1,5 +1,5 @@
 """Moment arms and lengths of the arm_lift muscles over the elbow's anatomical range
-(flexion 0..150 deg, pronation -90..90 deg), :func:`biooc.muscles.report.sweep_moment_arms`:
+(flexion 0..150 deg, pronation -90..90 deg), :func:`biooc.muscles.moment_arms.sweep_moment_arms`:
 r = -dl/dangle against central differences of the numpy length, Murray et al. (1995) signs
 and magnitudes, no jumps on line paths, and every muscle inside the parabola of (6.21)."""
 
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from biooc.muscles import hill
-from biooc.muscles.report import MURRAY_1995, murray_check, sweep_moment_arms
+from biooc.muscles.moment_arms import MURRAY_1995, murray_check, sweep_moment_arms
 from biooc.scenario.build import build_chain, build_muscles
-from tests.muscles.test_muscle_oc import (
+from tests.muscles.numpy_muscles import (
     ARM_LIFT,
     configuration_function,
     lengths,

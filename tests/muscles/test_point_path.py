@@ -13,8 +13,8 @@ import pytest
 from scipy.optimize import minimize
 
 from biooc.muscles import hill
-from biooc.muscles.paths import cylinder_wrap
 from biooc.muscles.point_path import cylinder_excess, sphere_excess
+from biooc.muscles.wrap import cylinder_wrap
 
 RNG = np.random.default_rng(18)
 

@@ -11,13 +11,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from biooc.muscles.paths import Cylinder, Sphere
-from biooc.muscles.reference import reference_path
-from biooc.muscles.report import sweep_moment_arms
+from biooc.muscles.moment_arms import sweep_moment_arms
+from biooc.muscles.reference_path import reference_path
 from biooc.muscles.smooth_path import smooth_path_function
+from biooc.muscles.wrap import Cylinder, Sphere
 from biooc.scenario.build import build_chain, build_muscles, build_problem
 from biooc.scenario.load import load_scenario
-from tests.muscles.test_muscle_oc import ARM_LIFT
+from tests.muscles.numpy_muscles import ARM_LIFT
 
 
 def smooth_spec(path=ARM_LIFT, variant=None):
@@ -121,7 +121,7 @@ def test_length_is_c1_across_the_contact_onset():
 def test_screening_leaves_the_lengths_unchanged(arm):
     """The surfaces screened out for arm_lift's elbow range contribute nothing inside it."""
     chain, _muscles, _ = arm
-    screened = build_problem(smooth_spec(), steps=6).problem.muscles
+    screened = build_problem(smooth_spec().with_steps(6)).problem.muscles
     assert any(not all(m.geometry.surfaces) for m in screened)
     full = [
         dataclasses.replace(m, geometry=dataclasses.replace(m.geometry, surfaces=(True,) * 3))
@@ -167,7 +167,7 @@ def test_arm_lift_solves_with_smooth_paths_and_keeps_the_structure():
     from biooc.solve.driver import solve_problem, solver_options
 
     spec = smooth_spec()
-    setup = build_problem(spec, steps=10)
+    setup = build_problem(spec.with_steps(10))
     motion = solve_problem(setup, solver_options(spec), guess=spec.solver.initial_guess)
     res, d = motion.result, motion.diagnostics
     print(f"\n{res.status}, {res.iterations} iterations, {res.wall_time_s:.1f} s, {res.objective}")

@@ -10,6 +10,7 @@ ode8 and ode14x.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -47,17 +48,36 @@ def integrate_adaptive(
     return sol.y.T
 
 
+@dataclass(frozen=True)
+class AppliedForce:
+    """A generalised force on a chain beyond gravity and the joint torques, driven by inputs
+    of its own that a replay holds on each interval (the muscles' activations:
+    :func:`biooc.muscles.actuation.muscle_applied_force`).
+
+    Attributes
+    ----------
+    force : callable
+        ``force(q, q_dot, u)`` -> the redundant force (12K,) (N), CasADi SX in and out.
+    n_inputs : int
+        Size of the input ``u``.
+    input_name : str
+        Name of ``u`` in the functions of :class:`MinimalDynamics`.
+    """
+
+    force: Callable[[ca.SX, ca.SX, ca.SX], ca.SX]
+    n_inputs: int
+    input_name: str = "u"
+
+
 class MinimalDynamics:
     """Equations of motion of a chain in its minimal coordinates theta.
 
-    With ``muscles`` (each with ``geometry`` and ``parameters``, as in
-    :class:`biooc.muscles.actuation.MuscleSet`) the applied forces include the Hill forces
-    (6.19) ``W(q) F(act, l(q), v)`` at the continuous path velocity ``v = -W^T q'``
-    (``W = -dl/dq^T``, the force map of the discrete scheme), and the functions below take the
-    activations ``act`` as a third input.
+    With ``applied`` the applied forces include ``applied.force(q, q', u)`` (for muscles the
+    Hill forces (6.19) at the continuous path velocity), and the functions below take its
+    input ``u`` as a third input.
     """
 
-    def __init__(self, chain: Chain, muscles: list | None = None) -> None:
+    def __init__(self, chain: Chain, applied: AppliedForce | None = None) -> None:
         self.chain = chain
         n = chain.n_dof
         th, thd, tau = ca.SX.sym("theta", n), ca.SX.sym("theta_dot", n), ca.SX.sym("tau", n)
@@ -71,21 +91,10 @@ class MinimalDynamics:
         bias = ca.jacobian(qdot, th) @ thd  # (dJ/dt) theta_dot
         f_applied = gravity_f + chain.joint_forces(q, tau)
         inputs, names = [tau], ["tau"]
-        if muscles:
-            from biooc.muscles import hill
-            from biooc.muscles.actuation import MuscleSet
-
-            act = ca.SX.sym("act", len(muscles))
-            lengths, W = MuscleSet(chain, muscles).path_state(q)
-            v = -W.T @ qdot
-            F = ca.vertcat(
-                *[
-                    hill.muscle_force(act[k], lengths[k], v[k], m.parameters)
-                    for k, m in enumerate(muscles)
-                ]
-            )
-            f_applied = f_applied + W @ F
-            inputs, names = [tau, act], ["tau", "act"]
+        if applied is not None:
+            u = ca.SX.sym(applied.input_name, applied.n_inputs)
+            f_applied = f_applied + applied.force(q, qdot, u)
+            inputs, names = [tau, u], ["tau", applied.input_name]
         M_red = J.T @ M @ J
         rhs = J.T @ (f_applied - M @ bias)
         thdd = ca.solve(M_red, rhs)
@@ -176,29 +185,29 @@ def replay(
     dt: float,
     rtol: float = 1e-11,
     atol: float = 1e-12,
-    muscles: list | None = None,
-    activations: np.ndarray | None = None,
+    applied: AppliedForce | None = None,
+    inputs: np.ndarray | None = None,
 ) -> np.ndarray:
     """Configurations (N+1, 12K) of the continuous dynamics under piecewise-constant torques
     ``tau`` (N, n_dof) held on each interval of length dt: an accurate reference (DOP853 per
     interval, so no step straddles a torque jump) to check how physical a discrete optimum is.
 
-    With ``muscles``, their ``activations`` (N, n_muscles) are held on each interval too and
-    the Hill forces follow the continuous path length and velocity (:class:`MinimalDynamics`).
+    With ``applied``, its ``inputs`` (N, n_inputs) are held on each interval too (for muscles
+    the activations: the Hill forces follow the continuous path length and velocity).
     """
-    md = MinimalDynamics(chain, muscles)
+    md = MinimalDynamics(chain, applied)
     states = [md.initial_state(q0, qdot0)]
     for n in range(tau.shape[0]):
-        acts = activations if muscles else None
-        states.append(_interval(md, states[-1], n, tau, acts, dt, rtol, atol))
+        held = inputs if applied is not None else None
+        states.append(_interval(md, states[-1], n, tau, held, dt, rtol, atol))
     xs = np.array(states)
     return np.asarray(md.configuration.map(xs.shape[0])(xs.T)).T
 
 
-def _interval(md: MinimalDynamics, x0, n: int, tau, activations, dt: float, rtol, atol):
-    """State at the end of interval n (DOP853 from ``x0``, ``tau[n]`` and, with muscles,
-    ``activations[n]`` held)."""
-    args = (tau[n], activations[n]) if activations is not None else (tau[n],)
+def _interval(md: MinimalDynamics, x0, n: int, tau, inputs, dt: float, rtol, atol):
+    """State at the end of interval n (DOP853 from ``x0``, ``tau[n]`` and, with an applied
+    force, ``inputs[n]`` held)."""
+    args = (tau[n], inputs[n]) if inputs is not None else (tau[n],)
     sol = solve_ivp(
         lambda t, y: np.asarray(md.ode(y, *args)).ravel(),
         (0.0, dt),
@@ -221,24 +230,24 @@ def interval_defects(
     dt: float,
     rtol: float = 1e-11,
     atol: float = 1e-12,
-    muscles: list | None = None,
-    activations: np.ndarray | None = None,
+    applied: AppliedForce | None = None,
+    inputs: np.ndarray | None = None,
 ) -> np.ndarray:
     """Configurations (N, 12K) reached by the continuous dynamics over one interval from each
     node of a discrete trajectory: interval n starts at ``q[n]`` with the velocity of the node
     momentum ``p[n]`` (``J^T M J theta' = J^T p``, the mass-weighted projection onto the
     constraint manifold's tangent space, which removes the constraint-impulse part of the
-    discrete momentum) and holds ``tau[n]`` (and ``activations[n]``). Compared with ``q[n+1]``
+    discrete momentum) and holds ``tau[n]`` (and ``inputs[n]``). Compared with ``q[n+1]``
     this is the local error of the transcription, free of the open-loop amplification an
     unstable motion adds to a replay from the start (multiple-shooting defects).
     """
-    md = MinimalDynamics(chain, muscles)
+    md = MinimalDynamics(chain, applied)
     M = chain.mass_matrix
     ends = []
     for n in range(tau.shape[0]):
         th = np.asarray(md.theta_of_q(q[n])).ravel()
         J = np.asarray(md.jacobian(th))
         x0 = np.concatenate([th, np.linalg.solve(J.T @ M @ J, J.T @ p[n])])
-        x1 = _interval(md, x0, n, tau, activations if muscles else None, dt, rtol, atol)
+        x1 = _interval(md, x0, n, tau, inputs if applied is not None else None, dt, rtol, atol)
         ends.append(np.asarray(md.configuration(x1)).ravel())
     return np.array(ends)

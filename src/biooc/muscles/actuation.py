@@ -1,25 +1,43 @@
 """A set of muscles on a chain as named CasADi functions, shared by the transcription and the
 post-processing: lengths, the tension-to-force map W = -(dl/dq)^T, the Hill force of an
-interval (6.19) with its factors, and the force directions at origin and insertion."""
+interval (6.19) with its factors, and the force directions at origin and insertion; and the
+muscles' force on the continuous dynamics in minimal coordinates."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from biooc.mechanics.chain import Chain
-from biooc.muscles.geometry import PATH_CASES, length_jacobian
+from biooc.muscles import hill
+from biooc.muscles.geometry import PATH_CASES, PathGeometry, length_jacobian
+
+if TYPE_CHECKING:
+    from biooc.mechanics.minimal import AppliedForce
 
 _FROZEN_INPUTS = ["act", "q_now", "q_next", "dt", "qbar_now", "qbar_next"]
 _FROZEN_INPUTS += ["lbar_now", "lbar_next", "Wbar_now", "Wbar_next"]
 
 
+@dataclass(frozen=True)
+class Muscle:
+    """A muscle acting on a chain: its path and its Hill parameters."""
+
+    geometry: PathGeometry
+    parameters: hill.MuscleParameters
+
+    @property
+    def name(self) -> str:
+        return self.geometry.name
+
+
 class MuscleSet:
-    """Functions of the muscles ``muscles`` (each with ``geometry`` and ``parameters``)."""
+    """Functions of the muscles ``muscles``."""
 
-    def __init__(self, chain: Chain, muscles: list) -> None:
-        from biooc.muscles import hill
-
+    def __init__(self, chain: Chain, muscles: list[Muscle]) -> None:
         self.chain, self.muscles = chain, muscles
         n = len(muscles)
         qa, qb = ca.SX.sym("q_now", chain.n_q), ca.SX.sym("q_next", chain.n_q)
@@ -106,7 +124,30 @@ class MuscleSet:
         return [m.geometry.name for m in self.muscles]
 
 
-def muscle_states(chain: Chain, muscles: list, q: np.ndarray, act: np.ndarray, dt: float):
+def muscle_applied_force(chain: Chain, muscles: list[Muscle]) -> AppliedForce:
+    """The Hill forces (6.19) ``W(q) F(act, l(q), v)`` of the muscles on the continuous
+    dynamics (:class:`biooc.mechanics.minimal.MinimalDynamics`), at the continuous path
+    velocity ``v = -W^T q'`` (``W = -dl/dq^T``, the force map of the discrete scheme); its
+    input is the activations ``act``."""
+    from biooc.mechanics.minimal import AppliedForce  # scipy.integrate: 0.5 s to import
+
+    path_state = MuscleSet(chain, muscles).path_state
+
+    def force(q, qdot, act):
+        lengths, W = path_state(q)
+        v = -W.T @ qdot
+        F = ca.vertcat(
+            *[
+                hill.muscle_force(act[k], lengths[k], v[k], m.parameters)
+                for k, m in enumerate(muscles)
+            ]
+        )
+        return W @ F
+
+    return AppliedForce(force, len(muscles), "act")
+
+
+def muscle_states(chain: Chain, muscles: list[Muscle], q: np.ndarray, act: np.ndarray, dt: float):
     """Muscle quantities of a trajectory and their discrete forces (6.23)-(6.24).
 
     Returns

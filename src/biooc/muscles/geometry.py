@@ -10,6 +10,8 @@ it is the pair of forces along the path tangents. The same expression serves eve
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
+from typing import Protocol
 
 import casadi as ca
 import numpy as np
@@ -17,13 +19,47 @@ import numpy as np
 from biooc.mechanics.bodies import body_vector
 from biooc.mechanics.chain import Chain
 from biooc.mechanics.joints import CardanJoint
+from biooc.muscles.elbow_path import elbow_path_sx
+from biooc.muscles.smooth_path import smooth_elbow_path
+from biooc.muscles.wrap import Cylinder, Sphere
 
-PATH_KINDS = ("line", "wrap", "smooth")
+
+class PathKind(StrEnum):
+    """How a muscle's path is computed; the values are the scenario's ``path`` strings."""
+
+    LINE = "line"
+    """Straight from origin to insertion."""
+    WRAP = "wrap"
+    """Table 6.2 around two bone cylinders and the joint sphere (:mod:`~.elbow_path`)."""
+    SMOOTH = "smooth"
+    """The line plus each surface's excess, no case switch (:mod:`biooc.muscles.smooth_path`)."""
+    POINTS = "points"
+    """Through fixed points with wrap surfaces (:mod:`biooc.muscles.point_path`)."""
+
+
 PATH_CASES = ("line", "line-helix", "helix-line", "approx", "sphere", "multiple", "wrapped")
-"""Path case at a node: Table 6.2's four for ``wrap``; a ``smooth`` path reports ``line``,
+"""Path case at a node (a path reports the index into this tuple; result files store the name):
+Table 6.2's four, the first four here, for ``wrap``; a ``smooth`` path reports ``line``,
 ``line-helix`` (insertion's bone touched), ``helix-line`` (origin's bone), ``sphere`` or
 ``multiple`` (:mod:`biooc.muscles.smooth_path`); a path through points with wrap surfaces
 (:mod:`biooc.muscles.point_path`) ``line`` or ``wrapped``."""
+
+
+class PathGeometry(Protocol):
+    """What the muscle functions (:class:`biooc.muscles.actuation.MuscleSet`) need of a path:
+    :class:`MuscleGeometry` and :class:`biooc.muscles.point_path.PointPathGeometry`."""
+
+    name: str
+    path: PathKind
+
+    def length(self, chain: Chain, q: ca.SX) -> ca.SX:
+        """Path length l(q) (m)."""
+
+    def directions(self, chain: Chain, q: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """Force directions at the origin and at the insertion (pulling along the path)."""
+
+    def case(self, chain: Chain, q: ca.SX) -> ca.SX:
+        """Index into :data:`PATH_CASES` of the path case."""
 
 
 @dataclass(frozen=True)
@@ -61,9 +97,7 @@ class BodyCylinder:
     radius: float
     half_length: float
 
-    def at(self, chain: Chain, q: ca.SX):
-        from biooc.muscles.paths import Cylinder
-
+    def at(self, chain: Chain, q: ca.SX) -> Cylinder:
         qb = chain.body_q(q, self.body)
         return Cylinder(
             qb[0:3], qb[3 * self.axis : 3 * self.axis + 3], self.radius, self.half_length
@@ -80,9 +114,7 @@ class WrapSurfaces:
     joint: str
     sphere_radius: float
 
-    def at(self, chain: Chain, q: ca.SX):
-        from biooc.muscles.paths import Sphere
-
+    def at(self, chain: Chain, q: ca.SX) -> tuple[Cylinder, Cylinder, Sphere]:
         joint = chain.joint_by_name[self.joint]
         centre = chain.body_point(q, joint.parent, joint.point_parent)
         return (
@@ -101,11 +133,14 @@ class MuscleGeometry:
     name: str
     origin: Attachment
     insertion: Attachment
-    path: str = "line"
+    path: PathKind = PathKind.LINE
     wrap: WrapSurfaces | None = None
     # smooth path: which surfaces (origin's bone, insertion's bone, joint sphere) it can
     # touch over the joint's range (biooc.muscles.smooth_path.screen_surfaces)
     surfaces: tuple[bool, bool, bool] = (True, True, True)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "path", PathKind(self.path))
 
     def smooth_inputs(self, chain: Chain, q):
         """The inputs of :func:`biooc.muscles.smooth_path.smooth_path_function` at q."""
@@ -117,19 +152,15 @@ class MuscleGeometry:
     def _path(self, chain: Chain, q: ca.SX):
         """(length, direction at origin, direction at insertion, case index)."""
         xo, xi = self.origin.position(chain, q), self.insertion.position(chain, q)
-        if self.path == "line":
+        if self.path is PathKind.LINE:
             d = xi - xo
             n = ca.sqrt(ca.dot(d, d))
             return n, d / n, -d / n, ca.SX(0)
-        from biooc.muscles.elbow import elbow_path_sx
-
         if self.wrap is None:
-            msg = f"muscle {self.name!r}: path {self.path!r} needs wrapping surfaces"
+            msg = f"muscle {self.name!r}: path {self.path.value!r} needs wrapping surfaces"
             raise ValueError(msg)
         cyl1, cyl2, sphere = self.wrap.at(chain, q)
-        if self.path == "smooth":
-            from biooc.muscles.smooth_path import smooth_elbow_path
-
+        if self.path is PathKind.SMOOTH:
             return smooth_elbow_path(xo, xi, cyl1, cyl2, sphere, self.surfaces)
         return elbow_path_sx(xo, xi, cyl1, cyl2, sphere)
 

@@ -11,8 +11,8 @@ import time
 import casadi as ca
 import numpy as np
 
-from biooc.muscles.paths import Cylinder, cylinder_wrap, cylinder_wrap_sx
-from biooc.muscles.reference import reference_path
+from biooc.muscles.reference_path import reference_path
+from biooc.muscles.wrap import Cylinder, cylinder_wrap, cylinder_wrap_sx
 
 WRAP_RADIUS = 0.035
 """Cylinder radius (m) of the benchmark configurations (a forearm bone)."""

@@ -34,14 +34,12 @@ import casadi as ca
 import numpy as np
 
 from biooc.mechanics.chain import Chain
+from biooc.muscles.geometry import PATH_CASES, PathKind
+from biooc.muscles.wrap import _ca, _safe
 
 _TINY = 1e-30
 SURFACE_RTOL = 1e-9
 """Relative tolerance on the squared radius within which an end point lies on a surface."""
-
-
-def _safe(cond, x, fallback=1.0):
-    return ca.if_else(cond, x, fallback)
 
 
 def _angle(u, v):
@@ -93,12 +91,6 @@ def sphere_excess(p1, p2, center, radius):
     return _excess(_ca(p1), _ca(p2), _ca(center), radius)[0]
 
 
-def _ca(x):
-    if isinstance(x, (ca.SX, ca.MX, ca.DM)):
-        return x
-    return ca.DM(np.asarray(x, dtype=float))
-
-
 @dataclass(frozen=True)
 class PathPoint:
     """A point (m) fixed on a body, in its directors from its mass centre, or a global point
@@ -147,7 +139,7 @@ class PointPathGeometry:
     name: str
     points: tuple[PathPoint, ...]
     wraps: tuple[tuple[WrapSurface, int], ...] = field(default_factory=tuple)
-    path: str = "points"
+    path: PathKind = PathKind.POINTS
 
     @property
     def origin(self) -> PathPoint:
@@ -197,8 +189,6 @@ class PointPathGeometry:
     def case(self, chain: Chain, q):
         """Index into :data:`biooc.muscles.geometry.PATH_CASES`: ``line`` (no surface
         touched) or ``wrapped``."""
-        from biooc.muscles.geometry import PATH_CASES
-
         _, _, flags = self._terms(chain, q)
         if not flags:
             return ca.SX(0)

@@ -163,8 +163,8 @@ def smooth_elbow_path(p1, p2, cyl1, cyl2, sphere, active=(True, True, True)):
     """Length (m), directions at p1 and p2, and the path case of the smooth path.
 
     ``cyl1``/``cyl2`` are the origin's and insertion's bone cylinders
-    (:class:`~biooc.muscles.paths.Cylinder`, infinite here), ``sphere`` the joint sphere
-    (:class:`~biooc.muscles.paths.Sphere`); entries are numbers or CasADi expressions.
+    (:class:`~biooc.muscles.wrap.Cylinder`, infinite here), ``sphere`` the joint sphere
+    (:class:`~biooc.muscles.wrap.Sphere`); entries are numbers or CasADi expressions.
     The case is an index into :data:`biooc.muscles.geometry.PATH_CASES`: 0 line, 1 the
     insertion's bone only (line-helix), 2 the origin's bone only (helix-line), 4 the sphere
     only, 5 more than one surface.

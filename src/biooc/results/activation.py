@@ -100,8 +100,9 @@ def replay_with_activation(
     with the activation ODE, torques ``tau`` (N, n_dof) and excitations (N, n_muscles) held
     on each interval, from ``q0``, ``qdot0`` and the initial activations."""
     from biooc.mechanics.minimal import MinimalDynamics
+    from biooc.muscles.actuation import muscle_applied_force
 
-    md = MinimalDynamics(problem.chain, problem.muscles)
+    md = MinimalDynamics(problem.chain, muscle_applied_force(problem.chain, problem.muscles))
     dyn = problem.activation_dynamics
     states = [np.concatenate([md.initial_state(q0, qdot0), dyn.initial])]
     for n in range(tau.shape[0]):
@@ -118,8 +119,9 @@ def interval_defects_with_activation(
     """Configurations (N, 12K) after one interval of the continuous dynamics with the
     activation ODE from each node (q_n, the velocity of p_n, a_n)."""
     from biooc.mechanics.minimal import MinimalDynamics
+    from biooc.muscles.actuation import muscle_applied_force
 
-    md = MinimalDynamics(problem.chain, problem.muscles)
+    md = MinimalDynamics(problem.chain, muscle_applied_force(problem.chain, problem.muscles))
     M = problem.chain.mass_matrix
     n_x = 2 * problem.chain.n_dof
     ends = []

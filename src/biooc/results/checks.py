@@ -473,6 +473,7 @@ def replay_result(
         the midpoint rule's activations at its own step.
     """
     from biooc.mechanics.minimal import replay
+    from biooc.muscles.actuation import muscle_applied_force
     from biooc.mechanics.simulate import simulate_variational
     from biooc.results.muscle_replay import replay_muscle_driven
     from biooc.transcription.dmocc import body_point_numeric
@@ -494,8 +495,9 @@ def replay_result(
         )
     else:
         q_cont = replay(
-            chain, q[0], qdot0, tau, dt, REPLAY_RTOL, REPLAY_ATOL, muscles=muscles,
-            activations=activations,
+            chain, q[0], qdot0, tau, dt, REPLAY_RTOL, REPLAY_ATOL,
+            applied=muscle_applied_force(chain, muscles) if muscles else None,
+            inputs=activations,
         )  # fmt: skip
     body, point = end_effector(problem)
     x_opt = np.array([body_point_numeric(chain, qn, body, point) for qn in q])
@@ -566,6 +568,7 @@ def end_effector_after_intervals(
     (:func:`biooc.mechanics.minimal.interval_defects`; row n is to be compared with node
     n + 1)."""
     from biooc.mechanics.minimal import interval_defects
+    from biooc.muscles.actuation import muscle_applied_force
     from biooc.transcription.dmocc import body_point_numeric
 
     chain = problem.chain
@@ -578,8 +581,9 @@ def end_effector_after_intervals(
         )
     else:
         ends = interval_defects(
-            chain, q, p, tau, dt, REPLAY_RTOL, REPLAY_ATOL, muscles=muscles,
-            activations=activations,
+            chain, q, p, tau, dt, REPLAY_RTOL, REPLAY_ATOL,
+            applied=muscle_applied_force(chain, muscles) if muscles else None,
+            inputs=activations,
         )  # fmt: skip
     body, point = end_effector(problem)
     x_nodes, x_ends = (

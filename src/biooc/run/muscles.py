@@ -14,7 +14,7 @@ from biooc.results.atomic import check_output_file
 def run_muscles(scenario: Path, *, output: Path | None = None, variant: str | None = None) -> Path:
     """``biooc muscles``: moment arm table, Murray (1995) check, jump flags and a plot."""
     from biooc.errors import ScenarioError
-    from biooc.muscles.report import murray_check, plot_sweep, sweep_moment_arms
+    from biooc.muscles.moment_arms import murray_check, plot_sweep, sweep_moment_arms
     from biooc.scenario.build import build_chain, build_muscles
     from biooc.scenario.load import load_scenario
 

@@ -223,14 +223,6 @@ def throw_distance(tr, body: str = "hand", point=(0.0, 0.0, 0.0), direction=(0.0
     return [(f, [*inputs, tr.dt(1)], 1)]
 
 
-def _pcsa(parameters) -> float:
-    for name in ("pcsa", "PCSA"):
-        if hasattr(parameters, name):
-            return float(getattr(parameters, name))
-    msg = "muscle parameters carry no PCSA"
-    raise AttributeError(msg)
-
-
 @criterion("activation", unit="s", needs_muscles=True)
 def activation(tr):
     """Minimal muscle activations 1/2 dt sum |A_n|^2, the muscle part of eq. (7.3)."""
@@ -278,5 +270,5 @@ def muscle_force(tr):
 @criterion("muscle_stress", unit="Pa^2 s", needs_muscles=True)
 def muscle_stress(tr):
     """Minimal muscle stress 1/2 dt sum |F_n,i / PCSA_i|^2, the muscle part of eq. (7.5)."""
-    inverse = np.array([1.0 / _pcsa(m.parameters) for m in tr.problem.muscles])
+    inverse = np.array([1.0 / float(m.parameters.PCSA) for m in tr.problem.muscles])
     return _force_terms(tr, "muscle_stress_term", inverse)

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from biooc.mechanics.chain import Chain
+from biooc.muscles.actuation import Muscle
 
 
 @dataclass(frozen=True)
@@ -79,19 +80,6 @@ class DirectorBound:
         else:
             w = ca.DM(self.direction)
         return ca.dot(d, w)
-
-
-@dataclass(frozen=True)
-class Muscle:
-    """A muscle acting on the chain: its geometry (:class:`biooc.muscles.geometry.
-    MuscleGeometry`) and Hill parameters (:class:`biooc.muscles.hill.MuscleParameters`)."""
-
-    geometry: object
-    parameters: object
-
-    @property
-    def name(self) -> str:
-        return self.geometry.name
 
 
 @dataclass(frozen=True)

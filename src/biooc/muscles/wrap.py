@@ -1,5 +1,5 @@
-"""Muscle paths: straight line, exact cylinder wrap, two-cylinder elbow path and the
-optimisation-based reference path, Maas (2014) sec. 6.2, eqs. (6.25)-(6.40), Tables 6.1-6.2.
+"""The exact wrap of a muscle path around one cylinder, and the obstacle shapes of the muscle
+paths, Maas (2014) sec. 6.2.2, eqs. (6.26)-(6.36), appendix D.
 
 Cylinder wrap. For an infinite cylinder (axis point ``c``, unit axis ``a``, radius ``r``), an
 insertion ``p2`` on its surface and an origin ``p1`` outside, the shortest path that does not
@@ -24,10 +24,9 @@ two wrap sides are equally long (``p1`` in the half plane through the axis oppos
 :data:`BLEND_SCALE`, which is C1 everywhere outside the cylinder and deviates from the exact
 length by at most ``BLEND_SCALE * ln 2``.
 
-The elbow path (Table 6.2, two finite cylinders and a joint sphere) lives in
-:mod:`biooc.muscles.elbow`; this module re-exports :func:`elbow_path` and
-:func:`elbow_path_sx` lazily. Its constants (:data:`CONTACT_TOL`, :data:`PENALTY_SLOPE`,
-:data:`PATH_CASES`) stay here.
+The shapes (:class:`Cylinder`, :class:`Sphere`) and the result (:class:`WrapResult`) are shared
+by the elbow path of Table 6.2 (:mod:`biooc.muscles.elbow_path`) and the optimisation-based
+reference path (:mod:`biooc.muscles.reference_path`).
 
 Every function exists twice: numpy (returns :class:`WrapResult`) and CasADi (``*_sx``; SX or MX
 in and out, ``casadi.if_else`` on the same case logic, finite first and second derivatives at
@@ -46,17 +45,8 @@ import numpy as np
 BLEND_SCALE = 1e-3
 """Length scale (m) of the soft minimum over the two wrap sides in smooth mode."""
 
-CONTACT_TOL = 1e-9
-"""Penetration depth (m) up to which a straight part counts as touching, not intersecting."""
-
 SURFACE_RTOL = 1e-9
 """Relative tolerance on the distance of an insertion point from its cylinder's axis."""
-
-PENALTY_SLOPE = 50.0
-"""Smooth elbow path: penalty length (m) per metre of penetration depth beyond the blend scale."""
-
-PATH_CASES = ("line", "line-helix", "helix-line", "approx")
-"""Case names; ``elbow_path_sx`` returns the index into this tuple as ``path_kind``."""
 
 _TINY = 1e-300
 
@@ -75,7 +65,8 @@ class WrapResult:
         (6.40). In smooth mode the tension-weighted mean of the two sides (see
         :func:`cylinder_wrap`).
     case : str
-        One of :data:`PATH_CASES`, or ``"optimised"`` for :func:`reference_path`.
+        One of :data:`biooc.muscles.geometry.PATH_CASES`, or ``"optimised"`` for
+        :func:`biooc.muscles.reference_path.reference_path`.
     tangent_point : ndarray, shape (3,), or None
         The G1 transition point between the straight part and the helix (p2* of (6.30) or p1*
         of (6.37)); None for a straight line.
@@ -407,19 +398,3 @@ def cylinder_wrap_sx(p1, p2, center, axis, radius, smooth=False, blend_scale=BLE
         _ca(p1), _ca(p2), _ca(center), _ca(axis), _ca(radius), smooth, blend_scale
     )
     return length, d1, d2
-
-
-def __getattr__(name: str):
-    # reference_path moved to biooc.muscles.reference, elbow_path[_sx] to biooc.muscles.elbow;
-    # imported lazily (those modules import this one) so ``from biooc.muscles.paths import
-    # reference_path, elbow_path, elbow_path_sx`` keeps working.
-    if name == "reference_path":
-        from biooc.muscles.reference import reference_path
-
-        return reference_path
-    if name in ("elbow_path", "elbow_path_sx"):
-        from biooc.muscles import elbow
-
-        return getattr(elbow, name)
-    msg = f"module {__name__!r} has no attribute {name!r}"
-    raise AttributeError(msg)

@@ -9,10 +9,10 @@ intersects the bodies least. Bodies are tested as in Table 6.1, with the distanc
 function and tested); the scenarios' ``path: smooth`` is the case-free path of
 :mod:`biooc.muscles.smooth_path` instead, which converges where this blend did not.
 
-Built on the single-cylinder wraps of :mod:`biooc.muscles.paths` (which re-exports
-:func:`elbow_path` and :func:`elbow_path_sx`). Both exist as numpy (returns
-:class:`~biooc.muscles.paths.WrapResult`) and CasADi (``elbow_path_sx``; SX or MX in and out,
-``casadi.if_else`` on the same case logic).
+Built on the single-cylinder wraps of :mod:`biooc.muscles.wrap`. Both exist as numpy (returns
+:class:`~biooc.muscles.wrap.WrapResult`) and CasADi (``elbow_path_sx``; SX or MX in and out,
+``casadi.if_else`` on the same case logic). The case names are the first four of
+:data:`biooc.muscles.geometry.PATH_CASES`.
 """
 
 from __future__ import annotations
@@ -22,11 +22,9 @@ import math
 import casadi as ca
 import numpy as np
 
-from biooc.muscles.paths import (
+from biooc.muscles.wrap import (
     _TINY,
     BLEND_SCALE,
-    CONTACT_TOL,
-    PENALTY_SLOPE,
     Cylinder,
     Sphere,
     WrapResult,
@@ -39,6 +37,12 @@ from biooc.muscles.paths import (
     _wrap_sx,
     cylinder_wrap,
 )
+
+CONTACT_TOL = 1e-9
+"""Penetration depth (m) up to which a straight part counts as touching, not intersecting."""
+
+PENALTY_SLOPE = 50.0
+"""Smooth elbow path: penalty length (m) per metre of penetration depth beyond the blend scale."""
 
 
 def _clamp01(t: float) -> float:
@@ -300,9 +304,10 @@ def elbow_path_sx(
     direction_p1, direction_p2 : casadi expression, shape (3, 1)
         Unit tangents at the end points, pointing along the path; in smooth mode their
         blend with the soft-minimum weights (norm below 1 where candidates mix).
-    path_kind : casadi expression
-        Index into :data:`PATH_CASES` (0 line, 1 line-helix, 2 helix-line, 3 approx); in
-        smooth mode the case of the candidate with the largest weight, 3 if it intersects.
+    path_case : casadi expression
+        Index into :data:`biooc.muscles.geometry.PATH_CASES` (0 line, 1 line-helix,
+        2 helix-line, 3 approx); in smooth mode the case of the candidate with the largest
+        weight, 3 if it intersects.
 
     Notes
     -----

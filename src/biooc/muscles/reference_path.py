@@ -1,6 +1,6 @@
 """Optimisation-based reference muscle path, Maas (2014) eq. (6.25): the shortest polyline
 between two points outside cylinders and spheres, by Ipopt. Used to validate the
-semi-analytical paths of :mod:`biooc.muscles.paths` (which re-exports :func:`reference_path`).
+semi-analytical paths of :mod:`biooc.muscles.wrap` and :mod:`biooc.muscles.elbow_path`.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from biooc.muscles.paths import Cylinder, Sphere, WrapResult, _vec3
+from biooc.muscles.wrap import Cylinder, Sphere, WrapResult, _vec3
 
 
 def _element_fractions(n_nodes: int) -> np.ndarray:

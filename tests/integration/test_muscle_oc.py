@@ -1,13 +1,11 @@
-"""Muscle-driven optimal control, Maas (2014) ch. 6, 7 and sec. 9.2: the muscle criteria on a
-hand-computable decision vector, the discrete muscle force -F dl/dq, the muscle quantities
-of a solved arm_lift against a recomputation, and coarse solves of every muscle scenario
-(success, the first-order conditions, the structure, the objective within a margin of the
-best known).
+"""Muscle-driven optimal control, Maas (2014) ch. 6, 7 and sec. 9.2, through the scenario, the
+transcription, the solver and the result file: the muscle criteria on a hand-computable decision
+vector, the muscle quantities of a solved arm_lift against a recomputation, and coarse solves of
+every muscle scenario (success, the first-order conditions, the structure, the objective within a
+margin of the best known).
 
-Every independent computation uses the plain numpy geometry below, read from the scenario
-document itself (not from the model objects built from it): the straight line between the
-attachment points, an attachment with ``joint`` sitting in that joint's frame
-(n1, n2 x n1, n2), which follows flexion but not pronation, (9.9).
+Every independent computation uses the plain numpy geometry of
+:mod:`tests.muscles.numpy_muscles`, read from the scenario document itself.
 """
 
 from __future__ import annotations
@@ -21,161 +19,27 @@ import h5py
 import numpy as np
 import pytest
 
-from biooc.muscles import hill
 from biooc.muscles.actuation import MuscleSet
 from biooc.pipeline import write_motion
 from biooc.scenario.build import build_problem
-from biooc.scenario.load import load_scenario
 from biooc.solve.driver import solve_problem, solver_options
 from biooc.transcription.dmocc import evaluate, transcribe
 from biooc.transcription.guess import increments_from_configurations
 from biooc.transcription.problem import Criterion
+from tests.muscles.numpy_muscles import (
+    ARM_LIFT,
+    SCENARIOS,
+    NumpyMuscle,
+    chain_function,
+    configuration_function,
+    hill_forces,
+    lengths,
+    load_line,
+    numpy_muscles,
+)
 from tests.optimum import assert_first_order_conditions, assert_no_worse_than_best_known
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-ARM_LIFT = SCENARIOS / "arm_lift.yaml"
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-
-
-# -- plain numpy geometry of the muscles, from the scenario document --------------------------
-def skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-
-
-@dataclass(frozen=True)
-class NumpyAttachment:
-    """An attachment point: body index and components; with a joint frame, the parent's
-    index and first axis (n1, parent components) and the child axis (n2, body components)."""
-
-    body: int
-    point: np.ndarray
-    parent: int | None = None
-    n1: np.ndarray | None = None
-    n2: np.ndarray | None = None
-
-    def frame(self, q: np.ndarray) -> np.ndarray:
-        """(3, 3) columns: the basis in which ``point`` is given."""
-        qb = q[12 * self.body : 12 * self.body + 12]
-        R = qb[3:].reshape(3, 3).T  # columns d1, d2, d3
-        if self.parent is None:
-            return R
-        qp = q[12 * self.parent : 12 * self.parent + 12]
-        n1 = qp[3:].reshape(3, 3).T @ self.n1
-        n2 = R @ self.n2
-        return np.column_stack([n1, np.cross(n2, n1), n2])
-
-    def position(self, q: np.ndarray) -> np.ndarray:
-        return q[12 * self.body : 12 * self.body + 3] + self.frame(q) @ self.point
-
-    def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """d position / dq, (3, 12K), by hand."""
-        J = np.zeros((3, q.size))
-        k, p = self.body, self.point
-        J[:, 12 * k : 12 * k + 3] = np.eye(3)
-        if self.parent is None:
-            for i in range(3):
-                J[:, 12 * k + 3 + 3 * i : 12 * k + 6 + 3 * i] = p[i] * np.eye(3)
-            return J
-        e1, _, e3 = self.frame(q).T
-        # x = phi + p0 n1 + p1 (n2 x n1) + p2 n2, n1 = sum a_i d_i(parent), n2 = sum b_i d_i
-        dx_dn1 = p[0] * np.eye(3) + p[1] * skew(e3)
-        dx_dn2 = p[2] * np.eye(3) - p[1] * skew(e1)
-        for i in range(3):
-            pj = 12 * self.parent + 3 + 3 * i
-            J[:, pj : pj + 3] += self.n1[i] * dx_dn1
-            J[:, 12 * k + 3 + 3 * i : 12 * k + 6 + 3 * i] += self.n2[i] * dx_dn2
-        return J
-
-
-@dataclass(frozen=True)
-class NumpyMuscle:
-    name: str
-    origin: NumpyAttachment
-    insertion: NumpyAttachment
-    parameters: hill.MuscleParameters
-
-    def line(self, q: np.ndarray) -> tuple[float, np.ndarray]:
-        """Length (m) and unit vector from origin to insertion."""
-        d = self.insertion.position(q) - self.origin.position(q)
-        length = float(np.linalg.norm(d))
-        return length, d / length
-
-    def length(self, q: np.ndarray) -> float:
-        return self.line(q)[0]
-
-    def length_gradient(self, q: np.ndarray) -> np.ndarray:
-        """dl/dq (12K,) by hand: e . (dx_i/dq - dx_o/dq)."""
-        _, e = self.line(q)
-        return e @ (self.insertion.jacobian(q) - self.origin.jacobian(q))
-
-
-def load_line(path, variant: str | None = None):
-    """A shipped muscle scenario with straight-line paths (``model.muscle_path: line``): this
-    file checks the transcription against an independent numpy model of straight muscles (the
-    smooth paths are checked in test_smooth_path.py)."""
-    loaded = load_scenario(path, variant=variant)
-    loaded.spec.model.muscle_path = "line"
-    return loaded
-
-
-def numpy_muscles(spec) -> list[NumpyMuscle]:
-    """The muscles of a scenario's model section: geometry and Hill parameters (PCSA m^2)."""
-    bodies = [b.name for b in spec.model.bodies]
-    joints = {j.name: j for j in spec.model.joints}
-
-    def attachment(a) -> NumpyAttachment:
-        point = np.asarray(a.point, float)
-        if a.joint is None:
-            return NumpyAttachment(bodies.index(a.body), point)
-        j = joints[a.joint]
-        assert j.type == "cardan" and j.child == a.body
-        n1, n2 = (np.asarray(v, float) / np.linalg.norm(v) for v in j.axes)
-        return NumpyAttachment(bodies.index(a.body), point, bodies.index(j.parent), n1, n2)
-
-    out = []
-    for m in spec.model.muscles:
-        assert (getattr(spec.model, "muscle_path", None) or m.path) == "line"
-        extra = {} if m.v_max is None else {"v_max": m.v_max}
-        parameters = hill.MuscleParameters(
-            name=m.name,
-            l_opt=m.l_opt,
-            l_min_ratio=m.l_min_ratio if m.l_min_ratio is not None else hill.L_MIN_RATIO,
-            F_max=m.f_max,
-            PCSA=m.pcsa_cm2 * 1e-4,
-            k_p=m.k_p,
-            **extra,
-        )
-        out.append(NumpyMuscle(m.name, attachment(m.origin), attachment(m.insertion), parameters))
-    return out
-
-
-def lengths(muscles: list[NumpyMuscle], q: np.ndarray) -> np.ndarray:
-    """(n_nodes, n_muscles) for q (n_nodes, 12K)."""
-    return np.array([[m.length(qn) for m in muscles] for qn in np.atleast_2d(q)])
-
-
-def hill_forces(muscles, q: np.ndarray, act: np.ndarray, dt: float):
-    """Tension F_n (6.19) with l = l(q_n), v = (l(q_n+1) - l(q_n))/dt; also v, fl, fv."""
-    L = lengths(muscles, q)
-    V = np.diff(L, axis=0) / dt
-    F, fl, fv = np.zeros_like(V), np.zeros_like(V), np.zeros_like(V)
-    for n in range(V.shape[0]):
-        for k, m in enumerate(muscles):
-            p = m.parameters
-            F[n, k] = float(hill.muscle_force(act[n, k], L[n, k], V[n, k], p))
-            fl[n, k] = float(hill.force_length(L[n, k], p.l_opt, p.l_min))
-            fv[n, k] = float(hill.force_velocity(V[n, k], p.v_max, p.gamma, p.B1, p.B2, p.B3))
-    return F, L, V, fl, fv
-
-
-def configuration_function(chain) -> ca.Function:
-    th = ca.SX.sym("theta", chain.n_dof)
-    return ca.Function("configuration", [th], [chain.configuration(th)])
-
-
-def chain_function(chain, name: str) -> ca.Function:
-    qs = ca.SX.sym("q", chain.n_q)
-    return ca.Function(name, [qs], [getattr(chain, name)(qs)])
 
 
 # -- the muscle criteria on a hand-computable decision vector ---------------------------------
@@ -202,7 +66,7 @@ class Packed:
 @pytest.fixture(scope="module")
 def packed() -> Packed:
     loaded = load_line(ARM_LIFT)
-    setup = build_problem(loaded.spec, steps=N_SMALL)
+    setup = build_problem(loaded.spec.with_steps(N_SMALL))
     problem = replace(setup.problem, criteria=[Criterion(c) for c in MUSCLE_CRITERIA])
     tr = transcribe(problem)
     conf = configuration_function(problem.chain)
@@ -255,106 +119,6 @@ def test_muscle_force_and_stress(packed):
     assert packed.out["term:muscle_stress"] == pytest.approx(expected, rel=RTOL)
 
 
-# -- the discrete muscle force -F dl/dq ------------------------------------------------------
-def sample_configurations(chain, count: int = 4) -> list[np.ndarray]:
-    """Configurations across the elbow's range with the shoulder and wrist turned too."""
-    conf = configuration_function(chain)
-    rng = np.random.default_rng(5)
-    out = []
-    for _ in range(count):
-        theta = rng.uniform(-0.6, 0.6, chain.n_dof)
-        sl = chain.dof_slices["elbow"]
-        theta[sl] = (rng.uniform(0.1, 2.5), rng.uniform(-1.4, 1.4))
-        out.append(np.asarray(conf(theta)).ravel())
-    return out
-
-
-@pytest.fixture(scope="module")
-def arm():
-    loaded = load_line(ARM_LIFT)
-    problem = build_problem(loaded.spec, steps=N_SMALL).problem
-    return problem, numpy_muscles(loaded.spec)
-
-
-def test_force_map_is_minus_the_length_gradient_by_finite_differences(arm):
-    problem, muscles = arm
-    ms = MuscleSet(problem.chain, problem.muscles)
-    h = 1e-6
-    for q in sample_configurations(problem.chain):
-        W = np.asarray(ms.force_map(q))
-        assert W.shape == (problem.chain.n_q, len(muscles))
-        grad = np.zeros_like(W)
-        for i in range(q.size):
-            step = np.zeros(q.size)
-            step[i] = h
-            grad[i] = (lengths(muscles, q + step)[0] - lengths(muscles, q - step)[0]) / (2 * h)
-        assert np.abs(W + grad).max() <= 1e-8
-        # the hand-derived gradient used below agrees to round-off
-        by_hand = np.array([m.length_gradient(q) for m in muscles]).T
-        assert np.abs(W + by_hand).max() <= 1e-13
-
-
-def test_line_muscle_force_is_a_pair_of_point_forces_along_the_line(arm):
-    """P^T f = P^T (f_origin + f_insertion): unit tension, e from origin to insertion. An
-    insertion in the elbow frame does not follow pronation: its force is the pair plus the
-    pronation torque that cancels the pair's moment about n2."""
-    problem, muscles = arm
-    chain = problem.chain
-    ms = MuscleSet(chain, problem.muscles)
-    qs, vs, rho = ca.SX.sym("q", chain.n_q), ca.SX.sym("f", 3), ca.SX.sym("rho", 3)
-    names = [b.name for b in chain.bodies]
-    pf = {
-        b: ca.Function(f"pf_{b}", [qs, rho, vs], [chain.point_force(qs, b, rho, vs)]) for b in names
-    }
-    null_space = chain_function(chain, "null_space")
-    input_matrix = chain_function(chain, "input_matrix")
-    pron = chain.dof_slices["elbow"].start + 1
-    n_framed = 0
-    for q in sample_configurations(chain):
-        W = np.asarray(ms.force_map(q))
-        P = np.asarray(null_space(q))
-        B = np.asarray(input_matrix(q))
-        for k, m in enumerate(muscles):
-            _, e = m.line(q)
-            pair = np.zeros(chain.n_q)
-            for att, force in ((m.origin, e), (m.insertion, -e)):
-                qb = q[12 * att.body : 12 * att.body + 12]
-                R = qb[3:].reshape(3, 3).T
-                r = att.position(q) - qb[0:3]
-                pair += np.asarray(pf[names[att.body]](q, R.T @ r, force)).ravel()
-                if att.parent is not None:
-                    n2 = R @ att.n2
-                    pair += B[:, pron] * -(n2 @ np.cross(r, force))
-                    n_framed += 1
-            scale = np.abs(P.T @ W[:, k]).max()
-            assert np.abs(P.T @ W[:, k] - P.T @ pair).max() <= 1e-12 * scale, m.name
-    assert n_framed == 2 * 4  # BRA and TRI insert in the elbow frame
-
-
-def test_muscle_force_is_internal(arm):
-    """No net force and no net moment about the shoulder: l(q) is invariant under rigid
-    motions of the whole arm."""
-    problem, muscles = arm
-    chain = problem.chain
-    ms = MuscleSet(chain, problem.muscles)
-    shoulder = np.asarray(chain.joint_by_name["shoulder"].point_parent)
-    for q in sample_configurations(chain):
-        W = np.asarray(ms.force_map(q))
-        for k, m in enumerate(muscles):
-            f = W[:, k]
-            net, moment = np.zeros(3), np.zeros(3)
-            for b in range(chain.n_bodies):
-                qb, fb = q[12 * b : 12 * b + 12], f[12 * b : 12 * b + 12]
-                net += fb[0:3]
-                moment += np.cross(qb[0:3] - shoulder, fb[0:3])
-                for i in (1, 2, 3):
-                    moment += np.cross(qb[3 * i : 3 * i + 3], fb[3 * i : 3 * i + 3])
-            scale = np.abs(f).max()
-            assert scale > 0.1, m.name
-            assert np.abs(net).max() <= 1e-13 * scale, m.name
-            assert np.abs(moment).max() <= 1e-13 * scale, m.name
-
-
 # -- coarse solves -----------------------------------------------------------------------------
 # Coarse grids (straight-line paths) and the best-known objective of each; not converged in N.
 # A fixed dt is kept under --nodes, so fewer nodes mean a shorter motion: arm_lift at 8 nodes
@@ -403,7 +167,7 @@ COARSE = {
 def coarse(name: str, variant: str | None):
     """(loaded, setup, motion) of a coarse solve, solved once per session."""
     loaded = load_line(SCENARIOS / f"{name}.yaml", variant=variant)
-    setup = build_problem(loaded.spec, steps=COARSE[(name, variant)][0])
+    setup = build_problem(loaded.spec.with_steps(COARSE[(name, variant)][0]))
     motion = solve_problem(
         setup,
         solver_options(loaded.spec),
