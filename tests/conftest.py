@@ -1,4 +1,5 @@
-"""Fixtures shared across the test folders: one result file per shipped scenario."""
+"""Fixtures shared across the test folders: one result file per shipped scenario, and the
+muscle example results (tests/examples, tests/report)."""
 
 from __future__ import annotations
 
@@ -70,3 +71,27 @@ def activation_dynamics_result(tmp_path_factory) -> Path:
         variant="activation_dynamics", quiet=True,
     )  # fmt: skip
     return out
+
+
+@pytest.fixture(scope="session")
+def example_results(tmp_path_factory) -> dict[str, Path]:
+    """Muscle example results: ``e1a`` (variational), ``e1a-rk4`` and ``e2a`` (0.05 s of the
+    arm lift), as written by ``biooc simulate scenarios/examples/...``."""
+    from biooc.run.simulate import run_simulation
+
+    out = tmp_path_factory.mktemp("examples")
+    runs = {
+        "e1a": ("e1a", "variational", None),
+        "e1a-rk4": ("e1a", "rk4", None),
+        "e2a": ("e2a", "variational", 0.05),
+    }
+    return {
+        stem: run_simulation(
+            SCENARIOS / "examples" / f"{name}.yaml",
+            output=out / f"{stem}.h5",
+            integrator=integrator,
+            duration=duration,
+            quiet=True,
+        )
+        for stem, (name, integrator, duration) in runs.items()
+    }

@@ -425,7 +425,7 @@ def check(
     Exit code 0 when every file is sound, 1 when a problem is found (one line per problem),
     2 when a file cannot be read.
     """
-    from biooc.results.checks import run_check
+    from biooc.run.check import run_check
 
     try:
         sound = run_check(results, replay=replay)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from biooc.run.simulate import run_simulation
-from biooc.scenario.example import is_example_file, load_example
+from biooc.examples.scenario import is_example_file, load_example
 from tests.cli.test_cli import assert_one_line_error, biooc_cli
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "scenarios" / "examples"
@@ -75,7 +75,7 @@ def test_bad_example_file_is_one_located_line(tmp_path):
 
 
 def test_result_stores_the_settings_that_ran(tmp_path):
-    from biooc.scenario.example import ExampleScenario
+    from biooc.examples.scenario import ExampleScenario
 
     out = run_simulation(
         EXAMPLES / "e1a.yaml", output=tmp_path / "r.h5", integrator="rk4", duration=0.1, quiet=True
@@ -98,7 +98,7 @@ def test_result_stores_the_settings_that_ran(tmp_path):
 def test_check_recomputes_example_results(tmp_path):
     import shutil
 
-    from biooc.results.checks import run_check
+    from biooc.run.check import run_check
 
     files = [
         run_simulation(EXAMPLES / "e1a.yaml", output=tmp_path / "v.h5", quiet=True),

@@ -1,5 +1,5 @@
-"""Fixtures of the report tests: a compare run, the muscle examples E1a (variational and RK4)
-and a short E2a, and one report site of all of them with every shipped result."""
+"""Fixtures of the report tests: a compare run and one report site of it with every shipped
+result and the muscle examples (``example_results`` of tests/conftest.py)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import h5py
 import pytest
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-EXAMPLES = SCENARIOS / "examples"
 EVIL = "<script>alert(1)</script>"
 
 
@@ -58,30 +57,6 @@ def make_evil(source: Path, target: Path) -> Path:
         )
         f["scenario"].attrs.update(attrs)
     return target
-
-
-@pytest.fixture(scope="session")
-def example_results(tmp_path_factory) -> dict[str, Path]:
-    """Muscle example results: ``e1a`` (variational), ``e1a-rk4`` and ``e2a`` (0.05 s of the
-    arm lift), as written by ``biooc simulate scenarios/examples/...``."""
-    from biooc.run.simulate import run_simulation
-
-    out = tmp_path_factory.mktemp("examples")
-    runs = {
-        "e1a": ("e1a", "variational", None),
-        "e1a-rk4": ("e1a", "rk4", None),
-        "e2a": ("e2a", "variational", 0.05),
-    }
-    return {
-        stem: run_simulation(
-            EXAMPLES / f"{name}.yaml",
-            output=out / f"{stem}.h5",
-            integrator=integrator,
-            duration=duration,
-            quiet=True,
-        )
-        for stem, (name, integrator, duration) in runs.items()
-    }
 
 
 @pytest.fixture(scope="session")

@@ -32,7 +32,7 @@ def test_site_layout(report_site):
                 continue
             assert (d / ref).is_file(), f"{page.name}: missing {ref}"
         if page.name in ("index.html", "e1a.html", "e1a-rk4.html", "e2a.html"):
-            continue  # the muscle examples' pages: tests/report/test_examples.py
+            continue  # the muscle examples' pages: tests/examples/test_pages.py
         if not page.name.startswith("compare-"):
             assert text.count("plotly.min.js") == 1
             for label in ("max momentum residual", "max constraint residual", "Scenario"):

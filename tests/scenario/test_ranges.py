@@ -197,7 +197,7 @@ def test_odd_magnitudes_never_reach_the_numerics_as_tracebacks(tmp_path_factory)
 )
 def test_muscle_example_files_have_ranges_too(tmp_path, old, new, words):
     """A point mass of 1e300 kg on the rat muscle ran Newton for minutes."""
-    from biooc.scenario.example import load_example
+    from biooc.examples.scenario import load_example
 
     path = _mutated(tmp_path, SCENARIOS / "examples" / "e1a.yaml", old, new)
     with pytest.raises(ScenarioError, match=words.replace("+", r"\+")):

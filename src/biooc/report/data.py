@@ -16,8 +16,7 @@ import numpy as np
 import yaml
 
 from biooc.errors import ResultError
-from biooc.report.example import KIND as EXAMPLE_KIND
-from biooc.report.example import ExampleData, read_example
+from biooc.examples.data import ExampleData, example_data
 from biooc.results.hdf5 import read_result
 
 MUSCLE_KEYS = ("activation", "force", "velocity", "fl", "fv", "length")
@@ -101,18 +100,21 @@ class ResultData:
 
 def load_result(path: str | Path) -> ResultData | ExampleData:
     """Read a biooc result file for the report: a :class:`ResultData`, or an
-    :class:`~biooc.report.example.ExampleData` for a muscle example (E1, E2).
+    :class:`~biooc.examples.data.ExampleData` for a muscle example (E1, E2).
 
     Raises
     ------
     ResultError
         If the file is missing, not a biooc result, or lacks a dataset the report needs.
     """
+    from biooc.results.read import Kind
+    from biooc.results.read import read_result as read_stored
+
     path = Path(path)
-    with read_result(path) as f:
+    if read_stored(path, arrays=False).kind is Kind.MUSCLE_EXAMPLE:
+        return example_data(read_stored(path))
+    with read_result(path, sound=False) as f:  # read_stored has checked that it is sound
         try:
-            if _text(f.attrs.get("kind", "")) == EXAMPLE_KIND:
-                return read_example(path, f)
             return _read(path, f)
         except KeyError as exc:
             msg = f"{path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"

@@ -18,7 +18,7 @@ force on q, N m), so that the file plays back in OpenSim as a motion of the orig
 A spherical joint (an OpenSim BallJoint) exports its OpenSim coordinates, body-fixed X-Y-Z
 angles about OpenSim's axes, converted from biooc's X-Y-Z angles about its own.
 
-A muscle example result (E1, E2; :mod:`biooc.report.example`) exports its node values:
+A muscle example result (E1, E2; :mod:`biooc.examples.data`) exports its node values:
 ``muscle_length`` l_m (m), ``muscle_cc_length`` dl_CC (m), ``muscle_force`` F_m (N) and
 ``muscle_activation`` A (1), and for E1 the height ``q`` of the mass (m).
 """
@@ -33,8 +33,8 @@ from pathlib import Path
 import numpy as np
 
 from biooc.errors import ResultError
+from biooc.examples.data import ExampleData
 from biooc.report.data import ResultData, load_result
-from biooc.report.example import ExampleData
 from biooc.results.atomic import write_atomically
 
 FORMATS = ("csv", "sto")

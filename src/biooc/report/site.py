@@ -25,8 +25,8 @@ from importlib import resources
 from pathlib import Path
 
 from biooc.errors import ResultError
+from biooc.examples.data import ExampleData
 from biooc.report.data import ResultData, load_result
-from biooc.report.example import ExampleData
 
 MARKER = ".biooc-report"
 STATIC = ("report.js", "style.css")
@@ -129,7 +129,9 @@ def build_site(
         If a result file is missing, not a biooc result or incomplete (nothing is written),
         or ``out_dir`` cannot be written.
     """
-    from biooc.report import compare, example_figures, figures, pages, view3d
+    from biooc.examples import figures as example_figures
+    from biooc.examples import pages as example_pages
+    from biooc.report import compare, figures, pages, view3d
 
     out_dir = Path(out_dir)
     datas = [load_result(p) for p in paths]
@@ -160,7 +162,7 @@ def build_site(
             link = f"{compare_slugs[key]}.html" if key in compare_slugs else None
             if isinstance(d, ExampleData):
                 figs = example_figures.write_figures(d, tmp / s)
-                html = pages.example_page(d, directory=s, figures=figs, compare_link=link)
+                html = example_pages.example_page(d, directory=s, figures=figs, compare_link=link)
             else:
                 specs = figures.write_figures(d, tmp / s)
                 figs = [(stem, spec.caption) for spec, stem in specs]
@@ -184,7 +186,7 @@ def build_site(
             entries = [(datas[i], f"{slugs[i]}.html") for i in members]
             if is_example:
                 figs = example_figures.write_overlays(group, tmp / s)
-                html = pages.example_compare_page(
+                html = example_pages.example_compare_page(
                     name, entries, directory=s, figures=figs, description=group[0].description
                 )
             else:

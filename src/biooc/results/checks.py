@@ -172,14 +172,9 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
 
     path = Path(path)
     with read_result(path, sound=False) as f:
-        kind = str(f.attrs["kind"])
         reasons = unsound_reasons(f)
     if reasons:  # NaN, Inf, shapes, sizes: nothing to recompute from (issue 15.3)
         return CheckReport(path, problems=reasons)
-    if kind == "muscle_example":
-        from biooc.results.example_checks import check_example
-
-        return check_example(path)
     s = _read(path)
     report = CheckReport(path)
     problems = report.problems
@@ -615,64 +610,3 @@ def joint_rotation_deviation(chain, q_a: np.ndarray, q_b: np.ndarray) -> tuple[f
         if angle > worst:
             worst, name = angle, j.name
     return worst, name
-
-
-def _replay_line(path: Path, r: dict) -> str:
-    def part(prefix: str, label: str) -> str:
-        text = (
-            f"{label}: end effector {r[f'{prefix}_end_m']:.3e} m from the optimum at the end "
-            f"(max {r[f'{prefix}_max_m']:.3e} m), joint rotation "
-            f"{np.degrees(r[f'{prefix}_angle_rad']):.3g} deg ({r[f'{prefix}_angle_joint']})"
-        )
-        if f"{prefix}_target_miss_m" in r:
-            text += f", {r[f'{prefix}_target_miss_m']:.3e} m off target"
-        return text
-
-    fine_label = f"variational at dt/{REPLAY_REFINE}"
-    if "fine_end_m" in r:
-        fine = part("fine", fine_label)
-    else:
-        fine = f"{fine_label}: not replayed, {r['fine_note']}"
-    text = (
-        f"{path}: replay: "
-        + part("continuous", f"continuous dynamics (DOP853, rtol {REPLAY_RTOL:g})")
-        + "; "
-        + fine
-    )
-    if "continuous_activation_max" in r:
-        text += (
-            f"; activation ODE integrated with the mechanics: activations at most "
-            f"{r['continuous_activation_max']:.3e} from the stored ones"
-        )
-    if "defect_max_m" in r:
-        text += (
-            f"; one interval of the continuous dynamics from each node: end effector at most "
-            f"{r['defect_max_m']:.3e} m from the optimum's next node (interval "
-            f"{r['defect_interval'] + 1})"
-        )
-    return text
-
-
-def run_check(paths: list[Path], replay: bool = False, echo=print) -> bool:
-    """``biooc check``: check every file, print one line per problem (or one ``sound`` line
-    per file) and the replay figures; returns whether every file is sound.
-
-    Raises
-    ------
-    ResultError
-        A file cannot be read or its scenario does not rebuild (exit code 2).
-    """
-    sound = True
-    for path in paths:
-        report = check_result(path, replay=replay)
-        if report.sound:
-            figures = ", ".join(f"{k} {v:.1e}" for k, v in report.figures.items())
-            echo(f"{path}: sound ({figures})")
-        for problem in report.problems:
-            echo(f"{path}: problem: {problem}")
-        if report.replay is not None:
-            echo(_replay_line(Path(path), report.replay))
-        elif report.replay_note:
-            echo(f"{path}: replay: not replayed, {report.replay_note}")
-        sound = sound and report.sound
-    return sound

@@ -22,7 +22,7 @@ def run_simulation(
     quiet: bool = False,
 ) -> Path:
     """Simulate a scenario and write its result file; returns the file's path."""
-    from biooc.scenario.example import is_example_file
+    from biooc.examples.scenario import is_example_file
 
     if is_example_file(scenario):
         return run_example(
@@ -86,11 +86,10 @@ def run_example(
     variant: str | None = None,
     quiet: bool = False,
 ) -> Path:
-    """``biooc simulate`` of a muscle example file (E1, E2; :mod:`biooc.scenario.example`)."""
+    """``biooc simulate`` of a muscle example file (E1, E2; :mod:`biooc.examples.scenario`)."""
     from biooc.errors import ScenarioError
-    from biooc.muscles.examples import simulate_arm_lift, simulate_point_mass
-    from biooc.results.example_result import write_example_result
-    from biooc.scenario.example import load_example, with_simulation
+    from biooc.examples.result import write_example_result
+    from biooc.examples.scenario import load_example, simulate_example, with_simulation
 
     if variant is not None:
         raise ScenarioError("muscle example files have no variants", path=f"{scenario}: variant")
@@ -101,22 +100,12 @@ def run_example(
     sim = spec.simulation
     out = Path(output) if output else Path(spec.output.file)
     check_output_file(out)
-    ex = spec.example
     import contextlib
 
     busy = f"{spec.name}: {sim.integrator}, {sim.n_steps} steps"
     show = not quiet and console.is_terminal
     with console.status(busy) if show else contextlib.nullcontext():
-        if ex.kind == "point_mass":
-            run = simulate_point_mass(
-                ex.mass, ex.gearing, sim.dt, sim.duration, sim.integrator,
-                rtol=sim.rtol, atol=sim.atol,
-            )  # fmt: skip
-        else:
-            run = simulate_arm_lift(
-                sim.dt, sim.duration, sim.integrator, stimulus=ex.stimulus, period=ex.period,
-                rtol=sim.rtol, atol=sim.atol,
-            )  # fmt: skip
+        run = simulate_example(spec)
     write_example_result(out, loaded, run)
     if not quiet:
         eerr = run.eerr[np.isfinite(run.eerr)]

@@ -170,7 +170,7 @@ def check_scenario(scenario) -> None:
 
 
 def check_example(example_scenario) -> None:
-    """The ranges of a muscle example file (:mod:`biooc.scenario.example`): the point
+    """The ranges of a muscle example file (:mod:`biooc.examples.scenario`): the point
     mass, the gearing, the stimulus period and every other number.
 
     Raises

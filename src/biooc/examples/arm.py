@@ -1,6 +1,6 @@
 """Example E2 of Maas (2014) sec. 6.1.1.5, eq. (6.18), Figs. 6.11-6.14: an arm on a spherical
 shoulder joint lifted by the three-component rat muscle scaled in force (see
-:mod:`biooc.muscles.examples`).
+:mod:`biooc.examples`).
 """
 
 from __future__ import annotations
@@ -13,12 +13,8 @@ import casadi as ca
 import numpy as np
 
 from biooc.errors import SimulationError
-from biooc.mechanics.bodies import RigidBody
-from biooc.mechanics.chain import Chain
-from biooc.mechanics.discrete import DiscreteMechanics
-from biooc.mechanics.joints import SphericalJoint
-from biooc.muscles import three_component as tc
-from biooc.muscles.example_common import (
+from biooc.examples import three_component as tc
+from biooc.examples.integrators import (
     GRAVITY,
     MuscleRun,
     _check_step,
@@ -27,6 +23,10 @@ from biooc.muscles.example_common import (
     _PackedStep,
     _step_solver,
 )
+from biooc.mechanics.bodies import RigidBody
+from biooc.mechanics.chain import Chain
+from biooc.mechanics.discrete import DiscreteMechanics
+from biooc.mechanics.joints import SphericalJoint
 
 
 @dataclass(frozen=True)
@@ -195,7 +195,7 @@ def simulate_arm_lift(
     dt : step (and output step), s. t_end : s. integrator : one of :data:`INTEGRATORS`.
     model : geometry and muscle, default :class:`ArmLift`.
     stimulus : ``"single"`` (E2a: (6.4) from t = 0) or ``"square"`` (E2b: on for half of
-        each ``period`` s, :func:`~biooc.muscles.three_component.square_wave_activation`).
+        each ``period`` s, :func:`~biooc.examples.three_component.square_wave_activation`).
     rtol, atol : tolerances of dop853 and radau.
 
     Returns

@@ -1,6 +1,7 @@
-"""Result files of the three-component muscle examples E1 and E2 (``kind = "muscle_example"``,
-layout in :mod:`biooc.results.example_result`) read into plain numpy arrays for the report,
-and the scalar figures of merit of their energy and angular momentum balance.
+"""Result files of the three-component muscle examples E1 and E2 (kind
+:attr:`~biooc.results.read.Kind.MUSCLE_EXAMPLE`, layout in :mod:`biooc.examples.result`), as
+read by :func:`biooc.results.read.read_result`, seen by the report, and the scalar figures of
+merit of their energy and angular momentum balance.
 
 The examples are a point mass (E1) or an arm (E2) lifted by the three-component Hill muscle
 of Maas (2014) Section 6.2: there is no ``model/`` group, no ``q`` and no constraint or
@@ -14,10 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-KIND = "muscle_example"
-MUSCLE_KEYS = ("length", "cc_length", "force", "activation")
+from biooc.results.read import StoredResult
+
 EXAMPLE_NAMES = {"point_mass": "E1, point mass", "arm_lift": "E2, arm lift"}
 
 
@@ -112,68 +112,35 @@ class ExampleData:
         return None if value is None else float(value)
 
 
-def _text(value) -> str:
-    return value.decode() if isinstance(value, bytes) else str(value)
-
-
-def _get(group, key: str):
-    """``group[key]``; a missing object raises KeyError naming its full path."""
-    if key not in group:
-        raise KeyError(f"missing {group.name.rstrip('/')}/{key}".replace(" /", " "))
-    return group[key]
-
-
-def _array(group, key: str, shape: tuple) -> np.ndarray:
-    """A dataset as float array, checked against the expected leading shape."""
-    a = np.asarray(_get(group, key), float)
-    if a.shape[: len(shape)] != shape:
-        msg = f"{group.name.rstrip('/')}/{key} has shape {a.shape}, expected {shape}".lstrip("/")
-        raise ValueError(msg)
-    return a
-
-
-def read_example(path: Path, f) -> ExampleData:
-    """Read an open muscle example result ``f`` (h5py file) at ``path``.
+def example_data(stored: StoredResult) -> ExampleData:
+    """The report's view of a read muscle example result.
 
     Raises
     ------
-    KeyError
-        If a dataset or attribute is missing. ValueError: if shapes do not match the time
-        grid or the stored resolved scenario is not a mapping.
+    ResultError
+        If the stored resolved scenario does not parse or is not a mapping.
     """
-    scenario = _get(f, "scenario")
-    resolved = yaml.safe_load(_text(scenario.attrs.get("resolved", ""))) or {}
-    if not isinstance(resolved, dict):
-        msg = "the stored resolved scenario is not a mapping"
-        raise ValueError(msg)
-    time = np.asarray(_get(f, "time"), float)
-    nodes, steps = (len(time),), (len(time) - 1,)
-    if time.ndim != 1 or len(time) < 2:
-        msg = f"time has shape {time.shape}, expected at least two nodes"
-        raise ValueError(msg)
-    m, d = _get(f, "muscle"), _get(f, "diagnostics")
-    coordinates = _array(f, "coordinates", nodes)
-    L = _array(d, "angular_momentum", nodes) if "angular_momentum" in d else None
-    lchec = _array(d, "angular_momentum_error", steps) if L is not None else None
+    resolved = stored.scenario.resolved_mapping(stored.path)
+    d = stored.diagnostics
     return ExampleData(
-        path=path,
-        name=_text(f.attrs.get("scenario_name", path.stem)),
-        kind=_text(f.attrs["kind"]),
-        example=_text(f.attrs["example"]),
-        integrator=_text(f.attrs["integrator"]),
-        created=_text(f.attrs.get("created", "")),
+        path=stored.path,
+        name=stored.provenance.scenario_name,
+        kind=str(stored.kind),
+        example=stored.provenance.example,
+        integrator=stored.provenance.integrator,
+        created=stored.provenance.created,
         description=str(resolved.get("description", "") or "").strip(),
-        scenario_text=_text(scenario[()]),
+        scenario_text=stored.scenario.text,
         resolved=resolved,
-        time=time,
-        coordinates=coordinates.reshape(len(time), -1),
-        muscle={k: _array(m, k, nodes) for k in MUSCLE_KEYS},
-        energy_total=_array(d, "energy_total", nodes),
-        muscle_work=_array(d, "muscle_work", steps),
-        echec=_array(d, "energy_error", steps),
-        eerr=_array(d, "energy_error_percent", steps),
-        echec_state=_array(d, "energy_error_state", steps),
-        angular_momentum=None if L is None else L.reshape(len(time), 3),
-        lchec=None if lchec is None else lchec.reshape(len(time) - 1, 3),
-        diagnostics=dict(d.attrs.items()),
+        time=stored.time,
+        coordinates=stored.coordinates,
+        muscle=stored.muscle,
+        energy_total=d["energy_total"],
+        muscle_work=d["muscle_work"],
+        echec=d["energy_error"],
+        eerr=d["energy_error_percent"],
+        echec_state=d["energy_error_state"],
+        angular_momentum=d.get("angular_momentum"),
+        lchec=d.get("angular_momentum_error"),
+        diagnostics=dict(stored.diagnostics_attrs),
     )

@@ -30,6 +30,20 @@ _SERIES = {
     "diagnostics/energy_total": "energy",
     "diagnostics/muscle_work": "work",
 }
+"""The stored series (named as in the file's layout, :mod:`biooc.examples.result`) and the
+:class:`~biooc.examples.integrators.MuscleRun` attributes a re-simulation gives them."""
+
+
+def _stored_series(stored) -> dict[str, np.ndarray]:
+    """The series of :data:`_SERIES` (and the angular momentum of E2) of a read result."""
+    d = stored.diagnostics
+    series = {"coordinates": stored.coordinates}
+    series.update({f"muscle/{k}": v for k, v in stored.muscle.items()})
+    series["diagnostics/energy_total"] = d["energy_total"]
+    series["diagnostics/muscle_work"] = d["muscle_work"]
+    if "angular_momentum" in d:
+        series["diagnostics/angular_momentum"] = d["angular_momentum"]
+    return series
 
 
 def check_example(path: str | Path):
@@ -43,35 +57,25 @@ def check_example(path: str | Path):
     from pydantic import ValidationError
 
     from biooc.errors import ResultError
-    from biooc.muscles.examples import simulate_arm_lift, simulate_point_mass
+    from biooc.examples.scenario import ExampleScenario, simulate_example
     from biooc.results.checks import CheckReport
-    from biooc.results.hdf5 import read_result
-    from biooc.scenario.example import ExampleScenario
+    from biooc.results.read import read_result
 
     path = Path(path)
     report = CheckReport(path)
-    with read_result(path) as f:
-        try:
-            stored = {k: np.asarray(f[k]) for k in _SERIES}
-            E, W = stored["diagnostics/energy_total"], stored["diagnostics/muscle_work"]
-            echec = np.asarray(f["diagnostics/energy_error"])
-            eerr = np.asarray(f["diagnostics/energy_error_percent"])
-            time = np.asarray(f["time"])
-            if "diagnostics/angular_momentum" in f:
-                stored["diagnostics/angular_momentum"] = np.asarray(
-                    f["diagnostics/angular_momentum"]
-                )
-            resolved = str(f["scenario"].attrs["resolved"])
-            integrator = str(f.attrs["integrator"])
-        except KeyError as exc:
-            msg = f"{path}: incomplete muscle example result ({exc})"
-            raise ResultError(msg) from None
+    result = read_result(path)
+    stored = _stored_series(result)
+    E, W = stored["diagnostics/energy_total"], stored["diagnostics/muscle_work"]
+    echec = result.diagnostics["energy_error"]
+    eerr = result.diagnostics["energy_error_percent"]
+    time = result.time
+    integrator = result.provenance.integrator
     try:
-        spec = ExampleScenario.model_validate(yaml.safe_load(resolved))
+        spec = ExampleScenario.model_validate(yaml.safe_load(result.scenario.resolved))
     except (ValidationError, yaml.YAMLError) as exc:
         msg = f"{path}: the stored scenario does not validate ({type(exc).__name__})"
         raise ResultError(msg) from None
-    sim, ex = spec.simulation, spec.example
+    sim = spec.simulation
     problems = report.problems
     if integrator != sim.integrator:
         problems.append(f"integrator {integrator!r} differs from the stored scenario's")
@@ -90,20 +94,7 @@ def check_example(path: str | Path):
     if sim.n_steps > MAX_RESIMULATED_STEPS:
         report.figures["resimulated_steps"] = 0.0
         return report
-    if ex.kind == "point_mass":
-        run = simulate_point_mass(
-            ex.mass, ex.gearing, sim.dt, sim.duration, sim.integrator, rtol=sim.rtol, atol=sim.atol
-        )
-    else:
-        run = simulate_arm_lift(
-            sim.dt,
-            sim.duration,
-            sim.integrator,
-            stimulus=ex.stimulus,
-            period=ex.period,
-            rtol=sim.rtol,
-            atol=sim.atol,
-        )
+    run = simulate_example(spec)
     fresh = {k: np.asarray(getattr(run, a)) for k, a in _SERIES.items()}
     if run.angular_momentum is not None:
         fresh["diagnostics/angular_momentum"] = run.angular_momentum

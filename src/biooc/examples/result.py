@@ -11,7 +11,7 @@ coordinates      (N+1, n) the height q of the mass (m, E1) or the arm's director
 muscle/          length l_m (N+1,) m, cc_length dl_CC (N+1,) m, force F_m (N+1,) N,
                  activation A (N+1,) 1
 diagnostics/     energy_total (N+1,) J; muscle_work (N,) J, the work of each step (6.15) by the
-                 quadrature of :mod:`biooc.muscles.examples`; energy_error Echec (N,) J (6.14);
+                 quadrature of :mod:`biooc.examples`; energy_error Echec (N,) J (6.14);
                  energy_error_percent Eerr (N,) % (6.16), NaN where the work is 0;
                  energy_error_state (N,) J against the work integrated as an ODE state (NaN for
                  the variational integrator); for E2 angular_momentum (N+1, 3) kg m^2/s about
@@ -29,11 +29,11 @@ from biooc.results.hdf5 import _dataset, write_hdf5, write_header
 
 
 def write_example_result(path: str | Path, loaded, run) -> Path:
-    """Write a muscle example run (:class:`~biooc.muscles.example_common.MuscleRun`) atomically.
+    """Write a muscle example run (:class:`~biooc.examples.integrators.MuscleRun`) atomically.
 
     Parameters
     ----------
-    path : the result file. loaded : :class:`~biooc.scenario.example.LoadedExample`.
+    path : the result file. loaded : :class:`~biooc.examples.scenario.LoadedExample`.
     run : the simulated :class:`MuscleRun`.
 
     Raises

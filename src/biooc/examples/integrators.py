@@ -1,4 +1,4 @@
-"""Shared pieces of the muscle examples of :mod:`biooc.muscles.examples`: constants, the
+"""Shared pieces of the muscle examples of :mod:`biooc.examples`: constants, the
 result :class:`MuscleRun`, the energy check (6.13)-(6.16), the Newton step solver of the
 variational integrator and the ODE integrator dispatch (rk4, dop853, radau).
 """
@@ -180,3 +180,28 @@ def _integrate_ode(method, f, jac, y0, times, act_of_t, rtol, atol):
         )
     msg = f"unknown integrator {method!r}; known: {', '.join(INTEGRATORS)}"
     raise SimulationError(msg)
+
+
+def run_summary(run: MuscleRun) -> dict:
+    """Scalar figures of a run: max |Echec| (J), its relative forms, max |Lchec|, time."""
+    scale_W = float(np.sum(np.abs(run.work)))
+    out = {
+        "integrator": run.integrator,
+        "dt_s": run.dt,
+        "n_steps": len(run.time) - 1,
+        "wall_time_s": run.wall_time_s,
+        "max_abs_echec_J": float(np.max(np.abs(run.echec))),
+        "max_abs_echec_rel_total_work": float(np.max(np.abs(run.echec))) / scale_W,
+        "median_abs_eerr_percent": float(np.nanmedian(np.abs(run.eerr))),
+        "max_abs_echec_state_J": float(np.nanmax(np.abs(run.echec_state)))
+        if np.any(np.isfinite(run.echec_state))
+        else None,
+        "total_muscle_work_J": float(np.sum(run.work)),
+        "max_muscle_shortening_m": float(run.muscle_length[0] - run.muscle_length.min()),
+    }
+    if run.lchec is not None:
+        L_scale = float(np.max(np.linalg.norm(run.angular_momentum, axis=1)))
+        lmax = float(np.max(np.linalg.norm(run.lchec, axis=1)))
+        out["max_abs_lchec_Nms"] = lmax
+        out["max_abs_lchec_rel"] = lmax / L_scale
+    return out

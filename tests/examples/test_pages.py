@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 from biooc.errors import ResultError
-from biooc.report.data import load_result
-from biooc.report.example import ExampleData
-from biooc.report.example_figures import (
+from biooc.examples.data import ExampleData
+from biooc.examples.figures import (
     EERR_YLIM,
     fig_energy_error,
     outside,
     overlay_energy_error,
 )
+from biooc.report.data import load_result
 from biooc.report.export import export_result, read_sto
 from biooc.report.site import groups
 from tests.report.conftest import biooc_cli
@@ -44,8 +44,8 @@ def _stored(path) -> dict:
     return out
 
 
-def test_example_pages_show_the_stored_errors(report_site, example_results):
-    site, _, _ = report_site
+def test_example_pages_show_the_stored_errors(example_site, example_results):
+    site = example_site
     d = site.directory
     for stem, path in example_results.items():
         text = (d / f"{stem}.html").read_text()
@@ -82,8 +82,8 @@ def test_example_pages_show_the_stored_errors(report_site, example_results):
     assert f"<td>{_stored(example_results['e1a-rk4'])['echec']:.2e}</td>" in index
 
 
-def test_comparison_of_integrators(report_site, example_results):
-    site, _, _ = report_site
+def test_comparison_of_integrators(example_site, example_results):
+    site = example_site
     text = (site.directory / "compare-e1a.html").read_text()
     assert "e1a: integrators compared" in text
     for stem in ("e1a", "e1a-rk4"):

@@ -1,6 +1,6 @@
 """Example E1 of Maas (2014) sec. 6.1.1.5, eqs. (6.11)-(6.16), Figs. 6.3-6.10: a point mass
 lifted by the three-component rat muscle through a gearing factor (see
-:mod:`biooc.muscles.examples`).
+:mod:`biooc.examples`).
 """
 
 from __future__ import annotations
@@ -10,8 +10,8 @@ import time as _time
 import casadi as ca
 import numpy as np
 
-from biooc.muscles import three_component as tc
-from biooc.muscles.example_common import (
+from biooc.examples import three_component as tc
+from biooc.examples.integrators import (
     GRAVITY,
     MuscleRun,
     _check_step,

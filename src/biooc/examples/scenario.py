@@ -1,7 +1,7 @@
 """Scenario files for the three-component muscle examples E1 and E2, Maas (2014) 6.1.1.5.
 
 These examples are not director chains driven by Hill muscles but self-contained models
-(:mod:`biooc.muscles.examples`): a point mass hanging on the rat muscle through a gearing (E1)
+(:mod:`biooc.examples`): a point mass hanging on the rat muscle through a gearing (E1)
 and an arm on a spherical joint lifted by it (E2). Their files have an ``example`` section
 instead of ``model`` and are run by ``biooc simulate`` like any forward-dynamics scenario::
 
@@ -31,6 +31,7 @@ __all__ = [
     "LoadedExample",
     "is_example_file",
     "load_example",
+    "simulate_example",
     "with_simulation",
 ]
 
@@ -185,3 +186,32 @@ def with_simulation(loaded: LoadedExample, **changes) -> LoadedExample:
         raise ScenarioError(reason, path=f"{loaded.path}: simulation") from None
     spec = loaded.spec.model_copy(update={"simulation": sim})
     return _resolved(spec, loaded.path, loaded.text)
+
+
+def simulate_example(spec: ExampleScenario):
+    """Simulate the example ``spec`` describes with its simulation settings; returns the
+    :class:`~biooc.examples.integrators.MuscleRun`.
+
+    Raises
+    ------
+    SimulationError
+        If a step of the integrator fails (Newton does not converge, RK4 diverges).
+    """
+    sim, ex = spec.simulation, spec.example
+    if ex.kind == "point_mass":
+        from biooc.examples.point_mass import simulate_point_mass
+
+        return simulate_point_mass(
+            ex.mass, ex.gearing, sim.dt, sim.duration, sim.integrator, rtol=sim.rtol, atol=sim.atol
+        )
+    from biooc.examples.arm import simulate_arm_lift
+
+    return simulate_arm_lift(
+        sim.dt,
+        sim.duration,
+        sim.integrator,
+        stimulus=ex.stimulus,
+        period=ex.period,
+        rtol=sim.rtol,
+        atol=sim.atol,
+    )

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from biooc.report.example import ExampleData
+from biooc.examples.data import ExampleData
 from biooc.report.figures import XYZ, _margins, colour, save, write_overlay_figures
 
 EERR_YLIM = (-1.5, 2.0)  # % (the thesis' axis of Eerr)
