@@ -44,7 +44,11 @@ def _solve(
     pipe = pipeline()
     start = time.perf_counter()
     loaded = pipe.load(
-        SCENARIOS / f"{name}.yaml", criterion=criterion, variant=variant, overrides=overrides
+        SCENARIOS / f"{name}.yaml",
+        criterion=criterion,
+        variant=variant,
+        overrides=overrides,
+        steps=steps,
     )
     if muscle_path is not None:
         loaded.spec.model.muscle_path = muscle_path
@@ -53,7 +57,7 @@ def _solve(
     if ipopt:  # further Ipopt options, kept with the scenario's own
         options = {**loaded.spec.solver.options, **ipopt}
         loaded.spec.solver = loaded.spec.solver.model_copy(update={"options": options})
-    setup = pipe.build(loaded, steps)
+    setup = pipe.build(loaded)
     motion = pipe.solve(loaded, setup, seed=perturb_seed, perturbation=perturbation).motion
     return loaded, setup, motion, time.perf_counter() - start
 
@@ -482,8 +486,8 @@ from biooc.pipeline import pipeline
 from biooc.solve.ipopt import build_solver
 from biooc.solve.driver import solver_options
 pipe = pipeline()
-loaded = pipe.load(sys.argv[1])
-setup = pipe.build(loaded, int(sys.argv[2]))
+loaded = pipe.load(sys.argv[1], steps=int(sys.argv[2]))
+setup = pipe.build(loaded)
 start = time.perf_counter()
 tr, _ = pipe.transcription(setup.problem)
 build_solver(tr, solver_options(loaded.spec).ipopt_options())

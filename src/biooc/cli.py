@@ -173,11 +173,6 @@ def solve(
     Ipopt at its next iteration; nothing is written unless --keep-partial).
     """
     from biooc.run.solve import run_solve
-    from biooc.scenario.limits import MAX_STEPS
-
-    if nodes is not None and not 4 <= nodes <= MAX_STEPS:
-        msg = f"must be between 4 and {MAX_STEPS}, got {nodes}"
-        raise typer.BadParameter(msg, param_hint="--nodes")
     if starts is not None and not 1 <= starts <= 64:
         raise typer.BadParameter(f"must be between 1 and 64, got {starts}", param_hint="--starts")
     _check_workers(workers, None)

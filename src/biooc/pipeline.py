@@ -124,20 +124,20 @@ class Pipeline:
 
     # -- load and build ------------------------------------------------------------------------
     def load(self, scenario: Path | str, **kw):
-        """The scenario (``variant``, ``criterion``, ``overrides``, ``text`` as
+        """The scenario (``variant``, ``criterion``, ``overrides``, ``text``, ``steps`` as
         :func:`biooc.scenario.load.load_scenario`); errors name the file and the field."""
         from biooc.scenario.load import load_scenario
 
         return load_scenario(scenario, **kw)
 
-    def build(self, loaded, steps: int | None = None):
+    def build(self, loaded):
         """The problem setup of a loaded scenario; field errors found while building name
         the file too."""
         from biooc.errors import ScenarioError
         from biooc.scenario.build import build_problem
 
         try:
-            return build_problem(loaded.spec, steps=steps)
+            return build_problem(loaded.spec)
         except ScenarioError as exc:
             if exc.path is None or str(exc.path).startswith(str(loaded.path)):
                 raise
@@ -214,18 +214,18 @@ class Pipeline:
             }  # fmt: skip
         return Solved(loaded, setup, motion, built)
 
-    def together(self, loaded_for, criteria: list[str], own: str | None, steps: int | None):
+    def together(self, loaded_for, criteria: list[str], own: str | None):
         """The criteria of ``criteria`` whose problems share ``own``'s structure but for the
         objective (each built with its own overrides, as ``loaded_for(name)`` loads it)."""
         if own is None:
             return []
-        base = self.build(loaded_for(own), steps)
+        base = self.build(loaded_for(own))
         base_key = _without_criteria_key(base.problem)
         out = []
         for name in criteria:
             if name == own:
                 continue
-            other = self.build(loaded_for(name), steps).problem
+            other = self.build(loaded_for(name)).problem
             if _without_criteria_key(other) == base_key:
                 out.extend(other.criteria)
         return out

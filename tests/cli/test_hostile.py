@@ -150,6 +150,15 @@ def test_a_usage_error_is_one_line_with_one_hint(args, words):
     assert line.endswith("--help')")  # the one hint
 
 
+def test_a_bad_n_is_checked_by_the_schema_and_named_as_given(tmp_path):
+    """--nodes is problem.steps set by the loader: the schema's own error, exit 2."""
+    line = assert_one_line_error(
+        biooc_cli("solve", REACH, "--nodes", "3", "-o", tmp_path / "r.h5"), 2
+    )
+    assert "problem.steps: N = 3 (--nodes, or a sweep's nodes): must be >= 4 (got 3)" in line
+    assert not (tmp_path / "r.h5").exists()
+
+
 # ----------------------------------------------------------------------------- 2 solver options
 
 
@@ -369,7 +378,7 @@ def test_ipopt_refusing_its_options_is_an_error_not_a_result(tmp_path):
     options = solver_options(spec)
     options.linear_solver = missing
     with pytest.raises(ScenarioError, match="Invalid_Option"):
-        solve_problem(build_problem(spec, steps=6), options)
+        solve_problem(build_problem(spec.with_steps(6)), options)
 
 
 def test_compare_over_the_memory_budget_is_refused_before_any_task(tmp_path):

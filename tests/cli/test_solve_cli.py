@@ -235,3 +235,17 @@ def test_starts_must_be_in_range_and_exclude_init(tmp_path):
     )  # fmt: skip
     assert "solver.starts" in assert_one_line_error(proc, 2)
     assert not (tmp_path / "r.h5").exists()
+
+
+def test_the_stored_scenario_says_the_n_it_was_solved_at(tmp_path):
+    """``--nodes 6``: the result has 7 time points and its resolved scenario says steps 6."""
+    import yaml
+
+    from biooc.results.read import read_result
+
+    out = tmp_path / "reach.h5"
+    proc = biooc_cli("solve", SCENARIOS / "reach.yaml", "--nodes", "6", "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    stored = read_result(out)
+    assert len(stored.time) == 7
+    assert yaml.safe_load(stored.scenario.resolved)["problem"]["steps"] == 6

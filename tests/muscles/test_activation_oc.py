@@ -26,7 +26,7 @@ CRITERIA = ("excitation", "excitation_change", "activation")
 @pytest.fixture(scope="module")
 def case():
     spec = load_scenario(SCENARIOS / "arm_lift.yaml", variant="activation_dynamics").spec
-    setup = build_problem(spec, steps=N)
+    setup = build_problem(spec.with_steps(N))
     problem = replace(setup.problem, criteria=[Criterion(c) for c in CRITERIA])
     tr = transcribe(problem)
     rng = np.random.default_rng(7)
@@ -113,7 +113,7 @@ def test_bounds_fix_the_initial_activation_and_bound_the_excitations(case):
 
 def test_excitation_criteria_need_activation_dynamics():
     spec = load_scenario(SCENARIOS / "arm_lift.yaml").spec
-    problem = build_problem(spec, steps=N).problem
+    problem = build_problem(spec.with_steps(N)).problem
     with pytest.raises(TranscriptionError, match="activation_dynamics"):
         transcribe(replace(problem, criteria=[Criterion("excitation")]))
 
@@ -143,4 +143,4 @@ def test_initial_activation_outside_the_bounds_is_an_error():
     doc["problem"]["activation_bounds"] = [0.0, 0.5]
     spec = load_scenario(SCENARIOS / "arm_lift.yaml", text=yaml.safe_dump(doc)).spec
     with pytest.raises(BioocError, match=r"initial activation 0.9 .* outside"):
-        build_problem(spec, steps=N)
+        build_problem(spec.with_steps(N))

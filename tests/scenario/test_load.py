@@ -268,3 +268,31 @@ def test_sha256_is_stable_and_sees_changes(tmp_path: Path) -> None:
     changed = write(tmp_path, PENDULUM3.replace("dt: 0.01", "dt: 0.005"), "c.yaml")
     assert load_scenario(changed).sha256 != load_scenario(path).sha256
     assert load_scenario(path, "rk4").sha256 != load_scenario(path).sha256
+
+
+SHIPPED = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def test_steps_is_set_by_the_loader_and_stored_in_the_resolved_scenario() -> None:
+    """--nodes / a sweep's nodes: N is problem.steps of the validated, resolved scenario;
+    a fixed duration is kept."""
+    plain = load_scenario(SHIPPED / "reach.yaml")
+    loaded = load_scenario(SHIPPED / "reach.yaml", steps=12)
+    assert loaded.spec.problem.steps == 12
+    assert yaml.safe_load(loaded.resolved_yaml)["problem"]["steps"] == 12
+    assert loaded.spec.problem.duration == plain.spec.problem.duration
+    assert loaded.sha256 != plain.sha256
+
+
+@pytest.mark.parametrize(("steps", "words"), [(3, "must be >= 4 (got 3)"), (10**6, "at most")])
+def test_a_bad_n_is_an_error_of_the_schema_naming_where_it_came_from(steps, words) -> None:
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(SHIPPED / "reach.yaml", steps=steps)
+    message = str(err.value)
+    assert message.startswith(f"{SHIPPED / 'reach.yaml'}: problem.steps: N = {steps} (--nodes")
+    assert words in message and "\n" not in message
+
+
+def test_n_for_a_scenario_without_a_problem_is_an_error() -> None:
+    with pytest.raises(ScenarioError, match="no 'problem' section, so N"):
+        load_scenario(SHIPPED / "pendulum3.yaml", steps=12)

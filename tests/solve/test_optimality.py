@@ -141,7 +141,7 @@ def test_conditions_hold_at_a_shipped_optimum_and_a_multiplier_error_shows():
     to Ipopt's tolerances with the multipliers of the SolverResult; scaling those of the
     discrete Euler-Lagrange rows by 1 + 1e-4 shows far above round-off."""
     loaded = load_scenario(SCENARIOS / "reach.yaml")
-    setup = build_problem(loaded.spec, steps=6)
+    setup = build_problem(loaded.spec.with_steps(6))
     motion = solve_problem(setup, solver_options(loaded.spec), guess="interpolation")
     res, tr = motion.result, motion.transcription
     assert res.success, res.status

@@ -54,7 +54,7 @@ COARSE = {
 
 def solve(name: str, nodes: int, **kw):
     loaded = load_scenario(SCENARIOS / f"{name}.yaml")
-    setup = build_problem(loaded.spec, steps=nodes)
+    setup = build_problem(loaded.spec.with_steps(nodes))
     options = kw.pop("options", solver_options(loaded.spec))
     motion = solve_problem(setup, options, guess=loaded.spec.solver.initial_guess, **kw)
     print(f"{name} (N={nodes}): {motion.result.status} after {motion.result.iterations} iterations")

@@ -18,7 +18,7 @@ from tests.sweep.conftest import SCENARIOS
 def throw():
     """The throw at N = 6: joint limits, torque bounds, muscles and a free time step."""
     loaded = load_scenario(SCENARIOS / "throw.yaml")
-    setup = build_problem(loaded.spec, steps=6)
+    setup = build_problem(loaded.spec.with_steps(6))
     tr = transcribe(setup.problem)
     x0, _ = initial_guess(setup, tr, loaded.spec.solver.initial_guess)
     return setup.problem, tr.layout, x0
@@ -82,7 +82,7 @@ def test_seed_zero_and_none_solve_from_the_unperturbed_guess():
     options = solver_options(loaded.spec)
     options.max_iter = 0  # the returned point is the start point
     motions = [
-        solve_problem(build_problem(loaded.spec, steps=6), options, perturb_seed=s)
+        solve_problem(build_problem(loaded.spec.with_steps(6)), options, perturb_seed=s)
         for s in (None, 0, 2)
     ]
     x_none, x_zero, x_two = (m.result.x for m in motions)

@@ -35,7 +35,7 @@ def _close(a, b, rtol=1e-12):
 @pytest.fixture(scope="module", params=CASES)
 def case(request):
     loaded = load_scenario(SCENARIOS / f"{request.param}.yaml")
-    setup = build_problem(loaded.spec, steps=6)
+    setup = build_problem(loaded.spec.with_steps(6))
     return setup, dmocc.transcribe(setup.problem)
 
 
@@ -86,7 +86,7 @@ def test_construction_does_not_grow_with_the_number_of_nodes():
     loaded = load_scenario(SCENARIOS / "reach.yaml")
     times = {}
     for steps in (25, 200):
-        setup = build_problem(loaded.spec, steps=steps)
+        setup = build_problem(loaded.spec.with_steps(steps))
         start = time.perf_counter()
         tr = dmocc.transcribe(setup.problem)
         tr.nlp.functions()

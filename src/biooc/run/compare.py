@@ -29,10 +29,10 @@ def _compare_tasks(scenario: Path, criteria: list[str], nodes, variant, prefix: 
     from biooc.scenario.load import load_scenario
     from biooc.sweep.tasks import Task
 
-    base = load_scenario(scenario, variant=variant)
+    base = load_scenario(scenario, variant=variant, steps=nodes)
     name = base.spec.name + (f"-{variant}" if variant else "")
     for c in criteria:  # every criterion valid before anything runs
-        load_scenario(scenario, variant=variant, criterion=c)
+        load_scenario(scenario, variant=variant, criterion=c, steps=nodes)
     from biooc.solve.linear_solvers import check_linear_solver
 
     where = f"{base.path}: solver.linear_solver"
@@ -40,7 +40,7 @@ def _compare_tasks(scenario: Path, criteria: list[str], nodes, variant, prefix: 
     if base.spec.problem is not None:  # the budget before any task runs (exit 2)
         from biooc.scenario.budget import check_nlp_budget
 
-        model, steps = base.spec.model, nodes or base.spec.problem.steps
+        model, steps = base.spec.model, base.spec.problem.steps
         check_nlp_budget(len(model.bodies), steps, len(model.muscles), where=str(base.path))
     tasks = [
         Task(

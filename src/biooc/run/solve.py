@@ -14,15 +14,13 @@ from biooc.results.starts import write_starts
 from biooc.run.console import console, derived_output, ipopt_progress, partial_output
 
 
-def solve_scenario(
-    loaded, *, steps: int | None = None, init: Path | None = None, quiet: bool = False
-):
+def solve_scenario(loaded, *, init: Path | None = None, quiet: bool = False):
     """Build and solve a loaded scenario's problem (:mod:`biooc.pipeline`); returns
     (setup, OptimalMotion)."""
     from biooc.pipeline import pipeline
 
     pipe = pipeline()
-    setup = pipe.build(loaded, steps)
+    setup = pipe.build(loaded)
     criterion = " + ".join(c.name for c in setup.problem.criteria)
     progress, report = ipopt_progress(f"{loaded.spec.name} [{criterion}]", quiet)
     with progress:
@@ -56,7 +54,7 @@ def run_solve(
     from biooc.scenario.load import load_scenario
     from biooc.solve.ipopt import stop_on_interrupt
 
-    loaded = load_scenario(scenario, variant=variant, criterion=criterion)
+    loaded = load_scenario(scenario, variant=variant, criterion=criterion, steps=nodes)
     out = Path(output) if output else Path(loaded.spec.output.file)
     if output is None:
         out = derived_output(out, variant, criterion)
@@ -75,7 +73,7 @@ def run_solve(
         return _run_starts(loaded, scenario, out, k, criterion=criterion, nodes=nodes,
                            variant=variant, workers=workers, quiet=quiet)  # fmt: skip
     with stop_on_interrupt() as interrupt:
-        setup, motion = solve_scenario(loaded, steps=nodes, init=init, quiet=quiet)
+        setup, motion = solve_scenario(loaded, init=init, quiet=quiet)
     if interrupt.requested:
         msg = f"interrupted after {motion.result.iterations} Ipopt iterations; "
         if keep_partial:

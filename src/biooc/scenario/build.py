@@ -315,11 +315,12 @@ class ProblemSetup:
     theta_reference: np.ndarray
 
 
-def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
+def build_problem(spec: Scenario) -> ProblemSetup:
     """The :class:`OptimalControlProblem` of a scenario's ``problem`` section.
 
-    ``steps`` overrides N (``--nodes``); a fixed duration is kept, a fixed dt is kept.
-    The start posture is ``initial.angles_deg`` or, with ``initial.point``, the posture
+    N is ``problem.steps`` (``--nodes`` sets it in the loader,
+    :func:`biooc.scenario.load.load_scenario`). The start posture is ``initial.angles_deg``
+    or, with ``initial.point``, the posture
     closest to it that puts the point at its target (inverse kinematics).
     """
     from biooc.errors import ScenarioError
@@ -337,11 +338,6 @@ def build_problem(spec: Scenario, steps: int | None = None) -> ProblemSetup:
     if ps is None:
         msg = "the scenario has no 'problem' section"
         raise ScenarioError(msg, path="problem")
-    if steps is not None:
-        if steps < 4:
-            msg = f"--nodes must be at least 4, found {steps}"
-            raise ScenarioError(msg, path="problem.steps")
-        ps = ps.model_copy(update={"steps": steps})  # a fixed duration is kept
     from biooc.scenario.budget import check_nlp_budget
 
     check_nlp_budget(len(spec.model.bodies), ps.steps, len(spec.model.muscles), where="problem")

@@ -81,6 +81,7 @@ def load_scenario(
     *,
     overrides: dict[str, Any] | None = None,
     text: str | None = None,
+    steps: int | None = None,
 ) -> LoadedScenario:
     """Read, merge and validate a scenario file.
 
@@ -101,6 +102,11 @@ def load_scenario(
     text
         The file's YAML text, when it is not read from ``path`` (a sweep worker on another
         machine); ``path`` still names it in messages.
+    steps
+        N, the number of time steps (``--nodes``, a sweep's ``nodes``): set as
+        ``problem.steps`` last, so that the schema checks it like the file's own value and the
+        resolved scenario stored with a result says the N it was solved at. A fixed duration
+        or a fixed dt of the file is kept.
 
     Returns
     -------
@@ -125,13 +131,21 @@ def load_scenario(
         data = _construct(root)
     if criterion is not None:
         root, data = _apply_criterion(path, root, criterion)
+    if steps is not None:
+        root, data = _apply_steps(path, root, data, steps)
     from biooc.scenario.osim import expand_osim_model
 
     data = expand_osim_model(data, path)  # model: {osim: FILE} -> the explicit model
     try:
         spec = Scenario.model_validate(data)
     except ValidationError as exc:
-        raise _located_error(path, root, data, exc) from None
+        error = _located_error(path, root, data, exc)
+        if steps is not None and "problem.steps" in str(error):
+            # the value came from the command line or the sweep, not from the file
+            detail = str(error).rsplit("problem.steps: ", 1)[-1]
+            error = ScenarioError(f"N = {steps} (--nodes, or a sweep's nodes): {detail}",
+                                  path=f"{path}: problem.steps")  # fmt: skip
+        raise error from None
     output = spec.output
     if output.file is None:
         output = output.model_copy(update={"file": f"results/{spec.name}.h5"})
@@ -147,6 +161,15 @@ def load_scenario(
         sha256=hashlib.sha256(resolved.encode("utf-8")).hexdigest(),
         available_variants=tuple(variants),
     )
+
+
+def _apply_steps(path: Path, root: Node, data: Any, steps: int) -> tuple[Node, Any]:
+    """``problem.steps`` set to ``steps`` (the scenario must have a ``problem`` section)."""
+    if not isinstance(data, dict) or "problem" not in data:
+        msg = "the scenario has no 'problem' section, so N (--nodes) has nothing to set"
+        raise ScenarioError(msg, path=f"{path}: problem")
+    root = apply_overrides(path, root, {"problem.steps": steps})
+    return root, _construct(root)
 
 
 def resolved_yaml(spec: Scenario) -> str:

@@ -125,6 +125,12 @@ class Scenario(Spec):
             raise PydanticCustomError("biooc_version", msg)
         return v
 
+    def with_steps(self, steps: int) -> Scenario:
+        """This scenario with ``problem.steps`` = ``steps``, unvalidated: for an N that is
+        already known to be valid (the N of a stored result). The user's N goes through the
+        loader (:func:`biooc.scenario.load.load_scenario` ``steps``), which validates it."""
+        return self.model_copy(update={"problem": self.problem.model_copy(update={"steps": steps})})
+
     @model_validator(mode="after")
     def _check_references(self) -> Scenario:
         check_scenario_references(

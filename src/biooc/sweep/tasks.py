@@ -211,6 +211,7 @@ def _solve_into(task: Task, out: TaskOutcome) -> None:
             criterion=criterion,
             overrides=dict(task.overrides) or None,
             text=task.scenario_text,
+            steps=task.nodes,
         )
 
     loaded = load(task.criterion)
@@ -219,10 +220,10 @@ def _solve_into(task: Task, out: TaskOutcome) -> None:
 
         msg = "the scenario has no 'problem' section to solve"
         raise ScenarioError(msg, path=task.scenario_path)
-    setup = pipe.build(loaded, task.nodes)
+    setup = pipe.build(loaded)
     # compare: the evaluated criteria that share this one's constraint set are transcribed
     # with it (at weight 0), so that one build serves them all on this worker
-    together = pipe.together(load, list(task.evaluate), task.criterion, task.nodes)
+    together = pipe.together(load, list(task.evaluate), task.criterion)
     solved = pipe.solve(
         loaded, setup, seed=task.seed, perturbation=task.perturbation, together=together
     )
