@@ -23,8 +23,8 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m biooc.bench --out results/bench.json
-	$(BIN)/python -m biooc.sweep.bench --out results/sweep_bench.json
-	$(BIN)/python -m biooc.osim_bench --model models/arm26.osim --out tests/data/arm26_opensim_reference.json
+	$(BIN)/python -m biooc.bench.sweep --out results/sweep_bench.json
+	$(BIN)/python -m biooc.bench.osim --model models/arm26.osim --out tests/data/arm26_opensim_reference.json
 	$(BIN)/python -m pytest -m slow -s
 
 lint: $(STAMP)

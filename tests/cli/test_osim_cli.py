@@ -106,7 +106,7 @@ def test_sto_plays_back_in_opensim(tmp_path, shipped_results):
     out = tmp_path / "arm26.sto"
     assert biooc("export", result, "--format", "sto", "-o", out).returncode == 0
     proc = subprocess.run(
-        [sys.executable, "-m", "biooc.osim_bench", "--model", ARM26, "--playback", out],
+        [sys.executable, "-m", "biooc.bench.osim", "--model", ARM26, "--playback", out],
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr

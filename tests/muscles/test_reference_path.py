@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 
-from biooc.muscles.paths_bench import random_wrap_configurations
+from biooc.bench.paths import random_wrap_configurations
 from biooc.muscles.reference_path import reference_path
 from biooc.muscles.wrap import Sphere, cylinder_wrap
 from tests.muscles.test_wrap import AX, C0, CYL, R, angle_deg

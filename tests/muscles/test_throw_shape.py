@@ -137,7 +137,7 @@ def test_unbounded_shot_put_gains_speed_from_integrator_error():
     steps is 15 cm away from what the continuous dynamics do over that interval; with the
     shipped 20 deg bound every step is within 5 mm (tests/results/test_checks.py): the bound
     keeps the optimum physical."""
-    from biooc.bench import throw_speed_study
+    from biooc.bench.refinement import throw_speed_study
 
     [row] = throw_speed_study(cases=(("shotput", 15, None),))
     print(f"\nshotput N=15 unbounded: {row}")
@@ -160,7 +160,7 @@ def test_fine_variant_is_faster_and_physical(name, minimum):
     6 of 8 round-off starts), 17.79 and 18.15 m/s (the optimum the guess reached at 8cf5843);
     shot 7.15 m/s from the guess, 7.09-7.28 over 8 round-off starts; worst steps 0.4-1.1 mm.
     So the minimum is a bound that every one of them meets, not one run's speed."""
-    from biooc.bench import throw_speed_row
+    from biooc.bench.refinement import throw_speed_row
 
     row = throw_speed_row(name, variant="fine")
     print(f"\n{name} fine: {row}")

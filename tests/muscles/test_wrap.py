@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from biooc.muscles.paths_bench import WRAP_RADIUS, random_wrap_configurations
+from biooc.bench.paths import WRAP_RADIUS, random_wrap_configurations
 from biooc.muscles.wrap import BLEND_SCALE, Cylinder, cylinder_wrap, cylinder_wrap_sx
 
 R = WRAP_RADIUS

@@ -1,6 +1,6 @@
 """Import of OpenSim models (:mod:`biooc.scenario.osim`), checked against OpenSim's own
 numbers in ``tests/data/arm26_opensim_reference.json`` (written by ``python -m
-biooc.osim_bench``, part of ``make bench``, with the optional ``opensim`` package)."""
+biooc.bench.osim``, part of ``make bench``, with the optional ``opensim`` package)."""
 
 from __future__ import annotations
 
@@ -243,7 +243,7 @@ def test_joint_types_and_weld_follow_opensim(tmp_path, shoulder):
     model.write_text(_synthetic_arm(shoulder))
     table_file = tmp_path / "table.json"
     proc = subprocess.run(
-        [sys.executable, "-m", "biooc.osim_bench", "--model", model, "--out", table_file],
+        [sys.executable, "-m", "biooc.bench.osim", "--model", model, "--out", table_file],
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr

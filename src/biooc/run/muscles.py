@@ -27,7 +27,7 @@ def run_muscles(scenario: Path, *, output: Path | None = None, variant: str | No
     elbow = chain.joint_by_name.get("elbow")
     if elbow is None or elbow.kind != "cardan":
         # the sweep is the thesis' elbow (flexion, pronation); an imported OpenSim model's
-        # moment arms are checked against OpenSim's own (python -m biooc.osim_bench)
+        # moment arms are checked against OpenSim's own (python -m biooc.bench.osim)
         known = ", ".join(f"{j.name} ({j.kind})" for j in chain.joints)
         msg = (
             "biooc muscles sweeps the thesis' elbow, a cardan joint named 'elbow'; this model "

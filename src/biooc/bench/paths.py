@@ -1,7 +1,8 @@
-"""Benchmark of the cylinder wrap against the optimisation-based reference path (6.25) on
-random elbow-like configurations, Maas (2014) sec. 6.2. Called by ``make bench``; the tests
-import :func:`random_wrap_configurations` so the benchmark and the accuracy test share one
-sample.
+"""Benchmarks of the muscle paths: the cylinder wrap against the optimisation-based reference
+path (6.25) on random elbow-like configurations, Maas (2014) sec. 6.2, and the path modes
+(line, wrap, smooth) side by side on the same optimal control problems (:func:`path_modes`).
+Called by ``make bench``; the tests import :func:`random_wrap_configurations` so the benchmark
+and the accuracy test share one sample.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import time
 import casadi as ca
 import numpy as np
 
+from biooc.bench import solve_scenario
 from biooc.muscles.reference_path import reference_path
 from biooc.muscles.wrap import Cylinder, cylinder_wrap, cylinder_wrap_sx
 
@@ -91,6 +93,42 @@ def bench_cylinder_wrap(n: int = 500, n_nodes: int = 30) -> dict:
         "max_rel_length_error": float(max(rel)),
         "reference_converged": float(np.mean([r.converged for r in refs])),
     }
+
+
+def path_modes(
+    scenarios: tuple[str, ...] = ("shelf", "throw"),
+    modes: tuple[str, ...] = ("line", "wrap", "smooth"),
+    max_cpu_time_s: float = 150.0,
+) -> list[dict]:
+    """The muscle path modes side by side on the same problems: success, iterations, wall time,
+    objective. ``line`` and ``smooth`` (:mod:`biooc.muscles.smooth_path`, what the
+    scenarios ship with) run with the exact Hessian. ``wrap`` (Table 6.2) runs twice: with the
+    exact Hessian (built per node function, :mod:`biooc.transcription.separable`; on the whole
+    expanded graph it took about a minute and 7 GB for 8 steps of shelf) and with Ipopt's
+    limited-memory Hessian, each capped at ``max_cpu_time_s``."""
+    rows = []
+    for name in scenarios:
+        for mode in modes:
+            hessians = ("exact", "limited-memory") if mode == "wrap" else ("exact",)
+            for hessian in hessians:
+                solver = None
+                if mode == "wrap":
+                    solver = {"hessian": hessian, "options": {"max_cpu_time": max_cpu_time_s}}
+                _, _, motion, total = solve_scenario(name, muscle_path=mode, solver=solver)
+                res = motion.result
+                rows.append(
+                    {
+                        "scenario": name,
+                        "path": mode,
+                        "hessian": res.options.get("hessian", res.options["hessian_approximation"]),
+                        "status": res.status,
+                        "success": res.success,
+                        "iterations": res.iterations,
+                        "total_wall_time_s": total,
+                        "objective": res.objective,
+                    }
+                )
+    return rows
 
 
 if __name__ == "__main__":

@@ -1,9 +1,9 @@
 """The benchmark of the cylinder wrap against the reference path
-(:mod:`biooc.muscles.paths_bench`)."""
+(:mod:`biooc.bench.paths`)."""
 
 from __future__ import annotations
 
-from biooc.muscles.paths_bench import bench_cylinder_wrap
+from biooc.bench.paths import bench_cylinder_wrap
 
 
 def test_cylinder_wrap_is_100_times_faster_than_the_reference():

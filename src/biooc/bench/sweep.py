@@ -5,7 +5,7 @@ Reports the best final hand speed (the throw's objective (7.14) is minus the fin
 velocity along (e2 + e3)/sqrt(2), m/s), its spread over the seeds that converged, and the
 speedup of 2 workers over 1 (wall time of the whole sweep, worker start-up included)::
 
-    python -m biooc.sweep.bench [--out results/sweep_bench.json] [--workers 1,2]
+    python -m biooc.bench.sweep [--out results/sweep_bench.json] [--workers 1,2]
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Benchmark of the report: the wall time of :func:`biooc.report.site.build_site` for a set of
-result files (the issue asks under 30 s for ten results).
+result files (the issue asks under 30 s for ten results), and for the shipped scenarios'
+results (:func:`report_speed`, part of ``make bench``).
 
-``python -m biooc.report.bench FILES... [--out DIR]`` prints one JSON line.
+``python -m biooc.bench.report FILES... [--out DIR]`` prints one JSON line.
 """
 
 from __future__ import annotations
@@ -11,6 +12,8 @@ import json
 import tempfile
 import time
 from pathlib import Path
+
+from biooc.bench import SCENARIOS
 
 
 def bench_report(paths: list[str | Path], out_dir: str | Path | None = None) -> dict:
@@ -32,6 +35,27 @@ def bench_report(paths: list[str | Path], out_dir: str | Path | None = None) -> 
         "seconds": round(seconds, 3),
         "seconds_per_result": round(seconds / max(len(paths), 1), 3),
     }
+
+
+def report_speed(n_results: int = 10) -> dict:
+    """Wall time of ``biooc report`` for ``n_results`` results of the shipped scenarios (each
+    solved, or simulated, at its own settings into a temporary directory first)."""
+    import tempfile
+
+    from biooc.run.simulate import run_simulation
+    from biooc.run.solve import run_solve
+    from biooc.scenario.load import load_scenario
+
+    with tempfile.TemporaryDirectory(prefix="biooc-bench-") as tmp:
+        files = []
+        for scenario in sorted(SCENARIOS.glob("*.yaml"))[:n_results]:
+            out = Path(tmp) / f"{scenario.stem}.h5"
+            if load_scenario(scenario).spec.problem is None:
+                run_simulation(scenario, output=out, quiet=True)
+            else:
+                run_solve(scenario, output=out, quiet=True)
+            files.append(out)
+        return {"scenarios": [f.stem for f in files], **bench_report(files)}
 
 
 def main(argv: list[str] | None = None) -> None:

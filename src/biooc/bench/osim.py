@@ -1,6 +1,6 @@
 """Reference table from OpenSim itself for an imported model (part of ``make bench``).
 
-``python -m biooc.osim_bench --model models/arm26.osim --out tests/data/arm26_opensim.json``
+``python -m biooc.bench.osim --model models/arm26.osim --out tests/data/arm26_opensim.json``
 needs the ``opensim`` package (the optional extra ``biooc[opensim]``); without it, it says so
 and exits 0, so ``make bench`` runs everywhere. Run it in a process of its own: opensim's
 libraries bundle a CasADi that clashes with the one biooc loads (``--playback STO`` prints
@@ -157,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
         import opensim  # noqa: F401
     except ImportError:
         print(
-            "osim_bench: the opensim package is not installed "
+            "bench.osim: the opensim package is not installed "
             "(pip install 'biooc[opensim]'); skipped"
         )
         return 0
@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     table = reference_table(args.model)
     Path(args.out).write_text(json.dumps(table, indent=1) + "\n", encoding="utf-8")
     flagged = sum(bool(p["opensim_discontinuous"]) for p in table["postures"])
-    print(f"osim_bench: {len(table['postures'])} postures, {flagged} flagged -> {args.out}")
+    print(f"bench.osim: {len(table['postures'])} postures, {flagged} flagged -> {args.out}")
     return 0
 
 

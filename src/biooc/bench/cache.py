@@ -1,0 +1,110 @@
+"""The compiled derivative cache and the construction cost: whole ``biooc solve`` commands
+uncached, cold and warm (``--cache``), and construction, Ipopt per iteration and memory
+against N (``--scaling``), each in a fresh process.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from biooc.bench import MUSCLE_SCENARIOS, SCENARIOS, TORQUE_SCENARIOS
+
+CACHE_SCENARIOS = TORQUE_SCENARIOS + MUSCLE_SCENARIOS
+
+
+def _timed_command(args: list[str], env: dict) -> tuple[float, float, int]:
+    """(wall time s, peak memory MB, exit code) of one command in a child process."""
+    import os
+    import subprocess
+
+    start = time.perf_counter()
+    proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return time.perf_counter() - start, usage.ru_maxrss / 1024, proc.returncode
+
+
+def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
+    """Whole ``biooc solve`` commands per scenario, each in a fresh process: without the cache
+    (everything built), cold (an empty cache: built, then compiled before the solve,
+    ``BIOOC_COMPILE=wait``) and warm (the compiled cache filled by the cold run). Per run:
+    the whole command, Ipopt's wall time, construction = the rest (imports included),
+    iterations, objective and peak memory of the solve process (the compiler's not
+    counted)."""
+    import os
+    import sys
+    import tempfile
+
+    import h5py
+
+    rows = []
+    for name in names:
+        with tempfile.TemporaryDirectory(prefix="biooc-cache-bench-") as tmp:
+            out = Path(tmp) / "r.h5"
+            scenario = str(SCENARIOS / f"{name}.yaml")
+            cmd = [sys.executable, "-m", "biooc", "solve", scenario, "-o", str(out)]
+            if steps and name in steps:
+                cmd += ["--nodes", str(steps[name])]
+            runs = (
+                ("uncached", {"BIOOC_CACHE": "off"}),
+                ("cold", {"BIOOC_COMPILE": "wait"}),
+                ("warm", {"BIOOC_COMPILE": "wait"}),
+            )
+            for label, extra in runs:
+                env = dict(os.environ, BIOOC_CACHE_DIR=str(Path(tmp) / "cache"), **extra)
+                wall, mem, code = _timed_command(cmd, env)
+                row = {"scenario": name, "run": label, "exit_code": code,
+                       "whole_command_s": wall, "peak_memory_MB": mem}  # fmt: skip
+                if out.is_file():
+                    with h5py.File(out, "r") as f:
+                        a = f["solver"].attrs
+                        row.update(status=str(a["status"]), iterations=int(a["iterations"]),
+                                   objective=float(a["objective"]),
+                                   ipopt_s=float(a["wall_time_s"]))  # fmt: skip
+                        row["construction_s"] = wall - row["ipopt_s"]
+                    out.unlink()
+                rows.append(row)
+    return rows
+
+
+_SCALING_CHILD = """
+import json, resource, sys, time
+from biooc.pipeline import pipeline
+from biooc.solve.ipopt import build_solver
+from biooc.solve.driver import solver_options
+pipe = pipeline()
+loaded = pipe.load(sys.argv[1], steps=int(sys.argv[2]))
+setup = pipe.build(loaded)
+start = time.perf_counter()
+tr, _ = pipe.transcription(setup.problem)
+build_solver(tr, solver_options(loaded.spec).ipopt_options())
+construction = time.perf_counter() - start
+motion = pipe.solve(loaded, setup).motion
+res = motion.result
+print(json.dumps({"construction_s": construction, "ipopt_s": res.wall_time_s,
+                  "iterations": res.iterations, "status": res.status, "objective": res.objective,
+                  "peak_memory_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def scaling_table(name: str = "reach", steps=(13, 26, 52, 104, 208)) -> list[dict]:
+    """Construction (transcription, derivative functions and the Ipopt solver, with the
+    derivative cache off), Ipopt's time per iteration and peak memory against N, each N in a
+    fresh process."""
+    import os
+    import subprocess
+    import sys
+
+    rows = []
+    env = dict(os.environ, BIOOC_CACHE="off")
+    for n in steps:
+        proc = subprocess.run(
+            [sys.executable, "-c", _SCALING_CHILD, str(SCENARIOS / f"{name}.yaml"), str(n)],
+            capture_output=True, text=True, env=env, check=True,
+        )  # fmt: skip
+        row = {"scenario": name, "steps": n, **json.loads(proc.stdout.strip().splitlines()[-1])}
+        row["ipopt_per_iteration_ms"] = 1e3 * row["ipopt_s"] / max(row["iterations"], 1)
+        rows.append(row)
+    return rows
