@@ -1,4 +1,5 @@
-"""Result files of the three-component muscle examples E1 and E2 (``kind = "muscle_example"``).
+"""Result files of the three-component muscle examples E1 and E2 (kind
+:attr:`~biooc.results.read.Kind.MUSCLE_EXAMPLE`, ``"muscle_example"``).
 
 Layout
 ------
@@ -26,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from biooc.results.hdf5 import _dataset, write_hdf5, write_header
+from biooc.results.read import Kind
 
 
 def write_example_result(path: str | Path, loaded, run) -> Path:
@@ -43,7 +45,7 @@ def write_example_result(path: str | Path, loaded, run) -> Path:
     """
 
     def fill(f) -> None:
-        write_header(f, loaded, "muscle_example", run.integrator)
+        write_header(f, loaded, Kind.MUSCLE_EXAMPLE.value, run.integrator)
         f.attrs["example"] = loaded.spec.example.kind
         _dataset(f, "time", run.time, "s")
         unit = "m" if loaded.spec.example.kind == "point_mass" else "m (phi), 1 (directors)"

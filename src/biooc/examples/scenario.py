@@ -98,10 +98,29 @@ class ExampleScenario(Spec):
 
     @model_validator(mode="after")
     def _check_ranges(self) -> ExampleScenario:
-        from biooc.scenario.ranges import check_example
-
-        check_example(self)
+        check_ranges(self)
         return self
+
+
+def check_ranges(example_scenario: ExampleScenario) -> None:
+    """The ranges of a muscle example file (:mod:`biooc.scenario.ranges`): the point mass,
+    the gearing, the stimulus period and every other number.
+
+    Raises
+    ------
+    pydantic_core.PydanticCustomError
+        ``biooc_field`` with the location and the range.
+    """
+    from biooc.scenario.ranges import GEARING, MASS_KG, PERIOD_S, _every_number, _range
+
+    ex = example_scenario.example
+    if getattr(ex, "mass", None) is not None:
+        _range(("example", "mass"), "point mass", ex.mass, *MASS_KG, "kg")
+    if getattr(ex, "gearing", None) is not None:
+        _range(("example", "gearing"), "gearing", ex.gearing, *GEARING, "")
+    if getattr(ex, "period", None) is not None:
+        _range(("example", "period"), "stimulus period", ex.period, *PERIOD_S, "s")
+    _every_number(example_scenario, ())
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,6 @@ loads, runs through :mod:`biooc.pipeline` or the sweep executors, writes and sum
 - :mod:`.simulate`: ``biooc simulate``;
 - :mod:`.solve`: ``biooc solve`` (one start or K starts);
 - :mod:`.compare`: ``biooc compare``;
-- :mod:`.report`: ``biooc report`` and ``biooc export``;
+- :mod:`.report`: ``biooc report`` and ``biooc export``; :mod:`.check`: ``biooc check``;
 - :mod:`.muscles`: ``biooc muscles``; :mod:`.cache`: ``biooc cache info``.
 """

@@ -16,8 +16,8 @@ a position                   :data:`POSITION_M`    joint points, targets, refere
 gravity                      :data:`GRAVITY`       model.gravity, per component
 torque bound                 :data:`TORQUE_NM`     problem.actuation (null: unbounded)
 criterion weight             :data:`WEIGHT`        problem.criteria (0 switches one off)
-muscle example               MASS_KG, GEARING,     example.mass, .gearing, .period
-                             PERIOD_S
+muscle example               MASS_KG, GEARING,     example.mass, .gearing, .period (checked
+                             PERIOD_S              by :mod:`biooc.examples.scenario`)
 any other number             :data:`ANY_NUMBER`    every number of the document
 ===========================  ====================  ========================================
 """
@@ -167,22 +167,3 @@ def check_scenario(scenario) -> None:
         for name, position in scenario.simulation.initial.position.items():
             _position(("simulation", "initial", "position", name), position)
     _every_number(scenario, ())
-
-
-def check_example(example_scenario) -> None:
-    """The ranges of a muscle example file (:mod:`biooc.examples.scenario`): the point
-    mass, the gearing, the stimulus period and every other number.
-
-    Raises
-    ------
-    pydantic_core.PydanticCustomError
-        ``biooc_field`` with the location and the range.
-    """
-    ex = example_scenario.example
-    if getattr(ex, "mass", None) is not None:
-        _range(("example", "mass"), "point mass", ex.mass, *MASS_KG, "kg")
-    if getattr(ex, "gearing", None) is not None:
-        _range(("example", "gearing"), "gearing", ex.gearing, *GEARING, "")
-    if getattr(ex, "period", None) is not None:
-        _range(("example", "period"), "stimulus period", ex.period, *PERIOD_S, "s")
-    _every_number(example_scenario, ())
