@@ -14,7 +14,8 @@ import pytest
 from biooc.errors import ScenarioError
 from biooc.scenario.build import build_chain, build_muscles
 from biooc.scenario.build_paths import coordinate_defaults_deg
-from biooc.scenario.osim import OSIM_TO_BIOOC, ball_angles, ball_coordinates, import_osim
+from biooc.scenario.osim import import_osim
+from biooc.scenario.osim_base import OSIM_TO_BIOOC, ball_angles, ball_coordinates
 from biooc.scenario.schema import ModelSpec
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -86,7 +86,7 @@ def export_table(data: ResultData | ExampleData) -> Table:
     for j in data.joints:
         a = data.angles[j["name"]]
         if j["name"] in coords and j["type"] == "spherical":  # an OpenSim BallJoint
-            from biooc.scenario.osim import ball_coordinates
+            from biooc.scenario.osim_base import ball_coordinates
 
             values = np.array([ball_coordinates(row) for row in a])
             for k, c in enumerate(coords[j["name"]]):

@@ -162,8 +162,8 @@ def coordinate_limits(
 
 def coordinate_defaults_deg(model: ModelSpec) -> dict[str, list[float]]:
     """Joint name -> angles (deg) of the coordinates' default values (a spherical joint's from
-    its OpenSim BallJoint coordinates, :func:`biooc.scenario.osim.ball_angles`)."""
-    from biooc.scenario.osim import ball_angles
+    its OpenSim BallJoint coordinates, :func:`biooc.scenario.osim_base.ball_angles`)."""
+    from biooc.scenario.osim_base import ball_angles
 
     out = {}
     for j in model.joints:
