@@ -7,13 +7,18 @@ import numpy as np
 
 from biooc.mechanics.bodies import (
     RigidBody,
+    body_point,
+    body_point_numeric,
     internal_constraint_jacobian,
     internal_constraints,
     internal_null_space,
     lever_arm_matrix,
     redundant_wrench,
+    rotation_matrix,
+    rotation_matrix_numeric,
 )
 from biooc.mechanics.rotation import rodrigues
+from tests.mechanics.conftest import make_chain, random_configuration
 
 q_sym = ca.SX.sym("q", 12)
 
@@ -85,3 +90,31 @@ def test_rodrigues_is_orthogonal_and_smooth_at_zero():
         orth, jac = (np.asarray(x) for x in f(theta))
         assert np.abs(orth).max() < 1e-15
         assert np.all(np.isfinite(jac))
+
+
+def test_body_point_symbolic_equals_numeric():
+    """The numeric twins of the body point and the rotation matrix equal the symbolic ones
+    bit for bit, for one body and stacked over nodes."""
+    rng = np.random.default_rng(3)
+    rho_sym = ca.SX.sym("rho", 3)
+    point = ca.Function("point", [q_sym, rho_sym], [body_point(q_sym, rho_sym)])
+    rotation = ca.Function("R", [q_sym], [rotation_matrix(q_sym)])
+    qs = np.array([_random_body_state(rng)[0] for _ in range(4)])
+    rho = rng.normal(size=3)
+    symbolic = np.array([np.asarray(point(q, rho)).ravel() for q in qs])
+    assert np.array_equal(body_point_numeric(qs, rho), symbolic)
+    assert np.array_equal(body_point_numeric(qs[0], rho), symbolic[0])
+    assert np.array_equal(rotation_matrix_numeric(qs[1]), np.asarray(rotation(qs[1])))
+
+
+def test_chain_body_point_symbolic_equals_numeric():
+    chain = make_chain("cardan", grounded=False, formulation="relative")
+    rng = np.random.default_rng(4)
+    q_chain, rho_sym = ca.SX.sym("q", chain.n_q), ca.SX.sym("rho", 3)
+    rho = rng.normal(size=3)
+    qs = np.array([random_configuration(chain, rng)[0] for _ in range(3)])
+    for body in ("a", "b"):
+        point = ca.Function("p", [q_chain, rho_sym], [chain.body_point(q_chain, body, rho_sym)])
+        symbolic = np.array([np.asarray(point(q, rho)).ravel() for q in qs])
+        assert np.array_equal(chain.body_point_numeric(qs, body, rho), symbolic)
+        assert np.array_equal(chain.body_coordinates(qs, body)[1], qs[1][chain.body_slice(body)])

@@ -22,7 +22,6 @@ import pytest
 
 from biooc.scenario.build import build_chain
 from biooc.scenario.load import load_scenario
-from biooc.transcription.dmocc import body_point_numeric
 from tests.optimum import assert_no_worse_than_best_known
 
 DIRECTION = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
@@ -51,7 +50,7 @@ def _motion(path):
     chain = build_chain(spec.model)
     elbow_joint = next(j for j in spec.model.joints if j.name == "elbow")
     elbow = np.array(
-        [body_point_numeric(chain, qn, "upper_arm", np.array(elbow_joint.point_parent)) for qn in q]
+        [chain.body_point_numeric(qn, "upper_arm", np.array(elbow_joint.point_parent)) for qn in q]
     )
     return hand, elbow, flexion
 

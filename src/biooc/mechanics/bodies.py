@@ -55,8 +55,19 @@ class RigidBody:
         return np.diag(diag)
 
 
-def directors(q: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """The directors d1, d2, d3 of a body configuration q (12,)."""
+BODY_COORDINATES = 12
+"""Numbers per body in ``q``: the centre of mass ``phi`` (``q[0:3]``), then the directors
+d1, d2, d3 (``q[3:6]``, ``q[6:9]``, ``q[9:12]``)."""
+
+
+def centre_of_mass(q):
+    """The centre of mass phi (3,) of a body configuration q (12,), m."""
+    return q[0:3]
+
+
+def directors(q) -> tuple:
+    """The directors d1, d2, d3 of a body configuration q (12,) (or of any 12-vector laid out
+    like it, e.g. a body's momentum or redundant force)."""
     return q[3:6], q[6:9], q[9:12]
 
 
@@ -69,6 +80,30 @@ def body_vector(q: ca.SX, components) -> ca.SX:
     """Global vector ``rho_I d_I`` of body components ``rho`` (3,)."""
     d1, d2, d3 = directors(q)
     return components[0] * d1 + components[1] * d2 + components[2] * d3
+
+
+def body_point(q: ca.SX, rho) -> ca.SX:
+    """Global position ``phi + rho_I d_I`` (m) of the body point with body components ``rho``
+    (3,) from the centre of mass, Maas (2014) eq. (5.9)."""
+    return centre_of_mass(q) + body_vector(q, rho)
+
+
+def body_point_numeric(q: np.ndarray, rho) -> np.ndarray:
+    """:func:`body_point` of numeric configurations q (..., 12): positions (..., 3), m.
+
+    The same operations in the same order as the symbolic twin, so equal bit for bit.
+    """
+    q = np.asarray(q, float)
+    rho = np.asarray(rho, float)
+    vector = rho[0] * q[..., 3:6] + rho[1] * q[..., 6:9] + rho[2] * q[..., 9:12]
+    return q[..., 0:3] + vector
+
+
+def rotation_matrix_numeric(q: np.ndarray) -> np.ndarray:
+    """:func:`rotation_matrix` of numeric configurations q (..., 12): (..., 3, 3), columns
+    d1, d2, d3."""
+    q = np.asarray(q, float)
+    return np.stack([q[..., 3:6], q[..., 6:9], q[..., 9:12]], axis=-1)
 
 
 def internal_constraints(q: ca.SX) -> ca.SX:

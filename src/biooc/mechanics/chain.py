@@ -17,8 +17,13 @@ import numpy as np
 
 from biooc.errors import ModelError
 from biooc.mechanics.bodies import (
+    BODY_COORDINATES,
     RigidBody,
+    body_point,
+    body_point_numeric,
     body_vector,
+    centre_of_mass,
+    directors,
     internal_constraint_jacobian,
     internal_constraints,
     internal_null_space,
@@ -90,7 +95,7 @@ class Chain:
             for j, a, b in zip(self.joints, offsets[:-1], offsets[1:], strict=True)
         }
         self.n_bodies = len(self.bodies)
-        self.n_q = 12 * self.n_bodies
+        self.n_q = BODY_COORDINATES * self.n_bodies
         self.n_dof = int(offsets[-1])
         self.n_constraints = 6 * self.n_bodies + sum(j.n_constraints for j in self.joints)
         if self.n_q - self.n_constraints != self.n_dof:
@@ -98,14 +103,22 @@ class Chain:
             raise ModelError(msg)
         self.mass_matrix = np.zeros((self.n_q, self.n_q))
         for k, b in enumerate(self.bodies):
-            self.mass_matrix[12 * k : 12 * k + 12, 12 * k : 12 * k + 12] = b.mass_matrix
+            self.mass_matrix[self.body_slice(k), self.body_slice(k)] = b.mass_matrix
         self.total_mass = float(sum(b.mass for b in self.bodies))
 
     # -- layout -------------------------------------------------------------------------------
-    def body_q(self, q: ca.SX, name: str) -> ca.SX:
-        """The 12 coordinates of one body."""
-        k = self.body_index[name]
-        return q[12 * k : 12 * k + 12]
+    def body_slice(self, body: str | int) -> slice:
+        """The entries of one body (by name or index) in q, p and redundant forces (12K,)."""
+        k = body if isinstance(body, int) else self.body_index[body]
+        return slice(BODY_COORDINATES * k, BODY_COORDINATES * (k + 1))
+
+    def body_q(self, q, name: str):
+        """The 12 coordinates of one body of q (12K,), symbolic or numeric."""
+        return q[self.body_slice(name)]
+
+    def body_coordinates(self, q: np.ndarray, name: str) -> np.ndarray:
+        """The 12 coordinates of one body at every node of numeric q (..., 12K): (..., 12)."""
+        return np.asarray(q)[..., self.body_slice(name)]
 
     def _pair(self, q: ca.SX, joint: Joint):
         q_p = None if joint.parent is None else self.body_q(q, joint.parent)
@@ -113,8 +126,11 @@ class Chain:
 
     def body_point(self, q: ca.SX, body: str, rho) -> ca.SX:
         """Global position (m) of the point ``rho`` (body components from the COM)."""
-        qb = self.body_q(q, body)
-        return qb[0:3] + body_vector(qb, rho)
+        return body_point(self.body_q(q, body), rho)
+
+    def body_point_numeric(self, q: np.ndarray, body: str, rho) -> np.ndarray:
+        """:meth:`body_point` of numeric q (..., 12K): positions (..., 3), m."""
+        return body_point_numeric(self.body_coordinates(q, body), rho)
 
     # -- constraints --------------------------------------------------------------------------
     def constraints(self, q: ca.SX) -> ca.SX:
@@ -127,20 +143,17 @@ class Chain:
         """G(q) = dg/dq assembled from the explicit blocks (5.4), (5.17), (5.23), (5.37)."""
         rows = []
         for b in self.bodies:
-            k = self.body_index[b.name]
             row = ca.SX.zeros(6, self.n_q)
-            row[:, 12 * k : 12 * k + 12] = internal_constraint_jacobian(self.body_q(q, b.name))
+            row[:, self.body_slice(b.name)] = internal_constraint_jacobian(self.body_q(q, b.name))
             rows.append(row)
         for j in self.joints:
             if j.n_constraints == 0:
                 continue
             jac_p, jac_c = j.constraint_jacobian(*self._pair(q, j))
             row = ca.SX.zeros(j.n_constraints, self.n_q)
-            c = self.body_index[j.child]
-            row[:, 12 * c : 12 * c + 12] = jac_c
+            row[:, self.body_slice(j.child)] = jac_c
             if jac_p is not None:
-                p = self.body_index[j.parent]
-                row[:, 12 * p : 12 * p + 12] = jac_p
+                row[:, self.body_slice(j.parent)] = jac_p
             rows.append(row)
         return ca.vertcat(*rows)
 
@@ -191,18 +204,17 @@ class Chain:
             u_j = u[self.dof_slices[j.name]]
             if isinstance(j, FreeJoint):
                 du, rot_c, w_c = j.free_increment(u_j)
-                phi_next = q_c[0:3] + du
+                phi_next = centre_of_mass(q_c) + du
             else:
                 rot_p, w_p = (ca.SX.eye(3), ca.SX.zeros(3)) if j.parent is None else rot[j.parent]
                 rot_c, w_c = j.child_increment(q_p, q_c, rot_p, w_p, u_j)
                 if j.parent is None:
                     joint_next = ca.SX(j.point_parent)
                 else:
-                    qp_next = new[j.parent]
-                    joint_next = qp_next[0:3] + body_vector(qp_next, j.point_parent)
+                    joint_next = body_point(new[j.parent], j.point_parent)
                 phi_next = joint_next - rot_c @ body_vector(q_c, j.point_child)
             rot[j.child] = (rot_c, w_c)
-            d_next = [rot_c @ q_c[3 * i : 3 * i + 3] for i in (1, 2, 3)]
+            d_next = [rot_c @ d for d in directors(q_c)]
             new[j.child] = ca.vertcat(phi_next, *d_next)
         return ca.vertcat(*[new[b.name] for b in self.bodies])
 
@@ -222,7 +234,7 @@ class Chain:
                 joint_pt = (
                     ca.SX(j.point_parent)
                     if j.parent is None
-                    else new[j.parent][0:3] + body_vector(new[j.parent], j.point_parent)
+                    else body_point(new[j.parent], j.point_parent)
                 )
                 phi = joint_pt - R_c @ ca.SX(j.point_child)
             new[j.child] = ca.vertcat(phi, R_c[:, 0], R_c[:, 1], R_c[:, 2])
@@ -248,7 +260,7 @@ class Chain:
         parts = []
         for j in self.joints:
             if isinstance(j, FreeJoint):
-                parts.append(self.body_q(q, j.child)[0:3])
+                parts.append(centre_of_mass(self.body_q(q, j.child)))
             parts.append(angles[j.name])
         return ca.vertcat(*parts)
 
@@ -256,7 +268,14 @@ class Chain:
     def potential(self, q: ca.SX) -> ca.SX:
         """Gravitational potential ``-sum m_k g . phi_k`` (J)."""
         return -sum(
-            b.mass * ca.dot(ca.SX(self.gravity), self.body_q(q, b.name)[0:3]) for b in self.bodies
+            b.mass * ca.dot(ca.SX(self.gravity), centre_of_mass(self.body_q(q, b.name)))
+            for b in self.bodies
+        )
+
+    def gravity_force(self) -> ca.DM:
+        """The redundant force (12K,) of gravity: ``m_k g`` on every centre of mass (N)."""
+        return ca.vertcat(
+            *[ca.vertcat(ca.DM(b.mass * self.gravity), ca.DM.zeros(9)) for b in self.bodies]
         )
 
     def joint_forces(self, q: ca.SX, tau: ca.SX) -> ca.SX:
@@ -265,11 +284,9 @@ class Chain:
         for j in self.joints:
             q_p, q_c = self._pair(q, j)
             force, t_child, t_parent = j.torques(q_p, q_c, tau[self.dof_slices[j.name]])
-            c = self.body_index[j.child]
-            f[12 * c : 12 * c + 12] += redundant_wrench(q_c, force, t_child)
+            f[self.body_slice(j.child)] += redundant_wrench(q_c, force, t_child)
             if q_p is not None:
-                p = self.body_index[j.parent]
-                f[12 * p : 12 * p + 12] += redundant_wrench(q_p, ca.SX.zeros(3), t_parent)
+                f[self.body_slice(j.parent)] += redundant_wrench(q_p, ca.SX.zeros(3), t_parent)
         return f
 
     def input_matrix(self, q: ca.SX) -> ca.SX:
@@ -281,8 +298,8 @@ class Chain:
         """Redundant force (12K,) of a force (N) at the body point rho, eqs. (5.9)-(5.10)."""
         qb = self.body_q(q, body)
         f = ca.SX.zeros(self.n_q)
-        k = self.body_index[body]
-        f[12 * k : 12 * k + 12] = redundant_wrench(qb, force, ca.cross(body_vector(qb, rho), force))
+        torque = ca.cross(body_vector(qb, rho), force)
+        f[self.body_slice(body)] = redundant_wrench(qb, force, torque)
         return f
 
     def reactions(self, q: ca.SX, lam: ca.SX) -> dict[str, tuple[ca.SX, ca.SX]]:
@@ -300,10 +317,10 @@ class Chain:
         x0 = ca.SX(self.reference_point)
         L = ca.SX.zeros(3)
         for k in range(self.n_bodies):
-            qk, pk = q[12 * k : 12 * k + 12], p[12 * k : 12 * k + 12]
-            L += ca.cross(qk[0:3] - x0, pk[0:3])
-            for i in (1, 2, 3):
-                L += ca.cross(qk[3 * i : 3 * i + 3], pk[3 * i : 3 * i + 3])
+            qk, pk = q[self.body_slice(k)], p[self.body_slice(k)]
+            L += ca.cross(centre_of_mass(qk) - x0, centre_of_mass(pk))
+            for d, p_d in zip(directors(qk), directors(pk), strict=True):
+                L += ca.cross(d, p_d)
         return L
 
     def moment(self, q: ca.SX, f: ca.SX) -> ca.SX:

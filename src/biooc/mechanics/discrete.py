@@ -14,6 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from biooc.mechanics.bodies import centre_of_mass
 from biooc.mechanics.chain import Chain
 
 EVALUATION_BLOCK = 32
@@ -76,26 +77,32 @@ class DiscreteMechanics:
         P = self.chain.null_space(q_now)
         return P.T @ self.del_residual(q_prev, q_now, q_next, tau_prev, tau_now, dt)
 
+    def initial_balance(self, q_now, q_next, p_now, tau_now, dt):
+        """p_0 + D1 L_d(q_0, q_1) + dt/2 B(q_0) tau_0 (N s): the Legendre transform (4.8) at
+        the first node, unprojected; P^T(q_0) of it is (A.12). Further discrete forces f-_0
+        (muscles) are added to it."""
+        return p_now + self.d1_lagrangian(q_now, q_next, dt) + self.force_at_end(q_now, tau_now, dt)
+
+    def final_momentum(self, q_prev, q_now, tau_prev, dt):
+        """p+_N = D2 L_d(q_N-1, q_N) + dt/2 B(q_N) tau_N-1 (N s): the Legendre transform
+        (4.9) at the last node, without the constraint part; P^T(q_N) (p+_N - p_N) is (A.20).
+        Further discrete forces f+_N-1 (muscles) are added to it."""
+        return self.d2_lagrangian(q_prev, q_now, dt) + self.force_at_end(q_now, tau_prev, dt)
+
+    def force_at_end(self, q_at, tau, dt):
+        """dt/2 B(q) tau (N s): the discrete force f- (or f+) of one interval at one node."""
+        return dt / 2 * self.chain.joint_forces(q_at, tau)
+
     def initial_residual(self, u_next, q_now, p_now, tau_now, dt):
         """P^T(q_0) (p_0 + D1 L_d(q_0, F(u_1, q_0)) + dt/2 B(q_0) tau_0), eq. (A.12)."""
         q_next = self.chain.reparametrise(u_next, q_now)
         P = self.chain.null_space(q_now)
-        r = (
-            p_now
-            + self.d1_lagrangian(q_now, q_next, dt)
-            + dt / 2 * self.chain.joint_forces(q_now, tau_now)
-        )
-        return P.T @ r
+        return P.T @ self.initial_balance(q_now, q_next, p_now, tau_now, dt)
 
     def final_residual(self, q_prev, q_now, p_now, tau_prev, dt):
         """P^T(q_N) (D2 L_d(q_N-1, q_N) + dt/2 B(q_N) tau_N-1 - p_N), eq. (A.20)."""
         P = self.chain.null_space(q_now)
-        r = (
-            self.d2_lagrangian(q_prev, q_now, dt)
-            + dt / 2 * self.chain.joint_forces(q_now, tau_prev)
-            - p_now
-        )
-        return P.T @ r
+        return P.T @ (self.final_momentum(q_prev, q_now, tau_prev, dt) - p_now)
 
     # -- functions ----------------------------------------------------------------------------
     def function(self, name: str) -> ca.Function:
@@ -187,8 +194,8 @@ class DiscreteMechanics:
                 [
                     self.d2_lagrangian(qp, qn, dt),
                     self.d1_lagrangian(qn, qx, dt),
-                    dt / 2 * c.joint_forces(qn, tp),
-                    dt / 2 * c.joint_forces(qn, tn),
+                    self.force_at_end(qn, tp, dt),
+                    self.force_at_end(qn, tn, dt),
                 ],
                 ["q_prev", "q_now", "q_next", "tau_prev", "tau_now", "dt"],
                 ["D2Ld", "D1Ld", "f_plus", "f_minus"],
@@ -219,9 +226,7 @@ class DiscreteMechanics:
         if name == "observables":
             lam = ca.SX.sym("lam", c.n_constraints)
             G = c.constraint_jacobian(qn)
-            gravity_f = ca.vertcat(
-                *[ca.vertcat(ca.DM(b.mass * c.gravity), ca.DM.zeros(9)) for b in c.bodies]
-            )
+            gravity_f = c.gravity_force()
             reac = c.reactions(qn, lam)
             outs = [
                 c.potential(qn),
@@ -234,7 +239,7 @@ class DiscreteMechanics:
                 if j.name in reac:
                     outs += list(reac[j.name])
                     names += [f"force_{j.name}", f"couple_{j.name}"]
-            outs += [c.body_q(qn, b.name)[0:3] for b in c.bodies]
+            outs += [centre_of_mass(c.body_q(qn, b.name)) for b in c.bodies]
             names += [f"com_{b.name}" for b in c.bodies]
             ang = c.joint_angles(qn)
             outs += [ang[j.name] for j in c.joints]

@@ -24,7 +24,13 @@ import casadi as ca
 import numpy as np
 
 from biooc.errors import ModelError
-from biooc.mechanics.bodies import body_vector, directors, rotation_matrix
+from biooc.mechanics.bodies import (
+    body_point,
+    body_vector,
+    centre_of_mass,
+    directors,
+    rotation_matrix,
+)
 from biooc.mechanics.rotation import axis_rotation, cardan_xyz, cardan_xyz_angles, rodrigues
 
 FORMULATIONS = ("relative", "independent")
@@ -85,7 +91,7 @@ class Joint:
         """Global position of the joint point on the parent side (m)."""
         if q_p is None:
             return ca.SX(self.point_parent)
-        return q_p[0:3] + body_vector(q_p, self.point_parent)
+        return body_point(q_p, self.point_parent)
 
     def parent_axis(self, q_p: ca.SX | None, components: np.ndarray) -> ca.SX:
         """Global direction of an axis fixed in the parent (or the ground)."""
@@ -95,7 +101,7 @@ class Joint:
 
     def translational_constraints(self, q_p: ca.SX | None, q_c: ca.SX) -> ca.SX:
         """``phi_c + rho_c - phi_p - rho_p``, eq. (5.16)."""
-        return q_c[0:3] + body_vector(q_c, self.point_child) - self.joint_point(q_p)
+        return body_point(q_c, self.point_child) - self.joint_point(q_p)
 
     def translational_jacobian(self, q_p: ca.SX | None) -> tuple[ca.SX | None, ca.SX]:
         """Blocks (3, 12) of eq. (5.17) for parent (None for ground) and child."""
@@ -376,8 +382,9 @@ def child_reaction(joint: Joint, q_p, q_c, lam: ca.SX) -> tuple[ca.SX, ca.SX]:
     _, jac_c = joint.constraint_jacobian(q_p, q_c)
     f = -(jac_c.T @ lam)
     d1, d2, d3 = directors(q_c)
-    force = f[0:3]
-    torque = ca.cross(d1, f[3:6]) + ca.cross(d2, f[6:9]) + ca.cross(d3, f[9:12])
+    f1, f2, f3 = directors(f)  # the director forces
+    force = centre_of_mass(f)
+    torque = ca.cross(d1, f1) + ca.cross(d2, f2) + ca.cross(d3, f3)
     return force, torque - ca.cross(body_vector(q_c, joint.point_child), force)
 
 

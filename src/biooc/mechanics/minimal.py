@@ -85,9 +85,7 @@ class MinimalDynamics:
         J = ca.jacobian(q, th)
         qdot = J @ thd
         M = ca.DM(chain.mass_matrix)
-        gravity_f = ca.vertcat(
-            *[ca.vertcat(ca.DM(b.mass * chain.gravity), ca.DM.zeros(9)) for b in chain.bodies]
-        )
+        gravity_f = chain.gravity_force()
         bias = ca.jacobian(qdot, th) @ thd  # (dJ/dt) theta_dot
         f_applied = gravity_f + chain.joint_forces(q, tau)
         inputs, names = [tau], ["tau"]

@@ -47,10 +47,7 @@ def _step_functions(problem):
     P = chain.null_space(q_now)
     r_step = P.T @ (dm.del_residual(q_prev, q_now, q_next, t_prev, t_now, h) + impulse)
     first_impulse = h / 2 * (ms.force_map(q_now) @ F_now)
-    r_first = P.T @ (
-        p0 + dm.d1_lagrangian(q_now, q_next, h) + h / 2 * chain.joint_forces(q_now, t_now)
-        + first_impulse
-    )  # fmt: skip
+    r_first = P.T @ (dm.initial_balance(q_now, q_next, p0, t_now, h) + first_impulse)
     outs = ["residual", "jacobian", "q_next", "force"]
     step = ca.Function(
         "muscle_step",

@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 from biooc.errors import BioocError
-from biooc.mechanics.bodies import body_vector
+from biooc.mechanics.bodies import BODY_COORDINATES, centre_of_mass, directors
 from biooc.transcription.criteria import CRITERIA
 from biooc.transcription.layout import DecisionLayout
 from biooc.transcription.nodes import NodeFunctions, as_dm, selected_nodes
@@ -329,10 +329,9 @@ def transcribe(
         b.add("half_space", f_hs, inputs, len(cols), hs.offset, np.inf, cols[0])
     for db in problem.director_bounds:
         cols = selected_nodes(db.nodes, N)
-        k = chain.body_index[db.body]
         f_dir = b.cached(f"director:{db.body}:{db.director}:{db.toward is not None}", lambda db=db: _director(db))
         w = db.toward if db.toward is not None else db.direction
-        b.add("director", f_dir, [q(cols)[12 * k : 12 * k + 12], as_dm(w)], len(cols), db.lower, db.upper, cols[0])
+        b.add("director", f_dir, [q(cols)[chain.body_slice(db.body)], as_dm(w)], len(cols), db.lower, db.upper, cols[0])
     if problem.effort_max is not None:
         (f_eff, inputs, n), = CRITERIA["effort"].function(b)
         b.add("effort_max", f_eff, inputs, n, -np.inf, problem.effort_max, sum_rows=True)
@@ -401,10 +400,10 @@ def _along(point: ca.Function) -> ca.Function:
 
 
 def _director(db) -> ca.Function:
-    qb, w = ca.SX.sym("q_body", 12), ca.SX.sym("w", 3)
-    d = qb[3 * db.director : 3 * db.director + 3]
+    qb, w = ca.SX.sym("q_body", BODY_COORDINATES), ca.SX.sym("w", 3)
+    d = directors(qb)[db.director - 1]
     if db.toward is not None:
-        v = w - qb[0:3]
+        v = w - centre_of_mass(qb)
         v = v / ca.norm_2(v)
     else:
         v = w
@@ -471,9 +470,3 @@ def evaluate(tr: Transcription, x: np.ndarray) -> dict[str, np.ndarray | float]:
         result[f"term:{name}"] = float(value)
     return result
 
-
-def body_point_numeric(chain, q: np.ndarray, body: str, rho) -> np.ndarray:
-    """Global position (m) of a body point for numeric q (12K,)."""
-    k = chain.body_index[body]
-    qb = q[12 * k : 12 * k + 12]
-    return qb[0:3] + np.asarray(body_vector(ca.DM(qb), np.asarray(rho, float))).ravel()

@@ -101,9 +101,7 @@ def static_controls(problem: OptimalControlProblem, q: np.ndarray) -> np.ndarray
         return np.zeros((q.shape[0] - 1, 0))
     qs = ca.SX.sym("q", chain.n_q)
     P = chain.null_space(qs)
-    gravity = ca.vertcat(
-        *[ca.vertcat(ca.DM(b.mass * chain.gravity), ca.DM.zeros(9)) for b in chain.bodies]
-    )
+    gravity = chain.gravity_force()
     fn = ca.Function(
         "statics", [qs], [P.T @ chain.input_matrix(qs) @ problem.control_matrix(), P.T @ gravity]
     )

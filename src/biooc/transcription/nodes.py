@@ -52,7 +52,8 @@ class NodeFunctions:
             from biooc.muscles.actuation import MuscleSet
 
             self.muscle_set = ms = MuscleSet(c, muscles)
-            act, q0, q1 = ca.SX.sym("act", n_m), ca.SX.sym("q_now", c.n_q), ca.SX.sym("q_next", c.n_q)
+            act = ca.SX.sym("act", n_m)
+            q0, q1 = ca.SX.sym("q_now", c.n_q), ca.SX.sym("q_next", c.n_q)
             force = ms.forces_from_lengths(act, ms.lengths(q0), ms.lengths(q1), h)[0]
             self.muscle_force = ca.Function(
                 "muscle_force", [act, q0, q1, h], [force], ["act", "q_now", "q_next", "dt"],
@@ -90,15 +91,13 @@ class NodeFunctions:
                 "del_full", [*del_in, lam, h], [full], [*del_names, "lam", "dt"], ["r"], opts
             )
         # node 0: (q_0, q_1) = (qa, qb), interval 0 with (c_now, act_now)
-        start = c.null_space(qa).T @ (
-            p + dm.d1_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qa, tb) + impulse(qa, F_first)
-        )
+        start = c.null_space(qa).T @ (dm.initial_balance(qa, qb, p, tb, h) + impulse(qa, F_first))
         self.momentum_start = ca.Function(
             "momentum_start", [qa, qb, cb, ab, h, p], [start],
             ["q_0", "q_1", "c_0", "act_0", "dt", "p_0"], ["r"], opts,
         )  # fmt: skip
         # node N: (q_N-1, q_N) = (qa, qb), interval N-1 with (c_prev, act_prev)
-        p_end = dm.d2_lagrangian(qa, qb, h) + h / 2 * c.joint_forces(qb, ta) + impulse(qb, F_prev)
+        p_end = dm.final_momentum(qa, qb, ta, h) + impulse(qb, F_prev)
         ends = [qa, qb, ca_, aa, h]
         end_names = ["q_prev", "q_now", "c_prev", "act_prev", "dt"]
         self.momentum_end = ca.Function(

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from biooc.mechanics.bodies import centre_of_mass, directors
 from biooc.mechanics.chain import Chain
 from biooc.muscles.actuation import Muscle
 
@@ -73,9 +74,9 @@ class DirectorBound:
         """``d_I . w`` of a body's 12 coordinates (CasADi)."""
         import casadi as ca
 
-        d = q_body[3 * self.director : 3 * self.director + 3]
+        d = directors(q_body)[self.director - 1]
         if self.toward is not None:
-            w = ca.DM(self.toward) - q_body[0:3]
+            w = ca.DM(self.toward) - centre_of_mass(q_body)
             w = w / ca.norm_2(w)
         else:
             w = ca.DM(self.direction)
