@@ -159,7 +159,8 @@ def load_example(path: str | Path) -> LoadedExample:
         Unreadable, invalid YAML, or not valid against :class:`ExampleScenario`; one line
         with file:line:col and the field path.
     """
-    from biooc.scenario.load import _located_error, _parse, _read
+    from biooc.scenario.located import located_error
+    from biooc.scenario.safe_yaml import _parse, _read
 
     path = Path(path)
     text = _read(path)
@@ -167,7 +168,7 @@ def load_example(path: str | Path) -> LoadedExample:
     try:
         spec = ExampleScenario.model_validate(data)
     except ValidationError as exc:
-        raise _located_error(path, root, data, exc, ExampleScenario) from None
+        raise located_error(path, root, data, exc, ExampleScenario) from None
     if spec.output.file is None:
         spec = spec.model_copy(update={"output": ExampleOutput(file=f"results/{spec.name}.h5")})
     return _resolved(spec, path, text)

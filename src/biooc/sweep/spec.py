@@ -205,7 +205,8 @@ def load_sweep(path: str | Path) -> SweepSpec:
         The file is missing, not YAML, does not validate, or names a scenario file that
         cannot be read: one line naming file:line:col and the field.
     """
-    from biooc.scenario.load import _find_node, _located_error, _parse, _read, _where
+    from biooc.scenario.located import find_node, located_error
+    from biooc.scenario.safe_yaml import _parse, _read, _where
 
     path = Path(path)
     try:
@@ -220,7 +221,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
     try:
         spec = SweepFile.model_validate(data)
     except ValidationError as exc:
-        raise _located_error(path, root, data, exc, schema=SweepFile) from None
+        raise located_error(path, root, data, exc, schema=SweepFile) from None
     scenarios = []
     for i, entry in enumerate(spec.scenarios):
         file = Path(entry) if Path(entry).is_absolute() else path.parent / entry
