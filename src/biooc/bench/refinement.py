@@ -12,7 +12,6 @@ from biooc.bench import solve_scenario
 def reach_refinement(steps=(26, 52, 104)) -> list[dict]:
     """Optimal effort of reach at refined grids, and the replay error of each optimum."""
     from biooc.mechanics.minimal import replay
-    from biooc.transcription.dmocc import body_point_numeric
 
     rows = []
     for n in steps:
@@ -21,12 +20,12 @@ def reach_refinement(steps=(26, 52, 104)) -> list[dict]:
         q = replay(problem.chain, problem.q_init, np.zeros(problem.chain.n_q), traj.tau, traj.dt)
         target = problem.final_points[0]
         miss = np.linalg.norm(
-            body_point_numeric(problem.chain, q[-1], target.body, target.point) - target.target
+            problem.chain.body_point_numeric(q[-1], target.body, target.point) - target.target
         )
         drift = max(
             np.linalg.norm(
-                body_point_numeric(problem.chain, q[k], "hand", np.zeros(3))
-                - body_point_numeric(problem.chain, traj.q[k], "hand", np.zeros(3))
+                problem.chain.body_point_numeric(q[k], "hand", np.zeros(3))
+                - problem.chain.body_point_numeric(traj.q[k], "hand", np.zeros(3))
             )
             for k in range(len(q))
         )
