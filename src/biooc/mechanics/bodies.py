@@ -60,14 +60,24 @@ BODY_COORDINATES = 12
 d1, d2, d3 (``q[3:6]``, ``q[6:9]``, ``q[9:12]``)."""
 
 
+def body_slice(k: int) -> slice:
+    """The entries of body k in a chain's q, p or redundant force (12K,)."""
+    return slice(BODY_COORDINATES * k, BODY_COORDINATES * (k + 1))
+
+
 def centre_of_mass(q):
-    """The centre of mass phi (3,) of a body configuration q (12,), m."""
+    """The centre of mass phi (3,) of a body configuration q (12,), m; of numeric
+    configurations (..., 12), (..., 3)."""
+    if isinstance(q, np.ndarray):
+        return q[..., 0:3]
     return q[0:3]
 
 
 def directors(q) -> tuple:
     """The directors d1, d2, d3 of a body configuration q (12,) (or of any 12-vector laid out
-    like it, e.g. a body's momentum or redundant force)."""
+    like it, e.g. a body's momentum or redundant force); of numeric (..., 12), each (..., 3)."""
+    if isinstance(q, np.ndarray):
+        return q[..., 3:6], q[..., 6:9], q[..., 9:12]
     return q[3:6], q[6:9], q[9:12]
 
 
@@ -95,15 +105,14 @@ def body_point_numeric(q: np.ndarray, rho) -> np.ndarray:
     """
     q = np.asarray(q, float)
     rho = np.asarray(rho, float)
-    vector = rho[0] * q[..., 3:6] + rho[1] * q[..., 6:9] + rho[2] * q[..., 9:12]
-    return q[..., 0:3] + vector
+    d1, d2, d3 = directors(q)
+    return centre_of_mass(q) + (rho[0] * d1 + rho[1] * d2 + rho[2] * d3)
 
 
 def rotation_matrix_numeric(q: np.ndarray) -> np.ndarray:
     """:func:`rotation_matrix` of numeric configurations q (..., 12): (..., 3, 3), columns
     d1, d2, d3."""
-    q = np.asarray(q, float)
-    return np.stack([q[..., 3:6], q[..., 6:9], q[..., 9:12]], axis=-1)
+    return np.stack(directors(np.asarray(q, float)), axis=-1)
 
 
 def internal_constraints(q: ca.SX) -> ca.SX:

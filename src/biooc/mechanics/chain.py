@@ -21,6 +21,7 @@ from biooc.mechanics.bodies import (
     RigidBody,
     body_point,
     body_point_numeric,
+    body_slice,
     body_vector,
     centre_of_mass,
     directors,
@@ -109,8 +110,7 @@ class Chain:
     # -- layout -------------------------------------------------------------------------------
     def body_slice(self, body: str | int) -> slice:
         """The entries of one body (by name or index) in q, p and redundant forces (12K,)."""
-        k = body if isinstance(body, int) else self.body_index[body]
-        return slice(BODY_COORDINATES * k, BODY_COORDINATES * (k + 1))
+        return body_slice(body if isinstance(body, int) else self.body_index[body])
 
     def body_q(self, q, name: str):
         """The 12 coordinates of one body of q (12K,), symbolic or numeric."""

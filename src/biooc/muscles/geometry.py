@@ -16,7 +16,7 @@ from typing import Protocol
 import casadi as ca
 import numpy as np
 
-from biooc.mechanics.bodies import body_vector
+from biooc.mechanics.bodies import body_point, centre_of_mass, directors
 from biooc.mechanics.chain import Chain
 from biooc.mechanics.joints import CardanJoint
 from biooc.muscles.elbow_path import elbow_path_sx
@@ -76,7 +76,7 @@ class Attachment:
     def position(self, chain: Chain, q: ca.SX) -> ca.SX:
         qb = chain.body_q(q, self.body)
         if self.joint is None:
-            return qb[0:3] + body_vector(qb, self.point)
+            return body_point(qb, self.point)
         joint = chain.joint_by_name[self.joint]
         if not isinstance(joint, CardanJoint) or joint.child != self.body:
             msg = f"attachment frame joint {self.joint!r} must be a cardan joint of {self.body!r}"
@@ -84,7 +84,7 @@ class Attachment:
         q_p = chain.body_q(q, joint.parent)
         e1, e3 = joint.rotation_axes(q_p, qb)
         e2 = ca.cross(e3, e1)
-        return qb[0:3] + self.point[0] * e1 + self.point[1] * e2 + self.point[2] * e3
+        return centre_of_mass(qb) + self.point[0] * e1 + self.point[1] * e2 + self.point[2] * e3
 
 
 @dataclass(frozen=True)
@@ -100,7 +100,7 @@ class BodyCylinder:
     def at(self, chain: Chain, q: ca.SX) -> Cylinder:
         qb = chain.body_q(q, self.body)
         return Cylinder(
-            qb[0:3], qb[3 * self.axis : 3 * self.axis + 3], self.radius, self.half_length
+            centre_of_mass(qb), directors(qb)[self.axis - 1], self.radius, self.half_length
         )
 
 

@@ -33,6 +33,7 @@ from itertools import pairwise
 import casadi as ca
 import numpy as np
 
+from biooc.mechanics.bodies import body_vector
 from biooc.mechanics.chain import Chain
 from biooc.muscles.geometry import PATH_CASES, PathKind
 from biooc.muscles.wrap import _ca, _safe
@@ -125,7 +126,7 @@ class WrapSurface:
         if self.axis is None:
             return c, None
         a = self.axis
-        return c, a[0] * qb[3:6] + a[1] * qb[6:9] + a[2] * qb[9:12]
+        return c, body_vector(qb, a)
 
 
 @dataclass(frozen=True)

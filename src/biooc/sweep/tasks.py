@@ -249,9 +249,9 @@ def _solve_into(task: Task, out: TaskOutcome) -> None:
     if spiral is not None:
         from biooc.solve.evaluate import log_spiral_rms
 
-        k = setup.problem.chain.body_index[spiral.body]
-        qb = motion.trajectory.q[:, 12 * k : 12 * k + 12]
-        pts = qb[:, 0:3] + sum(spiral.point[i] * qb[:, 3 + 3 * i : 6 + 3 * i] for i in range(3))
+        pts = setup.problem.chain.body_point_numeric(
+            motion.trajectory.q, spiral.body, spiral.point
+        )
         out.metrics["log_spiral_rms_m"] = log_spiral_rms(
             pts, np.asarray(spiral.center), np.asarray(spiral.normal)
         )
