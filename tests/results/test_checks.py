@@ -1,6 +1,7 @@
 """``biooc check``: every shipped scenario's result is sound; a file whose ``q``, controls or
-stored diagnostics were altered is not; damaged files give one clean line; ``--replay``
-measures the transcription error of the mesh, which shrinks at second order on reach."""
+stored diagnostics were altered is not (damaged files: tests/results/test_read.py);
+``--replay`` measures the transcription error of the mesh, which shrinks at second order on
+reach."""
 
 from __future__ import annotations
 
@@ -109,47 +110,6 @@ def test_muscle_driven_results_are_checked_with_their_muscle_forces(shipped_resu
     assert any("Euler-Lagrange" in p for p in check_result(bad).problems)
 
 
-@pytest.mark.parametrize(
-    ("content", "expected"),
-    [
-        (b"", "empty file"),
-        (b"just some notes\n", "not an HDF5 file"),
-        ("truncated", "truncated or corrupt"),
-    ],
-)
-@pytest.mark.parametrize("command", ["check", "report", "export"])
-def test_damaged_files_give_one_line(shipped_results, tmp_path, command, content, expected):
-    path = tmp_path / "damaged.h5"
-    if content == "truncated":
-        path.write_bytes(shipped_results["reach"].read_bytes()[:5000])
-    else:
-        path.write_bytes(content)
-    extra = ["--format", "csv"] if command == "export" else []
-    result = CliRunner().invoke(app, [command, str(path), *extra])
-    assert result.exit_code == 2, result.stdout + result.stderr
-    assert [p.name for p in tmp_path.iterdir()] == ["damaged.h5"]  # nothing written
-    lines = result.stderr.splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith(f"error: {path}: ")
-    assert expected in lines[0]
-    assert "Traceback" not in result.stderr
-
-
-def test_overwritten_bytes_give_one_line(shipped_results, tmp_path):
-    """Garbage over the middle of a valid file (a bad copy): the damage shows up while
-    reading datasets, inside the ``with read_result(...)`` block."""
-    path = tmp_path / "garbled.h5"
-    data = bytearray(shipped_results["reach"].read_bytes())
-    data[2000:40000] = b"\xff" * 38000
-    path.write_bytes(bytes(data))
-    for args in (["check"], ["report"], ["export", "--format", "sto"]):
-        result = CliRunner().invoke(app, [args[0], str(path), *args[1:]])
-        command = args[0]
-        assert result.exit_code == 2, (command, result.stdout, result.stderr)
-        [line] = result.stderr.splitlines()
-        assert line.startswith(f"error: {path}: ")
-
-
 def test_replay_is_refused_cleanly_for_simulations(shipped_results):
     result = _check("--replay", shipped_results["pendulum3"])
     assert result.exit_code == 0, result.stdout
@@ -167,7 +127,7 @@ def test_muscle_driven_replay_continuous_and_variational_agree(shipped_results):
     report = check_result(shipped_results["throw"], replay=True)
     r = report.replay
     # measured: continuous 3.31e-2 m at the end (max 8.87e-2), variational 3.43e-2 (8.95e-2);
-    # on the other optima the guess reached (tests/muscles/test_throw_shape.py) max 9.0e-2
+    # on the other optima the guess reached (tests/integration/test_throw_shape.py) max 9.0e-2
     # both. (On the best-known throw, -13.462 m/s, which only perturbed starts found, the
     # variational replay's Newton fails at step 117 of 150, and so would this test.)
     assert r["continuous_max_m"] == pytest.approx(r["fine_max_m"], rel=0.1)

@@ -15,7 +15,7 @@ from biooc.results.atomic import write_atomically
 
 # The coarse problems whose best-known objectives the tests use as bounds
 # (tests/solve/test_solve.py, tests/integration/test_muscle_oc.py,
-# tests/muscles/test_throw_shape.py): name -> keyword arguments of solve_scenario.
+# tests/integration/test_throw_shape.py): name -> keyword arguments of solve_scenario.
 COARSE_PROBLEMS = {
     "reach": {"name": "reach", "steps": 10},
     "reach_mintime": {"name": "reach_mintime", "steps": 10},

@@ -71,7 +71,7 @@ def test_finger_grasp_compare_effort_least_spiral_like(tmp_path):
 
 
 def test_steering_compare_hand_on_wheel(tmp_path):
-    from biooc.results.hdf5 import read_result
+    from biooc.results.read import read_result
 
     criteria = ["effort", "torque_change", "kinetic_energy", "joint_reaction"]
     path, _ = run_compare(SCENARIOS / "steering.yaml", criteria, output=tmp_path, quiet=True)
@@ -82,13 +82,11 @@ def test_steering_compare_hand_on_wheel(tmp_path):
         rows = list(csv.DictReader(fh))
     for r in rows:
         assert r["success"] == "True", r
-        with read_result(r["file"]) as f:
-            blocks = json.loads(f["diagnostics"].attrs["constraint_violation_by_block"])
-            rel = (
-                f["diagnostics"].attrs["max_momentum_residual"]
-                / np.abs(np.asarray(f["diagnostics/angular_momentum"])).max()
-            )
-            g = f["diagnostics"].attrs["max_constraint_residual"]
+        stored = read_result(r["file"])
+        attrs = stored.diagnostics_attrs
+        blocks = json.loads(attrs["constraint_violation_by_block"])
+        rel = attrs["max_momentum_residual"] / np.abs(stored.diagnostics["angular_momentum"]).max()
+        g = attrs["max_constraint_residual"]
         print(
             f"\n{r['criterion']}: {r['status']} circle {blocks['circle']:.1e} m, "
             f"momentum residual {rel:.1e}, max |g| {g:.1e}"

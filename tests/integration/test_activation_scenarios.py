@@ -14,7 +14,7 @@ from biooc.muscles.activation import deactivation_excess
 from biooc.results.activation import TOL_DEACTIVATION
 from biooc.results.checks import check_result
 from biooc.run.solve import run_solve
-from tests.muscles.test_throw_shape import BEST_KNOWN
+from tests.integration.test_throw_shape import BEST_KNOWN
 from tests.optimum import assert_first_order_conditions
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
