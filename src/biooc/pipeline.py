@@ -234,6 +234,7 @@ class Pipeline:
     def write(self, out: Path, solved: Solved, provenance: dict | None = None) -> Path:
         """Write the result atomically (see :func:`biooc.results.hdf5.write_result`)."""
         from biooc.results.hdf5 import optimal_control_writer, write_result
+        from biooc.results.read import Kind
 
         setup, motion, loaded = solved.setup, solved.motion, solved.loaded
         return write_result(
@@ -242,7 +243,7 @@ class Pipeline:
             chain=setup.problem.chain,
             traj=motion.trajectory,
             diag=motion.diagnostics,
-            kind="optimal_control",
+            kind=Kind.OPTIMAL_CONTROL,
             actuated=set(setup.problem.actuated),
             extra=optimal_control_writer(motion, provenance or {}),
         )

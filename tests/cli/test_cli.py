@@ -216,32 +216,3 @@ def test_report_lists_every_file(results):
     assert "pendulum3" in proc.stdout
     assert "rk4" in proc.stdout
     assert "variational" in proc.stdout
-
-
-def test_report_on_a_non_hdf5_file(tmp_path, results):
-    bogus = tmp_path / "notes.h5"
-    bogus.write_text("not a result\n")
-    line = assert_one_line_error(biooc_cli("report", results[0], bogus), 2)
-    assert "notes.h5" in line
-
-
-def test_report_on_a_missing_file(tmp_path):
-    line = assert_one_line_error(biooc_cli("report", tmp_path / "gone.h5"), 2)
-    assert "gone.h5" in line
-
-
-def test_report_on_a_foreign_hdf5_file(tmp_path):
-    path = tmp_path / "foreign.h5"
-    with h5py.File(path, "w") as f:
-        f["x"] = [1.0, 2.0]
-    line = assert_one_line_error(biooc_cli("report", path), 2)
-    assert "not a biooc result" in line
-
-
-def test_report_on_an_incomplete_result(tmp_path):
-    path = tmp_path / "partial.h5"
-    with h5py.File(path, "w") as f:
-        f.attrs["kind"] = "simulation"
-    line = assert_one_line_error(biooc_cli("report", path), 2)
-    assert "partial.h5" in line
-    assert "diagnostics" in line

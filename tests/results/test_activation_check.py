@@ -12,7 +12,8 @@ import pytest
 
 from biooc.muscles.activation import integrate_midpoint
 from biooc.results.activation import TOL_ACTIVATION, TOL_DEACTIVATION
-from biooc.results.checks import _read, _rebuild, check_result
+from biooc.results.checks import check_result, rebuild
+from biooc.results.read import read_result
 
 
 def test_the_result_is_sound_and_follows_its_excitations(activation_dynamics_result):
@@ -31,8 +32,8 @@ def test_the_result_is_sound_and_follows_its_excitations(activation_dynamics_res
     # the DEL recomputed with the Hill forces of the stored (midpoint) activations
     assert report.figures["del_residual_rel"] <= 1e-8
     # an independent integration of the stored excitations gives the stored activations
-    s = _read(path)
-    _, problem = _rebuild(path, s)
+    s = read_result(path)
+    _, problem = rebuild(s)
     names = [m.name for m in problem.muscles]
     dyn = problem.activation_dynamics
     e = np.column_stack([s.excitations[n] for n in names])

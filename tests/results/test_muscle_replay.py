@@ -5,20 +5,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from biooc.results import checks
+from biooc.results.checks import rebuild
 from biooc.results.muscle_replay import replay_muscle_driven
-from biooc.transcription.dmocc import body_point_numeric
+from biooc.results.read import read_result
 
 DIRECTION = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)  # the throw direction of (7.14)
 
 
 def _replay(path, refine):
-    s = checks._read(path)
-    chain, problem = checks._rebuild(path, s)
+    s = read_result(path)
+    chain, problem = rebuild(s)
     acts = np.column_stack([s.activations[m.geometry.name] for m in problem.muscles])
     q = replay_muscle_driven(problem, s.q, s.controls, acts, s.dt, refine)
     hand = [
-        np.array([body_point_numeric(chain, qn, "hand", np.zeros(3)) for qn in x]) for x in (s.q, q)
+        np.array([chain.body_point_numeric(qn, "hand", np.zeros(3)) for qn in x]) for x in (s.q, q)
     ]
     speeds = [DIRECTION @ (x[-1] - x[-2]) / s.dt for x in hand]
     return np.linalg.norm(hand[1] - hand[0], axis=1).max(), speeds

@@ -149,12 +149,10 @@ def test_readers_refuse_an_unsound_file_in_one_line(case, command, sound_results
 
 
 def test_a_sound_file_passes(sound_results):
-    from biooc.results.hdf5 import read_result
-    from biooc.results.sound import unsound_reasons
+    from biooc.results.read import read_unsound_reasons
 
     for path in sound_results.values():
-        with read_result(path, sound=False) as f:
-            assert unsound_reasons(f) == []
+        assert read_unsound_reasons(path) == []
         assert biooc_cli("check", path).returncode == 0
 
 
@@ -216,7 +214,7 @@ def _apply(f, action: str, pick: int, value: float) -> None:
     elif action == "drop":
         del f[name]
     elif action == "attribute":
-        groups = ["/", "diagnostics", "solver"]
+        groups = ["/", "diagnostics", "solver"][: 3 if "solver" in f else 2]  # simulation: 2
         g = f[groups[pick % len(groups)]]
         keys = [k for k, v in g.attrs.items() if np.asarray(v).dtype.kind == "f"]
         if keys:
@@ -232,16 +230,14 @@ def test_mutated_results_give_result_errors_or_problems_only(
 ):
     from biooc.report.export import export_result
     from biooc.results.checks import check_result
-    from biooc.results.hdf5 import read_result
-    from biooc.results.sound import unsound_reasons
+    from biooc.results.read import read_unsound_reasons
 
     tmp = tmp_path_factory.mktemp("mutant")
     path = tmp / "m.h5"
     shutil.copyfile(sound_results[which], path)
     with h5py.File(path, "a") as f:
         _apply(f, *mutation)
-    with read_result(path, sound=False) as f:
-        reasons = unsound_reasons(f)
+    reasons = read_unsound_reasons(path)
     try:
         report = check_result(path)
     except ResultError as exc:

@@ -37,7 +37,7 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
     import sys
     import tempfile
 
-    import h5py
+    from biooc.results.read import read_result
 
     rows = []
     for name in names:
@@ -58,12 +58,11 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
                 row = {"scenario": name, "run": label, "exit_code": code,
                        "whole_command_s": wall, "peak_memory_MB": mem}  # fmt: skip
                 if out.is_file():
-                    with h5py.File(out, "r") as f:
-                        a = f["solver"].attrs
-                        row.update(status=str(a["status"]), iterations=int(a["iterations"]),
-                                   objective=float(a["objective"]),
-                                   ipopt_s=float(a["wall_time_s"]))  # fmt: skip
-                        row["construction_s"] = wall - row["ipopt_s"]
+                    a = read_result(out, arrays=False).solver.attrs
+                    row.update(status=str(a["status"]), iterations=int(a["iterations"]),
+                               objective=float(a["objective"]),
+                               ipopt_s=float(a["wall_time_s"]))  # fmt: skip
+                    row["construction_s"] = wall - row["ipopt_s"]
                     out.unlink()
                 rows.append(row)
     return rows

@@ -47,9 +47,9 @@ def throw_speed_row(name: str, variant: str | None = None, overrides: dict | Non
     """A throw's (7.14) optimum checked against the continuous dynamics: the final speed, the
     final speed with the last interval integrated continuously from its start node, and the
     largest one-interval hand defect
-    (:func:`biooc.results.checks.end_effector_after_intervals`; the end effector of the throws
+    (:func:`biooc.results.replay.end_effector_after_intervals`; the end effector of the throws
     is the hand's centre of mass)."""
-    from biooc.results.checks import end_effector_after_intervals
+    from biooc.results.replay import end_effector_after_intervals
 
     direction = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
     loaded, setup, motion, total = solve_scenario(name, variant=variant, overrides=overrides)

@@ -8,16 +8,15 @@ resolved scenario stored with the result, so the report needs no extra datasets.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from biooc.errors import ResultError
 from biooc.examples.data import ExampleData, example_data
-from biooc.results.hdf5 import read_result
+from biooc.mechanics.bodies import body_slice, centre_of_mass, rotation_matrix_numeric
+from biooc.results.read import Kind, StoredResult, read_result
 
 MUSCLE_KEYS = ("activation", "force", "velocity", "fl", "fv", "length")
 MUSCLE_DIRECTIONS = ("direction_origin", "direction_insertion")
@@ -47,6 +46,8 @@ class ResultData:
     time: np.ndarray
     q: np.ndarray
     bodies: list[str]
+    mass: np.ndarray
+    inertia: np.ndarray
     joints: list[dict]
     angles: dict[str, np.ndarray]
     torques: dict[str, np.ndarray]
@@ -80,9 +81,8 @@ class ResultData:
 
     def frame(self, body: str) -> tuple[np.ndarray, np.ndarray]:
         """Centre of mass (n, 3) m and rotation (n, 3, 3) whose columns are d1, d2, d3."""
-        k = 12 * self.body_index(body)
-        qb = self.q[:, k : k + 12]
-        return qb[:, 0:3], np.stack([qb[:, 3:6], qb[:, 6:9], qb[:, 9:12]], axis=2)
+        qb = self.q[:, body_slice(self.body_index(body))]
+        return centre_of_mass(qb), rotation_matrix_numeric(qb)
 
     def body_point(self, body: str, point) -> np.ndarray:
         """Global path (n, 3) m of a point given in the body's directors from its COM."""
@@ -107,80 +107,75 @@ def load_result(path: str | Path) -> ResultData | ExampleData:
     ResultError
         If the file is missing, not a biooc result, or lacks a dataset the report needs.
     """
-    from biooc.results.read import Kind
-    from biooc.results.read import read_result as read_stored
-
-    path = Path(path)
-    if read_stored(path, arrays=False).kind is Kind.MUSCLE_EXAMPLE:
-        return example_data(read_stored(path))
-    with read_result(path, sound=False) as f:  # read_stored has checked that it is sound
-        try:
-            return _read(path, f)
-        except KeyError as exc:
-            msg = f"{path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"
-            raise ResultError(msg) from exc
-        except (ValueError, yaml.YAMLError) as exc:
-            msg = f"{path}: unreadable biooc result ({exc})"
-            raise ResultError(msg) from exc
+    stored = read_result(path)
+    if stored.kind is Kind.MUSCLE_EXAMPLE:
+        return example_data(stored)
+    try:
+        return result_data(stored)
+    except KeyError as exc:
+        msg = f"{stored.path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"
+        raise ResultError(msg) from exc
 
 
-def _text(value) -> str:
-    return value.decode() if isinstance(value, bytes) else str(value)
+def _muscle(name: str, series: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    out = {}
+    for k in MUSCLE_KEYS + MUSCLE_DIRECTIONS:
+        if k not in series:
+            raise KeyError(f"missing muscles/{name}/{k}")
+        out[k] = np.asarray(series[k], float)
+    out.update({k: np.asarray(series[k], float) for k in ACTIVATION_DYNAMICS_KEYS if k in series})
+    return out
 
 
-def _read(path: Path, f) -> ResultData:
-    bodies = [_text(b) for b in f["model/bodies"][()]]
-    joints = json.loads(_text(f["model/joints"][()]))
-    scenario = f["scenario"]
-    resolved = yaml.safe_load(_text(scenario.attrs.get("resolved", ""))) or {}
-    if not isinstance(resolved, dict):
-        msg = "the stored resolved scenario is not a mapping"
-        raise ValueError(msg)
+def result_data(stored: StoredResult) -> ResultData:
+    """The report's view of a read simulation or optimal control result.
+
+    Raises
+    ------
+    ResultError
+        If the stored resolved scenario does not parse or is not a mapping.
+    KeyError
+        If a diagnostic or muscle series the report needs is missing.
+    """
+    resolved = stored.scenario.resolved_mapping(stored.path)
+    model = stored.model
     angles, torques, force, torque = {}, {}, {}, {}
-    for j in joints:
-        g = f["joints"][j["name"]]
-        angles[j["name"]] = np.asarray(g["angle"], float)
-        if "torque" in g:
-            torques[j["name"]] = np.asarray(g["torque"], float)
-        if "reaction_force" in g:
-            force[j["name"]] = np.asarray(g["reaction_force"], float)
-            torque[j["name"]] = np.asarray(g["reaction_torque"], float)
-    d = f["diagnostics"]
-    muscles = {}
-    if "muscles" in f:
-        for name, g in f["muscles"].items():
-            muscles[name] = {k: np.asarray(g[k], float) for k in MUSCLE_KEYS + MUSCLE_DIRECTIONS}
-            muscles[name].update(
-                {k: np.asarray(g[k], float) for k in ACTIVATION_DYNAMICS_KEYS if k in g}
-            )
+    for j in model.joints:
+        sj = stored.joints[j["name"]]
+        angles[j["name"]] = sj.angle
+        if sj.torque is not None:
+            torques[j["name"]] = sj.torque
+        if sj.reaction_force is not None:
+            force[j["name"]] = sj.reaction_force
+            torque[j["name"]] = sj.reaction_torque
+    d = stored.diagnostics
+    muscles = {name: _muscle(name, series) for name, series in stored.muscles.items()}
     solver = None
     starts, starts_summary = [], ""
-    if "solver" in f:
-        solver = {
-            k: (_text(v) if isinstance(v, (str, bytes)) else v)
-            for k, v in f["solver"].attrs.items()
-        }
-        if "starts" in f["solver"]:
-            g = f["solver/starts"]
-            cols = {k: np.asarray(g[k]) for k in g}
+    if stored.solver is not None:
+        solver = dict(stored.solver.attrs)
+        if stored.solver.starts_attrs or stored.solver.starts:
+            cols = stored.solver.starts
             n = len(cols.get("seed", []))
             starts = [{k: (_text(v[i]) if k == "status" else v[i].item()) for k, v in cols.items()}
                       for i in range(n)]  # fmt: skip
-            starts_summary = _text(g.attrs.get("summary", ""))
-            solver["starts_best_seed"] = int(g.attrs.get("best_seed", -1))
+            starts_summary = str(stored.solver.starts_attrs.get("summary", ""))
+            solver["starts_best_seed"] = int(stored.solver.starts_attrs.get("best_seed", -1))
     return ResultData(
-        path=path,
-        name=_text(f.attrs.get("scenario_name", path.stem)),
-        kind=_text(f.attrs["kind"]),
-        integrator=_text(f.attrs.get("integrator", "")),
-        created=_text(f.attrs.get("created", "")),
+        path=stored.path,
+        name=stored.provenance.scenario_name,
+        kind=str(stored.kind),
+        integrator=stored.provenance.integrator,
+        created=stored.provenance.created,
         description=str(resolved.get("description", "") or ""),
-        scenario_text=_text(scenario[()]),
+        scenario_text=stored.scenario.text,
         resolved=resolved,
-        time=np.asarray(f["time"], float),
-        q=np.asarray(f["q"], float),
-        bodies=bodies,
-        joints=joints,
+        time=stored.time,
+        q=stored.q,
+        bodies=model.bodies,
+        mass=model.mass,
+        inertia=model.inertia,
+        joints=model.joints,
         angles=angles,
         torques=torques,
         reaction_force=force,
@@ -188,12 +183,16 @@ def _read(path: Path, f) -> ResultData:
         energy={k: np.asarray(d[f"energy_{k}"], float) for k in ("kinetic", "potential", "total")},
         momentum_residual=np.asarray(d["momentum_residual"], float).reshape(-1, 3),
         constraint_residual=np.asarray(d["constraint_residual"], float),
-        diagnostics=dict(d.attrs.items()),
+        diagnostics=dict(stored.diagnostics_attrs),
         solver=solver,
         starts=starts,
         starts_summary=starts_summary,
         muscles=muscles,
     )
+
+
+def _text(value) -> str:
+    return value.decode() if isinstance(value, bytes) else str(value)
 
 
 # ----------------------------------------------------------------------------- geometry

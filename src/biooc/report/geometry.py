@@ -76,7 +76,7 @@ def local_shape(data: ResultData, body: str):
     shape = data.body_shape(body)
     if shape is None:
         k = data.body_index(body)
-        mass, inertia = _model_mass(data, k)
+        mass, inertia = float(data.mass[k]), np.asarray(data.inertia[k], float)
         return _box(_equivalent_box(mass, inertia))
     kind = shape.get("kind")
     if kind == "cuboid":
@@ -98,13 +98,6 @@ def local_shape(data: ResultData, body: str):
         return _box([0.02, 0.02, 0.02])
     B = _axis_frame(shape.get("axis", 3))
     return v @ B.T, f, [lp @ B.T for lp in loops]
-
-
-def _model_mass(data: ResultData, k: int):
-    import h5py
-
-    with h5py.File(data.path, "r") as f:
-        return float(f["model/mass"][k]), np.asarray(f["model/inertia"][k], float)
 
 
 def move(data: ResultData, body: str, local: np.ndarray) -> np.ndarray:

@@ -15,16 +15,7 @@ model rebuilt from the resolved scenario the file stores, :func:`check_result` r
 and compares them with the stored diagnostics. Any difference or violation beyond round-off
 is a problem, reported on its own line.
 
-``--replay`` (:func:`replay_result`) re-simulates the stored controls (and muscle
-activations) from the stored initial state through the continuous equations of motion in
-minimal coordinates (DOP853, rtol 1e-10, controls and activations held constant over each
-interval as the discrete forcing assumes, the Hill forces at the continuous path length and
-velocity) and through the variational integrator at a 10 times finer step, and reports how
-far the replayed motion ends from the optimum. An open-loop replay from the start also
-amplifies any instability of the motion (a fast throw diverges by decimetres from millimetre
-differences), so it further integrates one interval of the continuous dynamics from every
-node of the optimum and reports the largest end-effector defect: the local transcription
-error of the mesh. Forward simulations are reported as not replayed.
+``--replay`` re-simulates the stored controls: :mod:`biooc.results.replay`.
 """
 
 from __future__ import annotations
@@ -36,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from biooc.errors import BioocError, ResultError, SimulationError
+from biooc.results.read import Kind, StoredResult, read_result, read_unsound_reasons
+from biooc.results.replay import replay_result
 
 # relative round-off tolerances of a sound file (the solver holds the scaled equations of
 # motion to 1e-11, the stored trajectory is re-projected so the constraints hold to ~1e-15)
@@ -44,9 +37,6 @@ TOL_DYNAMICS = 1e-8  # DEL, initial and final momentum residuals relative to the
 TOL_STORED = 1e-9  # stored diagnostics vs recomputed, relative to their scale
 TOL_BOUND = 1e-8  # relative slack on bounds
 TOL_TARGET = 1e-7  # m, final point targets
-REPLAY_RTOL = 1e-10
-REPLAY_ATOL = 1e-12
-REPLAY_REFINE = 10
 
 
 @dataclass
@@ -72,82 +62,25 @@ class CheckReport:
         return not self.problems
 
 
-@dataclass
-class _Stored:
-    """What a check needs from a result file, read once."""
+def rebuild(s: StoredResult):
+    """(chain, problem or None) of a director result, from the resolved scenario it stores.
 
-    kind: str
-    integrator: str
-    resolved: str
-    time: np.ndarray
-    q: np.ndarray
-    p: np.ndarray
-    lam: np.ndarray
-    dt: float
-    masses: np.ndarray
-    diag: dict[str, np.ndarray]
-    diag_attrs: dict
-    controls: np.ndarray | None
-    torques: dict[str, np.ndarray]
-    activations: dict[str, np.ndarray]
-    solver: dict
-    excitations: dict[str, np.ndarray] = field(default_factory=dict)
-    activation_nodes: dict[str, np.ndarray] = field(default_factory=dict)
-
-
-def _read(path: Path) -> _Stored:
-    from biooc.results.hdf5 import read_result
-
-    with read_result(path) as f:
-        d = f["diagnostics"]
-        diag = {k: np.asarray(d[k]) for k in d}
-        torques = {
-            name: np.asarray(g["torque"]) for name, g in f["joints"].items() if "torque" in g
-        }
-        activations, excitations, activation_nodes = {}, {}, {}
-        if "muscles" in f:
-            activations = {n: np.asarray(g["activation"]) for n, g in f["muscles"].items()}
-            for name, g in f["muscles"].items():
-                if "excitation" in g:  # activation dynamics (issue 17)
-                    excitations[name] = np.asarray(g["excitation"])
-                if "activation_node" in g:
-                    activation_nodes[name] = np.asarray(g["activation_node"])
-        time = np.asarray(f["time"])
-        dt = float(f["time_step"][()]) if "time_step" in f else float(time[1] - time[0])
-        return _Stored(
-            kind=str(f.attrs["kind"]),
-            integrator=str(f.attrs.get("integrator", "")),
-            resolved=str(f["scenario"].attrs["resolved"]),
-            time=time,
-            q=np.asarray(f["q"]),
-            p=np.asarray(f["p"]),
-            lam=np.asarray(f["multipliers"]),
-            dt=dt,
-            masses=np.asarray(f["model/mass"]),
-            diag=diag,
-            diag_attrs=dict(d.attrs),
-            controls=np.asarray(f["controls/tau"]) if "controls/tau" in f else None,
-            torques=torques,
-            activations=activations,
-            solver=dict(f["solver"].attrs) if "solver" in f else {},
-            excitations=excitations,
-            activation_nodes=activation_nodes,
-        )
-
-
-def _rebuild(path: Path, s: _Stored):
-    """(chain, problem or None) from the stored resolved scenario."""
+    Raises
+    ------
+    ResultError
+        If the stored scenario does not load.
+    """
     from biooc.scenario.build import build_chain, build_problem
     from biooc.scenario.load import load_scenario
 
     try:
-        loaded = load_scenario(f"{path}:scenario", text=s.resolved)
+        loaded = load_scenario(f"{s.path}:scenario", text=s.scenario.resolved)
     except BioocError as exc:
-        msg = f"{path}: the stored scenario does not load: {exc}"
+        msg = f"{s.path}: the stored scenario does not load: {exc}"
         raise ResultError(msg) from exc
     spec = loaded.spec
-    if s.kind == "optimal_control":
-        setup = build_problem(spec, steps=len(s.time) - 1)
+    if s.kind is Kind.OPTIMAL_CONTROL:
+        setup = build_problem(spec.with_steps(len(s.time) - 1))
         return setup.problem.chain, setup.problem
     return build_chain(spec.model), None
 
@@ -167,24 +100,25 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
     """
     from biooc.mechanics.discrete import DiscreteMechanics, node_multipliers
     from biooc.mechanics.simulate import Trajectory, diagnose
-    from biooc.results.hdf5 import read_result
-    from biooc.results.sound import unsound_reasons
 
     path = Path(path)
-    with read_result(path, sound=False) as f:
-        reasons = unsound_reasons(f)
+    reasons = read_unsound_reasons(path)
     if reasons:  # NaN, Inf, shapes, sizes: nothing to recompute from (issue 15.3)
         return CheckReport(path, problems=reasons)
-    s = _read(path)
+    s = read_result(path)
+    if not s.is_director:
+        msg = f"{path}: a {s.kind} result; biooc check checks it by its kind's checks"
+        raise ResultError(msg)
     report = CheckReport(path)
     problems = report.problems
-    chain, problem = _rebuild(path, s)
+    chain, problem = rebuild(s)
     N = len(s.time) - 1
     if s.q.shape != (N + 1, chain.n_q):
         problems.append(f"q has shape {s.q.shape}, the stored model needs ({N + 1}, {chain.n_q})")
         return report
     masses = np.array([b.mass for b in chain.bodies])
-    if s.masses.shape != masses.shape or not np.allclose(s.masses, masses, rtol=1e-12):
+    stored_masses = s.model.mass
+    if stored_masses.shape != masses.shape or not np.allclose(stored_masses, masses, rtol=1e-12):
         problems.append("model/mass differs from the masses of the stored scenario's model")
     if np.abs(np.diff(s.time) - s.dt).max(initial=0.0) > 1e-9 * s.dt:
         problems.append(f"time is not a uniform grid of step {s.dt:g} s")
@@ -212,7 +146,7 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
             tau[:, chain.dof_slices[name]] = values.reshape(N, -1)
 
     dm = DiscreteMechanics(chain)
-    variational = s.integrator == "variational"
+    variational = s.provenance.integrator == "variational"
     if variational:
         p0 = (
             s.p[0]
@@ -221,12 +155,13 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
         )
         lam, p = node_multipliers(dm, s.q, tau, s.dt, p0, extra=extra)
     else:  # the baselines' momenta and multipliers come from their own states
-        lam, p = s.lam, s.p
+        lam, p = s.multipliers, s.p
     traj = Trajectory(
         time=s.time, q=s.q, p=p, lam=lam, tau=tau, u=np.zeros((N, chain.n_dof)),
-        integrator=s.integrator, dt=s.dt, wall_time_s=0.0, applied=extra,
+        integrator=s.provenance.integrator, dt=s.dt, wall_time_s=0.0, applied=extra,
     )  # fmt: skip
     diag = diagnose(chain, traj, dm)
+    stored_diag = s.diagnostics
     L = max(float(np.abs(diag.angular_momentum).max()), 1e-12)
     p_scale = max(float(np.abs(p).max()), float(np.abs(s.p).max()), 1e-12)
 
@@ -240,7 +175,7 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
             f"{TOL_CONSTRAINT:g}); q does not satisfy the joint and director constraints"
         )
     _compare(problems, "diagnostics/constraint_residual", diag.constraint_residual,
-             s.diag.get("constraint_residual"), max(g_max, 1e-12), absolute=1e-12)  # fmt: skip
+             stored_diag.get("constraint_residual"), max(g_max, 1e-12), absolute=1e-12)  # fmt: skip
 
     # discrete equations of motion and momenta
     if variational:
@@ -253,7 +188,7 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
                 "equations of motion"
             )
         _compare(problems, "p", p, s.p, p_scale)
-        _compare(problems, "multipliers", lam, s.lam,
+        _compare(problems, "multipliers", lam, s.multipliers,
                  max(float(np.abs(lam).max()), 1e-12), relax=1e3)  # fmt: skip
     mom_rel = _excess(diag.momentum_residual, L)
     report.figures["momentum_residual_rel"] = mom_rel
@@ -263,15 +198,18 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
             f"<= {TOL_DYNAMICS:g}, the discrete Noether theorem)"
         )
     _compare(problems, "diagnostics/momentum_residual", diag.momentum_residual,
-             s.diag.get("momentum_residual"), L)  # fmt: skip
+             stored_diag.get("momentum_residual"), L)  # fmt: skip
     _compare(problems, "diagnostics/angular_momentum", diag.angular_momentum,
-             s.diag.get("angular_momentum"), L)  # fmt: skip
+             stored_diag.get("angular_momentum"), L)  # fmt: skip
     E = max(float(np.abs(diag.energy_total).max()), float(np.abs(diag.energy_kinetic).max()))
     _compare(problems, "diagnostics/energy_total", diag.energy_total,
-             s.diag.get("energy_total"), max(E, 1e-12))  # fmt: skip
+             stored_diag.get("energy_total"), max(E, 1e-12))  # fmt: skip
     for key, stored in (("max_constraint_residual", g_max),):
-        if key in s.diag_attrs and abs(float(s.diag_attrs[key]) - stored) > 1e-12 + 1e-6 * stored:
-            problems.append(f"diagnostics attribute {key} = {float(s.diag_attrs[key]):.3e}, "
+        if (
+            key in s.diagnostics_attrs
+            and abs(float(s.diagnostics_attrs[key]) - stored) > 1e-12 + 1e-6 * stored
+        ):
+            problems.append(f"diagnostics attribute {key} = {float(s.diagnostics_attrs[key]):.3e}, "
                             f"recomputed {stored:.3e}")  # fmt: skip
 
     if problem is not None:
@@ -344,15 +282,14 @@ def _del_residual(dm, q, tau, dt, p0, lam, extra) -> float:
     return worst
 
 
-def _check_bounds(report: CheckReport, problem, s: _Stored, diag, p) -> None:
+def _check_bounds(report: CheckReport, problem, s: StoredResult, diag, p) -> None:
     """Torque bounds, joint limits, activation bounds, time step range, final targets, rest."""
     import casadi as ca
 
-    from biooc.transcription.dmocc import body_point_numeric
-
     problems = report.problems
-    if s.solver and not bool(s.solver.get("success", False)):
-        problems.append(f"the solver did not succeed (status {s.solver.get('status')})")
+    solver = s.solver.attrs if s.solver is not None else {}
+    if solver and not bool(solver.get("success", False)):
+        problems.append(f"the solver did not succeed (status {solver.get('status')})")
     for name, sl in problem.control_slices().items():
         bound = problem.actuated[name]
         worst = float(np.abs(s.controls[:, sl]).max(initial=0.0))
@@ -394,12 +331,12 @@ def _check_bounds(report: CheckReport, problem, s: _Stored, diag, p) -> None:
         problems.append(f"q at node 0 differs from the scenario's start posture by {q0_err:.2e}")
     miss = 0.0
     for fp in problem.final_points:
-        x = body_point_numeric(problem.chain, s.q[-1], fp.body, fp.point)
+        x = problem.chain.body_point_numeric(s.q[-1], fp.body, fp.point)
         miss = max(miss, float(np.abs(x - fp.target).max()))
     report.figures["final_point_error_m"] = miss
     if miss > TOL_TARGET:
         problems.append(f"final point misses its target by {miss:.2e} m")
-    stored_miss = s.diag_attrs.get("final_point_error")
+    stored_miss = s.diagnostics_attrs.get("final_point_error")
     if stored_miss is not None and abs(float(stored_miss) - miss) > 1e-10 + 1e-6 * miss:
         problems.append(
             f"diagnostics attribute final_point_error = {float(stored_miss):.3e} m, "
@@ -413,200 +350,8 @@ def _check_bounds(report: CheckReport, problem, s: _Stored, diag, p) -> None:
         scale = max(float(np.abs(p).max()), 1e-12)
         if final > TOL_DYNAMICS * scale + 1e-12:
             problems.append(f"final momentum {final:.2e} N s; the motion should end at rest")
-    blocks = s.diag_attrs.get("constraint_violation_by_block")
+    blocks = s.diagnostics_attrs.get("constraint_violation_by_block")
     if blocks:
         for name, value in json.loads(blocks).items():
             if value > 1e-6:
                 problems.append(f"stored constraint block {name!r} violated by {value:.2e}")
-
-
-def end_effector(problem) -> tuple[str, np.ndarray]:
-    """The body point a replay is measured at: the first final point target, else the centre
-    of mass of the last body."""
-    if problem.final_points:
-        fp = problem.final_points[0]
-        return fp.body, np.asarray(fp.point, float)
-    return problem.chain.bodies[-1].name, np.zeros(3)
-
-
-def replay_result(
-    problem,
-    q: np.ndarray,
-    controls: np.ndarray,
-    dt: float,
-    p: np.ndarray | None = None,
-    activations: np.ndarray | None = None,
-    excitations: np.ndarray | None = None,
-    activation_nodes: np.ndarray | None = None,
-) -> dict[str, float | str]:
-    """Re-simulate stored controls (and activations) from the stored initial state; deviations
-    from ``q``.
-
-    Returns
-    -------
-    dict
-        ``continuous_end_m`` / ``continuous_max_m``: distance of the end effector from the
-        optimum's at the final node / over all nodes (m) under the continuous dynamics
-        (DOP853, rtol 1e-10, controls and activations constant per interval, muscle forces at
-        the continuous path velocity); ``continuous_angle_rad``: the largest joint-angle
-        deviation at the final node (rad, the rotation between the joint's relative
-        orientations, :func:`joint_rotation_deviation`) and ``continuous_angle_joint`` the
-        joint it occurs at; ``continuous_target_miss_m`` (when the problem has a final
-        point): distance from the target; the same with ``fine_`` for the variational
-        integrator at dt / 10 (for muscles, Newton on the forced DEL with the Hill forces,
-        :mod:`biooc.results.muscle_replay`; when it fails, ``fine_note`` says where instead);
-        with the node momenta ``p``: ``defect_max_m``, the largest distance of the end
-        effector after one interval of the continuous dynamics started from the optimum's node
-        state, from the optimum's next node, and ``defect_interval`` (0-based) where it
-        occurs (:func:`biooc.mechanics.minimal.interval_defects`).
-
-        With activation dynamics (``excitations`` (N, n_muscles) held per interval and the
-        node activations (N+1, n_muscles)) the continuous replays integrate the activation
-        ODE with the mechanics (:mod:`biooc.results.activation`) and
-        ``continuous_activation_max`` is the largest distance of the replayed activations
-        from the stored ones at the nodes (the midpoint rule's error); the fine replay uses
-        the midpoint rule's activations at its own step.
-    """
-    from biooc.mechanics.minimal import replay
-    from biooc.muscles.actuation import muscle_applied_force
-    from biooc.mechanics.simulate import simulate_variational
-    from biooc.results.muscle_replay import replay_muscle_driven
-    from biooc.transcription.dmocc import body_point_numeric
-
-    chain = problem.chain
-    N = q.shape[0] - 1
-    tau = controls @ problem.control_matrix().T
-    muscles = problem.muscles if problem.n_muscles else None
-    if problem.p_init is None or not np.any(problem.p_init):
-        qdot0 = np.zeros(chain.n_q)
-    else:
-        qdot0 = problem.p_init / np.diag(chain.mass_matrix)
-    dynamics = bool(muscles) and problem.has_activation_dynamics and excitations is not None
-    if dynamics:
-        from biooc.results.activation import replay_with_activation
-
-        q_cont, a_cont = replay_with_activation(
-            problem, q[0], qdot0, tau, excitations, dt, REPLAY_RTOL, REPLAY_ATOL
-        )
-    else:
-        q_cont = replay(
-            chain, q[0], qdot0, tau, dt, REPLAY_RTOL, REPLAY_ATOL,
-            applied=muscle_applied_force(chain, muscles) if muscles else None,
-            inputs=activations,
-        )  # fmt: skip
-    body, point = end_effector(problem)
-    x_opt = np.array([body_point_numeric(chain, qn, body, point) for qn in q])
-
-    def deviation(q_other: np.ndarray, prefix: str) -> dict[str, float]:
-        x_rep = np.array([body_point_numeric(chain, qn, body, point) for qn in q_other])
-        dist = np.linalg.norm(x_rep - x_opt, axis=1)
-        angle, joint = joint_rotation_deviation(chain, q[-1], q_other[-1])
-        out = {
-            f"{prefix}_end_m": float(dist[-1]),
-            f"{prefix}_max_m": float(dist.max()),
-            f"{prefix}_angle_rad": angle,
-            f"{prefix}_angle_joint": joint,
-        }
-        if problem.final_points:
-            fp = problem.final_points[0]
-            out[f"{prefix}_target_miss_m"] = float(np.linalg.norm(x_rep[-1] - fp.target))
-        return out
-
-    out = deviation(q_cont, "continuous")
-    if dynamics:
-        out["continuous_activation_max"] = float(np.abs(a_cont - activation_nodes).max())
-    if muscles:
-        try:
-            sub = None
-            if dynamics:
-                from biooc.results.activation import substep_activations
-
-                sub = substep_activations(problem, excitations, dt, REPLAY_REFINE)
-            q_fine = replay_muscle_driven(
-                problem, q, controls, activations, dt, REPLAY_REFINE, substep_activations=sub
-            )
-            out.update(deviation(q_fine, "fine"))
-        except SimulationError as exc:
-            out["fine_note"] = str(exc)
-    else:
-
-        def held(t: float) -> np.ndarray:
-            return tau[min(int(t / dt), N - 1)]
-
-        fine = simulate_variational(
-            chain, q[0], np.zeros(chain.n_dof), dt / REPLAY_REFINE, N * REPLAY_REFINE, held
-        )
-        out.update(deviation(fine.q[::REPLAY_REFINE], "fine"))
-    if p is not None:
-        _, x_end = end_effector_after_intervals(
-            problem, q, p, tau, dt, activations,
-            excitations=excitations if dynamics else None, activation_nodes=activation_nodes,
-        )  # fmt: skip
-        defects = np.linalg.norm(x_end - x_opt[1:], axis=1)
-        out["defect_max_m"] = float(defects.max())
-        out["defect_interval"] = int(np.argmax(defects))
-    return out
-
-
-def end_effector_after_intervals(
-    problem,
-    q: np.ndarray,
-    p: np.ndarray,
-    tau: np.ndarray,
-    dt: float,
-    activations=None,
-    excitations=None,
-    activation_nodes=None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """End effector (:func:`end_effector`) at the optimum's nodes, (N+1, 3) m, and after one
-    interval of the continuous dynamics from each node, (N, 3) m
-    (:func:`biooc.mechanics.minimal.interval_defects`; row n is to be compared with node
-    n + 1)."""
-    from biooc.mechanics.minimal import interval_defects
-    from biooc.muscles.actuation import muscle_applied_force
-    from biooc.transcription.dmocc import body_point_numeric
-
-    chain = problem.chain
-    muscles = problem.muscles if problem.n_muscles else None
-    if excitations is not None:  # activation dynamics: from (q_n, p_n, a_n)
-        from biooc.results.activation import interval_defects_with_activation
-
-        ends = interval_defects_with_activation(
-            problem, q, p, tau, excitations, activation_nodes, dt, REPLAY_RTOL, REPLAY_ATOL
-        )
-    else:
-        ends = interval_defects(
-            chain, q, p, tau, dt, REPLAY_RTOL, REPLAY_ATOL,
-            applied=muscle_applied_force(chain, muscles) if muscles else None,
-            inputs=activations,
-        )  # fmt: skip
-    body, point = end_effector(problem)
-    x_nodes, x_ends = (
-        np.array([body_point_numeric(chain, qn, body, point) for qn in x]) for x in (q, ends)
-    )
-    return x_nodes, x_ends
-
-
-def _rotation(q: np.ndarray, k: int | None) -> np.ndarray:
-    """Directors of body k as the columns of a rotation matrix (ground: identity)."""
-    if k is None:
-        return np.eye(3)
-    return q[12 * k + 3 : 12 * k + 12].reshape(3, 3).T
-
-
-def joint_rotation_deviation(chain, q_a: np.ndarray, q_b: np.ndarray) -> tuple[float, str]:
-    """The largest rotation (rad) between the relative orientations ``R_parent^T R_child`` of
-    one joint in two configurations, over the joints, and that joint's name: the joint-angle
-    deviation, free of the chart singularities of Cardan angles (a spherical shoulder near
-    90 deg of elevation)."""
-    worst, name = 0.0, chain.joints[0].name
-    for j in chain.joints:
-        p = None if j.parent is None else chain.body_index[j.parent]
-        c = chain.body_index[j.child]
-        rel_a = _rotation(q_a, p).T @ _rotation(q_a, c)
-        rel_b = _rotation(q_b, p).T @ _rotation(q_b, c)
-        cos = (np.trace(rel_a.T @ rel_b) - 1) / 2
-        angle = float(np.arccos(np.clip(cos, -1.0, 1.0)))
-        if angle > worst:
-            worst, name = angle, j.name
-    return worst, name

@@ -1,4 +1,5 @@
-"""The HDF5 result layout (a contract later issues extend and never rename).
+"""The HDF5 result layout (a contract later issues extend and never rename), and its writer;
+:mod:`biooc.results.read` is its one reader.
 
 Every dataset carries a ``unit`` attribute. Files are written to a temporary file in the
 target directory and renamed into place, so a failed or interrupted write (KeyboardInterrupt
@@ -51,8 +52,8 @@ import h5py
 import numpy as np
 
 from biooc import __version__
-from biooc.errors import ResultError
 from biooc.results.atomic import write_atomically
+from biooc.results.read import Kind
 
 
 def _dataset(group: h5py.Group, name: str, data, unit: str, description: str = "") -> None:
@@ -91,7 +92,7 @@ def write_result(
     chain,
     traj,
     diag,
-    kind: str = "simulation",
+    kind: Kind = Kind.SIMULATION,
     actuated: set[str] | None = None,
     extra=None,
 ) -> Path:
@@ -117,11 +118,11 @@ def write_result(
     return write_hdf5(path, fill)
 
 
-def write_header(f: h5py.File, loaded, kind: str, integrator: str) -> None:
+def write_header(f: h5py.File, loaded, kind: Kind, integrator: str) -> None:
     """The root attributes and the ``scenario`` dataset every result file starts with."""
     f.attrs["biooc_version"] = __version__
     f.attrs["scenario_name"] = loaded.spec.name
-    f.attrs["kind"] = kind
+    f.attrs["kind"] = Kind(kind).value
     f.attrs["created"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
     f.attrs["integrator"] = integrator
     sc = f.create_dataset("scenario", data=loaded.text)
@@ -132,7 +133,7 @@ def write_header(f: h5py.File, loaded, kind: str, integrator: str) -> None:
     sc.attrs["source"] = str(loaded.path)
 
 
-def _fill(f: h5py.File, loaded, chain, traj, diag, kind: str, actuated: set[str]) -> None:
+def _fill(f: h5py.File, loaded, chain, traj, diag, kind: Kind, actuated: set[str]) -> None:
     write_header(f, loaded, kind, traj.integrator)
 
     m = f.create_group("model")
@@ -212,93 +213,6 @@ def _fill(f: h5py.File, loaded, chain, traj, diag, kind: str, actuated: set[str]
     d.attrs["max_momentum_residual"] = diag.max_momentum_residual
     d.attrs["wall_time_s"] = traj.wall_time_s
     d.attrs["steps_per_second"] = traj.n_steps / traj.wall_time_s if traj.wall_time_s > 0 else 0.0
-
-
-_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
-
-
-class ResultFile(h5py.File):
-    """A result file opened by :func:`read_result`. Used as a context manager, a read that
-    fails inside the block on a damaged file (OSError from HDF5; a missing dataset or
-    attribute, KeyError) comes out as one :class:`ResultError` naming the file."""
-
-    def __exit__(self, exc_type, exc, tb):
-        name = self.filename
-        super().__exit__(exc_type, exc, tb)
-        if exc_type is not None and issubclass(exc_type, OSError | KeyError):
-            detail = " ".join(str(exc.args[0] if exc.args else exc).split())
-            kind = "corrupt" if issubclass(exc_type, OSError) else "incomplete or corrupt"
-            msg = f"{name}: {kind} biooc result ({detail})"
-            raise ResultError(msg) from exc
-        return False
-
-
-def read_result(path: str | Path, *, sound: bool = True) -> ResultFile:
-    """Open a result file read-only.
-
-    Use it as a context manager (``with read_result(p) as f:``): a read inside the block
-    that fails on a truncated or corrupt file, or a missing dataset, becomes a
-    :class:`ResultError` too. With ``sound`` (the default) the file must also pass
-    :func:`biooc.results.sound.unsound_reasons` (finite, shapes consistent with ``time``,
-    datasets within the budget); ``biooc check`` opens it without, to report each reason.
-
-    Raises
-    ------
-    ResultError
-        If it is missing, a directory, not HDF5 (judged by its first bytes), truncated or
-        corrupt, not a result of biooc, or (``sound``) not sound. The message is one line
-        naming the file.
-    """
-    path = Path(path)
-    if not path.exists():
-        msg = f"{path}: no such result file"
-        raise ResultError(msg)
-    if not path.is_file():
-        msg = f"{path}: not a file"
-        raise ResultError(msg)
-    try:
-        with path.open("rb") as fh:
-            head = fh.read(len(_HDF5_SIGNATURE))
-    except OSError as exc:
-        msg = f"{path}: cannot read ({exc.strerror or exc})"
-        raise ResultError(msg) from exc
-    if head != _HDF5_SIGNATURE:
-        what = "empty file" if not head else "not an HDF5 file (no HDF5 signature)"
-        msg = f"{path}: {what}; expected a biooc result (.h5)"
-        raise ResultError(msg)
-    try:
-        f = ResultFile(path, "r")
-    except OSError as exc:
-        detail = " ".join(str(exc).split())
-        msg = f"{path}: truncated or corrupt HDF5 file ({detail})"
-        raise ResultError(msg) from exc
-    try:
-        kind = f.attrs.get("kind")
-    except OSError as exc:
-        f.close()
-        msg = f"{path}: corrupt HDF5 file ({' '.join(str(exc).split())})"
-        raise ResultError(msg) from exc
-    if kind is None:
-        f.close()
-        msg = f"{path}: not a biooc result (root attribute 'kind' missing)"
-        raise ResultError(msg)
-    if sound:
-        from biooc.results.sound import unsound_reasons
-
-        try:
-            reasons = unsound_reasons(f)
-        except (OSError, KeyError) as exc:
-            reasons = [f"cannot be read ({' '.join(str(exc).split())})"]
-        if reasons:
-            f.close()
-            more = (
-                f" (and {len(reasons) - 1} more; biooc check lists them)"
-                if len(reasons) > 1
-                else ""
-            )
-            msg = f"{path}: unsound result: {reasons[0]}{more}"
-            raise ResultError(msg)
-    return f
 
 
 def optimal_control_writer(motion, provenance: dict):

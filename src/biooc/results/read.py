@@ -208,6 +208,25 @@ class StoredResult:
             return self.time_step
         return float(self.time[1] - self.time[0])
 
+    def muscle_series(self, key: str) -> dict[str, np.ndarray]:
+        """``muscles/<m>/<key>`` of every muscle that stores it, by muscle name."""
+        return {name: g[key] for name, g in self.muscles.items() if key in g}
+
+    @property
+    def activations(self) -> dict[str, np.ndarray]:
+        """The muscle activations on each interval (N,), by muscle name."""
+        return self.muscle_series("activation")
+
+    @property
+    def excitations(self) -> dict[str, np.ndarray]:
+        """With activation dynamics: the excitations on each interval (N,), by muscle name."""
+        return self.muscle_series("excitation")
+
+    @property
+    def activation_nodes(self) -> dict[str, np.ndarray]:
+        """With activation dynamics: the activation states at the nodes (N+1,)."""
+        return self.muscle_series("activation_node")
+
     @property
     def torques(self) -> dict[str, np.ndarray]:
         """The stored joint torques (N, r_J), actuated joints only."""
@@ -295,11 +314,12 @@ def _open(path: Path):
         raise ResultError(msg) from None
 
 
-def _reasons(f) -> list[str]:
+def _reasons(f, kind: Kind) -> list[str]:
     from biooc.results.sound import unsound_reasons
 
+    may_be_nan = EXAMPLE_MAY_BE_NAN if kind is Kind.MUSCLE_EXAMPLE else frozenset()
     try:
-        return unsound_reasons(f)
+        return unsound_reasons(f, may_be_nan=may_be_nan)
     except (OSError, KeyError) as exc:
         return [f"cannot be read ({' '.join(str(exc).split())})"]
 
@@ -323,9 +343,9 @@ def read_unsound_reasons(path: str | Path) -> list[str]:
         If it is missing, not HDF5, truncated or corrupt, or not a biooc result.
     """
     path = Path(path)
-    f, _ = _open(path)
+    f, kind = _open(path)
     with f:
-        return _reasons(f)
+        return _reasons(f, kind)
 
 
 def read_result(path: str | Path, *, sound: bool = True, arrays: bool = True) -> StoredResult:
@@ -347,7 +367,7 @@ def read_result(path: str | Path, *, sound: bool = True, arrays: bool = True) ->
     f, kind = _open(path)
     with f:
         if sound:
-            reasons = _reasons(f)
+            reasons = _reasons(f, kind)
             if reasons:
                 more = (
                     f" (and {len(reasons) - 1} more; biooc check lists them)"
@@ -484,6 +504,13 @@ def _read_director(f, out: StoredResult) -> None:
 
 EXAMPLE_MUSCLE_KEYS = ("length", "cc_length", "force", "activation")
 """The per-node series of the ``muscle`` group of a muscle example result."""
+
+EXAMPLE_MAY_BE_NAN = frozenset(
+    {"diagnostics/energy_error_state", "diagnostics/energy_error_percent"}
+)
+"""Datasets of a muscle example whose NaN entries mean "undefined here" by design: the
+energy error against the work as a state (none for the variational integrator) and Eerr
+(6.16), where the work is 0."""
 
 _EXAMPLE_PER_STEP = ("muscle_work", "energy_error", "energy_error_percent", "energy_error_state")
 

@@ -6,10 +6,11 @@ terabytes that it does not store: a small file that asks for 268 GiB when read),
 that is not a finite, strictly increasing vector of at least two nodes, a ``q`` whose shape
 does not fit ``time`` (12 coordinates per body), a dataset of the trajectory whose first
 dimension is neither the number of nodes nor of steps, and NaN or Inf anywhere (datasets and
-numeric attributes; only the energy error of a muscle example, undefined where no muscle
-works, may be NaN), or a trajectory value beyond :data:`MAX_MAGNITUDE`.
+numeric attributes; only the datasets the caller names ``may_be_nan``, such as the energy
+error of a muscle example, undefined where no muscle works, may be NaN), or a trajectory
+value beyond :data:`MAX_MAGNITUDE`.
 
-``biooc check`` reports each reason as a problem (exit 1); :func:`biooc.results.hdf5.
+``biooc check`` reports each reason as a problem (exit 1); :func:`biooc.results.read.
 read_result`, and with it ``report``, ``export``, ``solve --init`` and the sweep's resume,
 refuses such a file in one line (exit 2; the sweep solves the task again).
 """
@@ -28,12 +29,6 @@ MAX_MAGNITUDE = 1e12
 """Largest magnitude of a trajectory or diagnostic value (SI units); Ipopt's own multipliers
 (``solver/``) may be larger."""
 
-MAY_BE_NAN = {
-    ("muscle_example", "diagnostics/energy_error_state"),
-    ("muscle_example", "diagnostics/energy_error_percent"),  # Eerr (6.16): NaN where W = 0
-}
-"""(kind, dataset) pairs whose NaN entries mean "undefined here" by design."""
-
 _NOT_PER_NODE = ("model/", "solver/", "scenario", "sweep/", "time")
 """Datasets whose first dimension is not N + 1 (nodes) or N (steps): all others' is."""
 
@@ -44,13 +39,17 @@ def _nonfinite(a: np.ndarray) -> int:
     return int(a.size - np.count_nonzero(np.isfinite(a)))
 
 
-def unsound_reasons(f, *, max_total_bytes: float | None = None) -> list[str]:
+def unsound_reasons(
+    f, *, may_be_nan: frozenset[str] = frozenset(), max_total_bytes: float | None = None
+) -> list[str]:
     """Why the open result file ``f`` (h5py) is not sound; empty when it is.
 
     Parameters
     ----------
     f
         An open h5py file (or group at the root of a result).
+    may_be_nan
+        Datasets whose NaN entries mean "undefined here" by design (of the file's kind).
     max_total_bytes
         Budget for all datasets together (default: the memory budget).
 
@@ -65,7 +64,6 @@ def unsound_reasons(f, *, max_total_bytes: float | None = None) -> list[str]:
         from biooc.scenario.budget import memory_budget_bytes
 
         max_total_bytes = memory_budget_bytes()
-    kind = str(f.attrs.get("kind", ""))
     datasets: dict[str, h5py.Dataset] = {}
     groups: dict[str, h5py.Group] = {"/": f}
 
@@ -104,7 +102,7 @@ def unsound_reasons(f, *, max_total_bytes: float | None = None) -> list[str]:
         except (OSError, TypeError, ValueError) as exc:
             reasons.append(f"dataset {name} cannot be read ({' '.join(str(exc).split())})")
             continue
-        if bad and (kind, name) not in MAY_BE_NAN:
+        if bad and name not in may_be_nan:
             reasons.append(f"dataset {name} has {bad} NaN or Inf value{'s' * (bad > 1)}")
         elif big > MAX_MAGNITUDE and not name.startswith("solver/"):
             reasons.append(

@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from biooc.examples.checks import check_example
-from biooc.results.checks import REPLAY_REFINE, REPLAY_RTOL, CheckReport, check_result
+from biooc.results.checks import CheckReport, check_result
 from biooc.results.read import Kind, read_result, read_unsound_reasons
+from biooc.results.replay import REPLAY_REFINE, REPLAY_RTOL
 
 
 def check_file(path: str | Path, replay: bool = False) -> CheckReport:

@@ -13,11 +13,11 @@ from rich.table import Table
 from biooc.run.console import console
 
 
-def _solver_cells(f) -> tuple[str, str, str]:
+def _solver_cells(stored) -> tuple[str, str, str]:
     """(status, criterion, objective) of an optimal control result, blanks otherwise."""
-    if "solver" not in f:
+    if stored.solver is None:
         return "", "", ""
-    s = f["solver"].attrs
+    s = stored.solver.attrs
     return str(s["status"]), str(s["criterion"]), f"{s['objective']:.6g}"
 
 
@@ -32,7 +32,7 @@ def report_results(paths: list[Path], *, output: Path | None = None, site: bool 
         needs.
     """
     from biooc.errors import ResultError
-    from biooc.results.hdf5 import read_result
+    from biooc.results.read import Kind, read_result
 
     table = Table(title="biooc results")
     for col in (
@@ -52,35 +52,35 @@ def report_results(paths: list[Path], *, output: Path | None = None, site: bool 
     ):
         table.add_column(col)
     for path in paths:
-        with read_result(path) as f:
-            try:
-                d = f["diagnostics"]
-                E = np.asarray(d["energy_total"])
-                if str(f.attrs["kind"]) == "muscle_example":
-                    # E changes by the muscle work; its balance error is Echec (6.14)
-                    echec = np.max(np.abs(np.asarray(d["energy_error"])))
-                    residuals = ("", "", "", f"{echec:.2e}")
-                else:
-                    residuals = (
-                        f"{d.attrs['max_constraint_residual']:.2e}",
-                        f"{d.attrs['max_momentum_residual']:.2e}",
-                        f"{E[-1] - E[0]:+.3e}",
-                        "",
-                    )
-                row = (
-                    Path(path).name,
-                    str(f.attrs["scenario_name"]),
-                    str(f.attrs["kind"]),
-                    str(f.attrs.get("integrator", "")),
-                    str(len(f["time"]) - 1),
-                    *residuals,
-                    f"{d.attrs['wall_time_s']:.2f}",
-                    *_solver_cells(f),
+        stored = read_result(path)
+        d, attrs = stored.diagnostics, stored.diagnostics_attrs
+        try:
+            E = d["energy_total"]
+            if stored.kind is Kind.MUSCLE_EXAMPLE:
+                # E changes by the muscle work; its balance error is Echec (6.14)
+                echec = np.max(np.abs(d["energy_error"]))
+                residuals = ("", "", "", f"{echec:.2e}")
+            else:
+                residuals = (
+                    f"{attrs['max_constraint_residual']:.2e}",
+                    f"{attrs['max_momentum_residual']:.2e}",
+                    f"{E[-1] - E[0]:+.3e}",
+                    "",
                 )
-            except KeyError as exc:
-                msg = f"{path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"
-                raise ResultError(msg) from exc
-            table.add_row(*row)
+            row = (
+                Path(path).name,
+                stored.provenance.scenario_name,
+                str(stored.kind),
+                stored.provenance.integrator,
+                str(stored.n_steps),
+                *residuals,
+                f"{attrs['wall_time_s']:.2f}",
+                *_solver_cells(stored),
+            )
+        except KeyError as exc:
+            msg = f"{path}: incomplete biooc result ({exc.args[0] if exc.args else exc})"
+            raise ResultError(msg) from exc
+        table.add_row(*row)
     Console(width=None if sys.stdout.isatty() else 220).print(table)
     if site:
         _build_report_site(paths, output)
