@@ -16,6 +16,7 @@ import typer
 
 from biooc import __version__
 from biooc.errors import BioocError, InterruptError
+from biooc.mechanics.integrators import Integrator
 
 app = typer.Typer(
     name="biooc",
@@ -58,13 +59,6 @@ SchedulerOption = Annotated[
     Optional[str],  # noqa: UP045
     typer.Option("--scheduler", help="Run on a Dask cluster: tcp://HOST:PORT."),
 ]
-
-
-class Integrator(str, Enum):
-    variational = "variational"
-    rk4 = "rk4"
-    dop853 = "dop853"
-    radau = "radau"
 
 
 def _version(value: bool) -> None:

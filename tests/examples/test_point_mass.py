@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from biooc.examples import three_component as tc
-from biooc.examples.integrators import GRAVITY, INTEGRATORS
+from biooc.examples.integrators import GRAVITY
 from biooc.examples.point_mass import point_mass_start, simulate_point_mass
+from biooc.mechanics.integrators import INTEGRATORS
 
 P = tc.RAT_GASTROCNEMIUS
 

@@ -8,8 +8,9 @@ from collections.abc import Callable
 
 from biooc.errors import SimulationError
 from biooc.examples.arm import simulate_arm_lift
-from biooc.examples.integrators import INTEGRATORS, MuscleRun, run_summary
+from biooc.examples.integrators import MuscleRun, run_summary
 from biooc.examples.point_mass import E1_CASES, simulate_point_mass
+from biooc.mechanics.integrators import INTEGRATORS
 
 
 def _summary_or_failure(run: Callable[[], MuscleRun], integrator: str) -> dict:

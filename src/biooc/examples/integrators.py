@@ -1,6 +1,7 @@
 """Shared pieces of the muscle examples of :mod:`biooc.examples`: constants, the
 result :class:`MuscleRun`, the energy check (6.13)-(6.16), the Newton step solver of the
-variational integrator and the ODE integrator dispatch (rk4, dop853, radau).
+variational integrator, the ODE integrator dispatch (rk4, dop853, radau) and the scalar
+figures of a run (:func:`run_summary`).
 """
 
 from __future__ import annotations
@@ -11,12 +12,11 @@ import casadi as ca
 import numpy as np
 
 from biooc.errors import SimulationError
+from biooc.mechanics.integrators import INTEGRATORS, Integrator
 from biooc.mechanics.minimal import integrate_adaptive
 
 GRAVITY = 9.81
 """m/s^2."""
-
-INTEGRATORS = ("variational", "rk4", "dop853", "radau")
 
 NEWTON_TOL = 1e-14
 """Newton's tolerance on the scaled step residual: the momentum residual relative to the
@@ -151,7 +151,7 @@ def _integrate_ode(method, f, jac, y0, times, act_of_t, rtol, atol):
     def rhs(t, y):
         return np.asarray(f(y, act_of_t(t))).ravel()
 
-    if method == "rk4":
+    if method == Integrator.RK4:
         y, a, h = ca.MX.sym("y", len(y0)), ca.MX.sym("act", 3), ca.MX.sym("h")
         k1 = f(y, a[0])
         k2 = f(y + h / 2 * k1, a[1])
@@ -174,7 +174,7 @@ def _integrate_ode(method, f, jac, y0, times, act_of_t, rtol, atol):
                 msg = f"rk4 diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
                 raise SimulationError(msg)
         return ys
-    if method in ("dop853", "radau"):
+    if method in (Integrator.DOP853, Integrator.RADAU):
         return integrate_adaptive(
             rhs, lambda t, y: np.asarray(jac(y, act_of_t(t))), method, times, y0, rtol, atol
         )

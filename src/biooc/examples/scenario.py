@@ -24,6 +24,7 @@ from typing import Annotated, Literal
 import yaml
 from pydantic import Field, StringConstraints, ValidationError, model_validator
 
+from biooc.mechanics.integrators import INTEGRATORS, Integrator
 from biooc.scenario._base import Name, Positive, Spec
 
 __all__ = [
@@ -57,7 +58,7 @@ class ArmLiftExample(Spec):
 class ExampleSimulation(Spec):
     """How the example is integrated."""
 
-    integrator: Literal["variational", "rk4", "dop853", "radau"] = "variational"
+    integrator: Literal[INTEGRATORS] = Integrator.VARIATIONAL.value
     dt: Positive = Field(description="Time step, in s (output step of the adaptive ones).")
     duration: Positive = Field(description="Simulated time, in s; a multiple of dt.")
     rtol: Positive = Field(1e-8, description="Relative tolerance of dop853 and radau.")

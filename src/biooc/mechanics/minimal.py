@@ -18,6 +18,7 @@ from scipy.integrate import solve_ivp
 
 from biooc.errors import SimulationError
 from biooc.mechanics.chain import Chain
+from biooc.mechanics.integrators import MINIMAL_INTEGRATORS, Integrator
 
 
 def integrate_adaptive(
@@ -31,12 +32,12 @@ def integrate_adaptive(
     SimulationError
         If the integrator fails.
     """
-    kwargs = {"jac": jac} if method == "radau" else {}
+    kwargs = {"jac": jac} if method == Integrator.RADAU else {}
     sol = solve_ivp(
         rhs,
         (times[0], times[-1]),
         x0,
-        method={"dop853": "DOP853", "radau": "Radau"}[method],
+        method={Integrator.DOP853: "DOP853", Integrator.RADAU: "Radau"}[Integrator(method)],
         t_eval=times,
         rtol=rtol,
         atol=atol,
@@ -147,7 +148,7 @@ class MinimalDynamics:
         def f(t, x):
             return np.asarray(self.ode(x, torque(t))).ravel()
 
-        if method == "rk4":
+        if method == Integrator.RK4:
             xs = np.zeros((len(times), 2 * n))
             xs[0] = x0
             for k in range(len(times) - 1):
@@ -161,7 +162,7 @@ class MinimalDynamics:
                     msg = f"rk4 diverged at step {k + 1} (t = {times[k + 1]:.6g} s)"
                     raise SimulationError(msg)
             return xs
-        if method in ("dop853", "radau"):
+        if method in (Integrator.DOP853, Integrator.RADAU):
             return integrate_adaptive(
                 f,
                 lambda t, x: np.asarray(self.ode_jac(x, torque(t))),
@@ -171,7 +172,8 @@ class MinimalDynamics:
                 rtol,
                 atol,
             )
-        msg = f"unknown minimal-coordinate integrator {method!r}; known: rk4, dop853, radau"
+        known = ", ".join(MINIMAL_INTEGRATORS)
+        msg = f"unknown minimal-coordinate integrator {method!r}; known: {known}"
         raise SimulationError(msg)
 
 

@@ -15,9 +15,8 @@ import numpy as np
 from biooc.errors import SimulationError
 from biooc.mechanics.chain import Chain
 from biooc.mechanics.discrete import DiscreteMechanics, hidden_projection, node_multipliers
+from biooc.mechanics.integrators import INTEGRATORS, MINIMAL_INTEGRATORS, Integrator
 from biooc.mechanics.newton import NewtonChunks, newton, residual_levels
-
-INTEGRATORS = ("variational", "rk4", "dop853", "radau")
 
 
 @dataclass
@@ -157,7 +156,7 @@ def simulate_variational(
         lam=lam,
         tau=tau,
         u=u,
-        integrator="variational",
+        integrator=Integrator.VARIATIONAL.value,
         dt=dt,
         wall_time_s=_time.perf_counter() - start,
         newton_iterations=iters,
@@ -286,10 +285,10 @@ def simulate(
     chain: Chain, q0, nu0, dt, n_steps, torque, integrator="variational", **kw
 ) -> Trajectory:
     """Dispatch to :func:`simulate_variational` or :func:`simulate_minimal`."""
-    if integrator == "variational":
+    if integrator == Integrator.VARIATIONAL:
         kw = {k: v for k, v in kw.items() if k in ("tol", "max_iter", "progress", "dm")}
         return simulate_variational(chain, q0, nu0, dt, n_steps, torque, **kw)
-    if integrator in INTEGRATORS:
+    if integrator in MINIMAL_INTEGRATORS:
         kw = {k: v for k, v in kw.items() if k in ("rtol", "atol", "dm")}
         return simulate_minimal(chain, q0, nu0, dt, n_steps, torque, integrator, **kw)
     msg = f"unknown integrator {integrator!r}; known: {', '.join(INTEGRATORS)}"

@@ -6,6 +6,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
+from biooc.mechanics.integrators import INTEGRATORS, Integrator
 from biooc.scenario._base import (
     Positive,
     Spec,
@@ -43,8 +44,8 @@ class InitialSpec(Spec):
 class SimulationSpec(Spec):
     """Forward simulation: integrator, time grid, initial state and applied loads."""
 
-    integrator: Literal["variational", "rk4", "dop853", "radau"] = Field(
-        "variational",
+    integrator: Literal[INTEGRATORS] = Field(
+        Integrator.VARIATIONAL.value,
         description="variational (DEL with the discrete null space method), or a minimal "
         "coordinate baseline: rk4 (fixed step), dop853 or radau (adaptive).",
     )
