@@ -161,11 +161,11 @@ def load_example(path: str | Path) -> LoadedExample:
         with file:line:col and the field path.
     """
     from biooc.scenario.located import located_error
-    from biooc.scenario.safe_yaml import _parse, _read
+    from biooc.scenario.safe_yaml import parse_yaml, read_text
 
     path = Path(path)
-    text = _read(path)
-    root, data = _parse(path, text)
+    text = read_text(path)
+    root, data = parse_yaml(path, text)
     try:
         spec = ExampleScenario.model_validate(data)
     except ValidationError as exc:

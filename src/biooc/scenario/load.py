@@ -24,12 +24,12 @@ from yaml.nodes import MappingNode, Node, ScalarNode
 from biooc.errors import ScenarioError
 from biooc.scenario.located import located_error
 from biooc.scenario.overrides import apply_overrides
-from biooc.scenario.safe_yaml import (  # _parse, _read, _where: also used by sweep, example
-    _construct,
-    _entry,
-    _parse,
-    _read,
-    _where,
+from biooc.scenario.safe_yaml import (
+    construct_data,
+    mapping_entry,
+    node_where,
+    parse_yaml,
+    read_text,
 )
 from biooc.scenario.schema import Scenario
 
@@ -118,15 +118,15 @@ def load_scenario(
         naming file:line:col and, for validation errors, the field path.
     """
     path = Path(path)
-    text = _read(path) if text is None else text
-    root, data = _parse(path, text)
+    text = read_text(path) if text is None else text
+    root, data = parse_yaml(path, text)
     variants = _variant_nodes(path, root)
     if variant is not None:
         root = _apply_variant(path, root, variants, variant)
-        data = _construct(root)
+        data = construct_data(root)
     if overrides:
         root = apply_overrides(path, root, overrides)
-        data = _construct(root)
+        data = construct_data(root)
     if criterion is not None:
         root, data = _apply_criterion(path, root, criterion)
     if steps is not None:
@@ -167,7 +167,7 @@ def _apply_steps(path: Path, root: Node, data: Any, steps: int) -> tuple[Node, A
         msg = "the scenario has no 'problem' section, so N (--nodes) has nothing to set"
         raise ScenarioError(msg, path=f"{path}: problem")
     root = apply_overrides(path, root, {"problem.steps": steps})
-    return root, _construct(root)
+    return root, construct_data(root)
 
 
 def resolved_yaml(spec: Scenario) -> str:
@@ -192,7 +192,7 @@ def resolved_yaml(spec: Scenario) -> str:
 
 def _variant_nodes(path: Path, root: Node) -> dict[str, Node]:
     """The variants the file defines: name -> override mapping node."""
-    entry = _entry(root, "variants")
+    entry = mapping_entry(root, "variants")
     if entry is None:
         return {}
     value = entry[1]
@@ -200,7 +200,7 @@ def _variant_nodes(path: Path, root: Node) -> dict[str, Node]:
         return {}
     if not isinstance(value, MappingNode):
         msg = "variants: expected a mapping of variant name -> overrides"
-        raise ScenarioError(msg, path=_where(path, value))
+        raise ScenarioError(msg, path=node_where(path, value))
     out: dict[str, Node] = {}
     for k, v in value.value:
         if not isinstance(k, ScalarNode) or not _VARIANT_NAME.match(k.value):
@@ -209,13 +209,13 @@ def _variant_nodes(path: Path, root: Node) -> dict[str, Node]:
                 f"variants: variant name {name!r} may contain only letters, digits, '_' and "
                 "'-' (it becomes part of output file names)"
             )
-            raise ScenarioError(msg, path=_where(path, k))
+            raise ScenarioError(msg, path=node_where(path, k))
         if not isinstance(v, MappingNode):
             msg = f"variants.{k.value}: expected a mapping of overrides"
-            raise ScenarioError(msg, path=_where(path, v))
-        if _entry(v, "variants") is not None:
+            raise ScenarioError(msg, path=node_where(path, v))
+        if mapping_entry(v, "variants") is not None:
             msg = f"variants.{k.value}: a variant cannot override 'variants'"
-            raise ScenarioError(msg, path=_where(path, v))
+            raise ScenarioError(msg, path=node_where(path, v))
         out[k.value] = v
     return out
 
@@ -230,33 +230,33 @@ def _apply_variant(path: Path, root: Node, variants: dict[str, Node], variant: s
             if close:
                 msg += f"; did you mean {close[0]!r}?"
         raise ScenarioError(msg, path=str(path))
-    assert isinstance(root, MappingNode)  # _parse checked the top level
+    assert isinstance(root, MappingNode)  # parse_yaml checked the top level
     return _merge(root, variants[variant])
 
 
 def _apply_criterion(path: Path, root: Node, criterion: str) -> tuple[Node, dict[str, Any]]:
     """Merge ``criterion_overrides[criterion]`` and make the criterion the objective, unless
     the override sets ``problem.criteria`` itself (a weighted combination, e.g. (7.7))."""
-    entry = _entry(root, "criterion_overrides")
+    entry = mapping_entry(root, "criterion_overrides")
     sets_objective = False
     if entry is not None and isinstance(entry[1], MappingNode):
-        override = _entry(entry[1], criterion)
+        override = mapping_entry(entry[1], criterion)
         if override is not None:
             if not isinstance(override[1], MappingNode):
                 msg = f"criterion_overrides.{criterion}: expected a mapping of overrides"
-                raise ScenarioError(msg, path=_where(path, override[1]))
-            problem_override = _entry(override[1], "problem")
+                raise ScenarioError(msg, path=node_where(path, override[1]))
+            problem_override = mapping_entry(override[1], "problem")
             sets_objective = problem_override is not None and (
-                _entry(problem_override[1], "criteria") is not None
+                mapping_entry(problem_override[1], "criteria") is not None
             )
             if sets_objective:  # replace the objective, do not merge it with the file's
-                base_problem = _entry(root, "problem")
+                base_problem = mapping_entry(root, "problem")
                 if base_problem is not None and isinstance(base_problem[1], MappingNode):
                     base_problem[1].value = [
                         kv for kv in base_problem[1].value if kv[0].value != "criteria"
                     ]
             root = _merge(root, override[1])
-    data = _construct(root)
+    data = construct_data(root)
     if sets_objective:
         return root, data
     problem = data.get("problem")

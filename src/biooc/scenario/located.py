@@ -17,10 +17,10 @@ from pydantic import BaseModel, RootModel, Tag, ValidationError
 from yaml.nodes import MappingNode, Node, SequenceNode
 
 from biooc.errors import ScenarioError
-from biooc.scenario.safe_yaml import (  # _parse, _read, _where: also used by sweep, example
-    _entry,
-    _one_line,
-    _where,
+from biooc.scenario.safe_yaml import (
+    mapping_entry,
+    node_where,
+    one_line,
 )
 from biooc.scenario.schema import Scenario, field_path
 
@@ -44,12 +44,12 @@ def located_error(
     loc = _strip_tags(data, raw)
     if err["type"] == "union_tag_invalid":
         loc = (*loc, "kind")
-    where = _where(path, find_node(root, loc))
+    where = node_where(path, find_node(root, loc))
     more = len(errors) - 1
     if more:
         message += f" (and {more} more error{'s' if more > 1 else ''})"
     fpath = field_path(loc) or "<top level>"
-    return ScenarioError(_one_line(message), path=f"{where}: {fpath}")
+    return ScenarioError(one_line(message), path=f"{where}: {fpath}")
 
 
 def _message(err: Any, raw: Loc, schema: type[BaseModel] = Scenario) -> str:
@@ -114,10 +114,10 @@ def _shown(value: Any) -> str:
     if isinstance(value, list | tuple):
         if len(value) > 6:
             return f"a list of {len(value)} items"
-        return _one_line(repr(list(value)))[:80]
+        return one_line(repr(list(value)))[:80]
     if isinstance(value, str):
         return repr(value if len(value) <= 60 else value[:57] + "...")
-    return _one_line(repr(value))[:80]
+    return one_line(repr(value))[:80]
 
 
 def _strip_tags(data: Any, loc: Loc) -> Loc:
@@ -161,7 +161,7 @@ def find_node(root: Node, loc: Loc) -> Node:
     for part in loc:
         key = None
         if isinstance(node, MappingNode):
-            entry = _entry(node, str(part))
+            entry = mapping_entry(node, str(part))
             if entry is None:
                 return node
             key, node = entry

@@ -13,7 +13,7 @@ import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from biooc.errors import ScenarioError
-from biooc.scenario.safe_yaml import _entry, _where
+from biooc.scenario.safe_yaml import mapping_entry, node_where
 
 __all__ = ["apply_overrides", "override_parts"]
 
@@ -86,7 +86,7 @@ def _value_node(value: Any, mark_node: Node) -> Node:
 
 def _set_node(path: Path, node: Node, parts: list, value: Any, field: str) -> Node:
     part, rest = parts[0], parts[1:]
-    where = f"{_where(path, node)}: override {field}"
+    where = f"{node_where(path, node)}: override {field}"
     if isinstance(node, MappingNode) and isinstance(part, str):
         pairs = list(node.value)
         for i, (k, v) in enumerate(pairs):
@@ -116,7 +116,7 @@ def _set_node(path: Path, node: Node, parts: list, value: Any, field: str) -> No
         else:
             named = {}
             for k, item in enumerate(items):
-                entry = _entry(item, "name")
+                entry = mapping_entry(item, "name")
                 if entry is not None and isinstance(entry[1], ScalarNode):
                     named.setdefault(entry[1].value, k)
             if part not in named:

@@ -27,7 +27,7 @@ _YAML_TAGS = {
 objects."""
 
 
-def _read(path: Path) -> str:
+def read_text(path: Path) -> str:
     try:
         with path.open("rb") as fh:
             raw = fh.read(MAX_FILE_BYTES + 1)
@@ -51,11 +51,11 @@ def _read(path: Path) -> str:
     raise ScenarioError(msg, path=str(path))
 
 
-def _one_line(text: str) -> str:
+def one_line(text: str) -> str:
     return " ".join(text.split())
 
 
-def _parse(path: Path, text: str) -> tuple[Node, dict[str, Any]]:
+def parse_yaml(path: Path, text: str) -> tuple[Node, dict[str, Any]]:
     """Compose the node tree, check it, and construct the document from it."""
     if len(text) > MAX_FILE_BYTES:
         msg = f"larger than {MAX_FILE_BYTES // 1000} kB; a scenario is a short YAML document"
@@ -77,12 +77,12 @@ def _parse(path: Path, text: str) -> tuple[Node, dict[str, Any]]:
         detail = exc.problem or "invalid YAML"
         if exc.context:
             detail += f" ({exc.context})"
-        detail = _one_line(detail)
+        detail = one_line(detail)
         raise ScenarioError(f"YAML syntax error: {detail}", path=where) from None
     except yaml.reader.ReaderError as exc:
         raise _reader_error(path, text, exc) from None
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"YAML error: {_one_line(str(exc))}", path=str(path)) from None
+        raise ScenarioError(f"YAML error: {one_line(str(exc))}", path=str(path)) from None
     except RecursionError:
         msg = "the document is nested too deeply to be a scenario"
         raise ScenarioError(msg, path=str(path)) from None
@@ -92,7 +92,7 @@ def _parse(path: Path, text: str) -> tuple[Node, dict[str, Any]]:
         raise ScenarioError("the file is empty; expected a scenario mapping", path=str(path))
     if not isinstance(data, dict):
         msg = f"the top level must be a mapping of sections, found {type(data).__name__}"
-        raise ScenarioError(msg, path=_where(path, root))
+        raise ScenarioError(msg, path=node_where(path, root))
     return root, data
 
 
@@ -104,7 +104,7 @@ def _reader_error(path: Path, text: str, exc: yaml.reader.ReaderError) -> Scenar
     return ScenarioError(msg, path=f"{path}:{line}:{col}")
 
 
-def _construct(root: Node) -> dict[str, Any]:
+def construct_data(root: Node) -> dict[str, Any]:
     loader = yaml.SafeLoader("")
     try:
         return loader.construct_document(root)
@@ -112,11 +112,11 @@ def _construct(root: Node) -> dict[str, Any]:
         loader.dispose()
 
 
-def _where(path: Path, node: Node) -> str:
+def node_where(path: Path, node: Node) -> str:
     return f"{path}:{node.start_mark.line + 1}:{node.start_mark.column + 1}"
 
 
-def _entry(node: Node, key: str) -> tuple[Node, Node] | None:
+def mapping_entry(node: Node, key: str) -> tuple[Node, Node] | None:
     """The (key node, value node) pair of ``key`` in a mapping node."""
     if isinstance(node, MappingNode):
         for k, v in node.value:
@@ -141,14 +141,14 @@ def _check_tree(path: Path, root: Node) -> None:
             return size[key]
         if key in active:
             msg = "recursive alias (an anchor used inside itself)"
-            raise ScenarioError(msg, path=_where(path, node))
+            raise ScenarioError(msg, path=node_where(path, node))
         if node.tag not in _YAML_TAGS:
             tag = node.tag.replace("tag:yaml.org,2002:", "!!")
             msg = (
                 f"tag {tag!r} is not allowed; a scenario is plain YAML data "
                 "(mappings, lists, numbers, text)"
             )
-            raise ScenarioError(msg, path=_where(path, node))
+            raise ScenarioError(msg, path=node_where(path, node))
         active.add(key)
         n = 1
         if isinstance(node, MappingNode):
@@ -167,7 +167,7 @@ def _check_tree(path: Path, root: Node) -> None:
                 f"the document expands to more than {MAX_YAML_NODES} YAML nodes "
                 "(aliases of aliases: an alias bomb?)"
             )
-            raise ScenarioError(msg, path=_where(path, node))
+            raise ScenarioError(msg, path=node_where(path, node))
         size[key] = n
         return n
 
@@ -190,7 +190,7 @@ def _check_duplicate_keys(path: Path, root: Node) -> None:
                     if key.value in keys:
                         first = keys[key.value].start_mark.line + 1
                         msg = f"duplicate key {key.value!r} (first on line {first})"
-                        raise ScenarioError(msg, path=_where(path, key))
+                        raise ScenarioError(msg, path=node_where(path, key))
                     keys[key.value] = key
                 stack.append(value)
         elif isinstance(node, SequenceNode):

@@ -206,7 +206,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         cannot be read: one line naming file:line:col and the field.
     """
     from biooc.scenario.located import find_node, located_error
-    from biooc.scenario.safe_yaml import _parse, _read, _where
+    from biooc.scenario.safe_yaml import node_where, parse_yaml, read_text
 
     path = Path(path)
     try:
@@ -217,7 +217,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         raise ScenarioError(f"cannot read the sweep file: {exc}", path=str(path)) from None
     if not text.strip():
         raise ScenarioError("the file is empty; expected a sweep mapping", path=str(path))
-    root, data = _parse(path, text)
+    root, data = parse_yaml(path, text)
     try:
         spec = SweepFile.model_validate(data)
     except ValidationError as exc:
@@ -227,9 +227,9 @@ def load_sweep(path: str | Path) -> SweepSpec:
         file = Path(entry) if Path(entry).is_absolute() else path.parent / entry
         file = Path(os.path.normpath(file))
         try:  # with the scenario loader's checks (size, encoding)
-            scenarios.append((str(file), _read(file)))
+            scenarios.append((str(file), read_text(file)))
         except ScenarioError as exc:
             msg = f"cannot read scenario: {exc}"
-            where = _where(path, _find_node(root, ("scenarios", i)))
+            where = node_where(path, find_node(root, ("scenarios", i)))
             raise ScenarioError(msg, path=f"{where}: scenarios[{i}]") from None
     return SweepSpec(file=spec, path=path, scenarios=tuple(scenarios))
