@@ -443,7 +443,7 @@ def cache_info() -> None:
 @cache_app.command("clear")
 def cache_clear() -> None:
     """Delete every cache entry; the next solve of each structure builds it again."""
-    from biooc.transcription.cache import cache_dir, clear
+    from biooc.transcription.cache_store import cache_dir, clear
 
     n = clear()
     typer.echo(f"removed {n} entries from {cache_dir()}")

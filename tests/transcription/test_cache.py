@@ -16,7 +16,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from biooc.transcription import cache
+from biooc.transcription import cache, cache_compile, cache_store
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -35,7 +35,7 @@ def root(tmp_path, monkeypatch) -> Path:
     return tmp_path / "cache"
 
 
-def _same(a: cache.NodeDerivatives, b: cache.NodeDerivatives) -> None:
+def _same(a: cache_store.NodeDerivatives, b: cache_store.NodeDerivatives) -> None:
     rng = np.random.default_rng(3)
     for role, f in a.functions().items():
         g = b.functions()[role]
@@ -52,22 +52,22 @@ def test_second_lookup_comes_from_the_cache_and_equals_the_build(root):
     again = cache.derivatives(fn, 2)
     assert again.source == "cache"
     _same(built, again)
-    assert [e.name for e in cache.entries(root)] == ["toy_xxs"]
+    assert [e.name for e in cache_store.entries(root)] == ["toy_xxs"]
 
 
 def test_the_key_depends_on_the_function_and_the_parts():
     fn = _node_function()
-    assert cache.entry_key(fn, 2) == cache.entry_key(_node_function(), 2)
-    assert cache.entry_key(fn, 2) != cache.entry_key(fn, 1)
+    assert cache_store.entry_key(fn, 2) == cache_store.entry_key(_node_function(), 2)
+    assert cache_store.entry_key(fn, 2) != cache_store.entry_key(fn, 1)
     other = ca.Function("toy_xxs", fn.sx_in(), [2 * fn.call(fn.sx_in())[0]])
-    assert cache.entry_key(other, 2) != cache.entry_key(fn, 2)
+    assert cache_store.entry_key(other, 2) != cache_store.entry_key(fn, 2)
 
 
 @pytest.mark.parametrize("damage", ["truncate", "flip", "foreign", "meta"])
 def test_a_damaged_or_foreign_entry_is_detected_and_rebuilt(root, damage):
     fn = _node_function()
     reference = cache.derivatives(fn, 2)
-    key = cache.entry_key(fn, 2)
+    key = cache_store.entry_key(fn, 2)
     payload, meta_file = root / key / "functions.casadi", root / key / "meta.json"
     if damage == "truncate":
         payload.write_text(payload.read_text()[: payload.stat().st_size // 2])
@@ -78,11 +78,11 @@ def test_a_damaged_or_foreign_entry_is_detected_and_rebuilt(root, damage):
     elif damage == "foreign":  # another structure's entry under this key
         other = ca.Function("toy_xxs", fn.sx_in(), [3 * fn.call(fn.sx_in())[0]])
         cache.derivatives(other, 2)
-        other_dir = root / cache.entry_key(other, 2)
+        other_dir = root / cache_store.entry_key(other, 2)
         (root / key / "functions.casadi").write_text((other_dir / "functions.casadi").read_text())
         meta = json.loads(meta_file.read_text())
         meta["sha256"] = json.loads((other_dir / "meta.json").read_text())["sha256"]
-        meta["key"] = cache.entry_key(other, 2)
+        meta["key"] = cache_store.entry_key(other, 2)
         meta_file.write_text(json.dumps(meta))
     else:
         meta_file.write_text("{not json")
@@ -113,44 +113,44 @@ def test_two_processes_filling_the_cache_at_once_both_succeed(root):
     outs = [p.communicate(timeout=120)[0].strip() for p in procs]
     assert [p.returncode for p in procs] == [0, 0]
     assert set(outs) <= {"built", "cache"}
-    entries = cache.entries(root)
+    entries = cache_store.entries(root)
     assert len(entries) == 1
     assert cache.derivatives(_node_function(), 2).source == "cache"
     assert not [p for p in root.iterdir() if p.name.startswith(".")]  # no leftovers
 
 
-@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
 def test_compiled_entry_matches_and_is_used(root):
     fn = _node_function()
     built = cache.derivatives(fn, 2)
-    assert cache.compile_entry(root, cache.entry_key(fn, 2))
+    assert cache_compile.compile_entry(root, cache_store.entry_key(fn, 2))
     compiled = cache.derivatives(fn, 2)
     assert compiled.source == "compiled"
     _same(built, compiled)
-    assert cache.entries(root)[0].compiled
-    assert cache.clear(root) == 1 and cache.entries(root) == []
+    assert cache_store.entries(root)[0].compiled
+    assert cache_store.clear(root) == 1 and cache_store.entries(root) == []
 
 
-@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
 def test_a_damaged_library_is_discarded(root):
     fn = _node_function()
     cache.derivatives(fn, 2)
-    key = cache.entry_key(fn, 2)
-    assert cache.compile_entry(root, key)
+    key = cache_store.entry_key(fn, 2)
+    assert cache_compile.compile_entry(root, key)
     lib = root / f"{key}.compiled" / "functions.so"
     lib.write_bytes(lib.read_bytes()[:1000])
     assert cache.derivatives(fn, 2).source == "cache"  # falls back, uncompiled
     assert not (root / f"{key}.compiled").exists()
 
 
-@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
 def test_ctrl_c_during_compilation_leaves_no_partial_entry(root, tmp_path):
     fn = _node_function()
     cache.derivatives(fn, 2)
-    key = cache.entry_key(fn, 2)
+    key = cache_store.entry_key(fn, 2)
     # a compiler that takes its time, so that the signal arrives while it runs
     slow = tmp_path / "slowcc"
-    slow.write_text(f"#!/bin/sh\nsleep 30\nexec {cache.compiler()} \"$@\"\n")
+    slow.write_text(f"#!/bin/sh\nsleep 30\nexec {cache_compile.compiler()} \"$@\"\n")
     slow.chmod(0o755)
     env = dict(os.environ, CC=str(slow))
     proc = subprocess.Popen(
@@ -192,7 +192,7 @@ def _pendulum_swing():
     return problem
 
 
-@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
 def test_compiled_and_uncompiled_solves_give_the_same_optimum(root, monkeypatch):
     from biooc.solve.ipopt import solve_nlp
     from biooc.transcription.dmocc import transcribe
@@ -215,12 +215,12 @@ def test_compiled_and_uncompiled_solves_give_the_same_optimum(root, monkeypatch)
     assert np.abs(compiled.x - plain.x).max() < 1e-6 * max(1.0, np.abs(plain.x).max())
 
 
-@pytest.mark.skipif(cache.compiler() is None, reason="needs a C compiler")
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
 def test_background_compiler_fills_the_cache_and_exits(root, monkeypatch):
     monkeypatch.setenv("BIOOC_COMPILE", "background")
     fn = _node_function()
     assert cache.derivatives(fn, 2).source == "built"  # this process does not wait
-    key = cache.entry_key(fn, 2)
+    key = cache_store.entry_key(fn, 2)
     deadline = time.monotonic() + 120
     while not (root / f"{key}.compiled").is_dir() or (root / ".lock-compiler").exists():
         assert time.monotonic() < deadline, sorted(p.name for p in root.iterdir())
@@ -236,10 +236,10 @@ def test_the_cache_keeps_to_its_size_limit_dropping_the_least_recently_used(root
     for fn in fns:
         cache.derivatives(fn, 2)
         time.sleep(0.02)
-    sizes = [e.size_bytes for e in cache.entries(root)]
+    sizes = [e.size_bytes for e in cache_store.entries(root)]
     cache.derivatives(fns[0], 2)  # used again: the most recent now
     monkeypatch.setenv("BIOOC_CACHE_MAX_GB", str((sum(sizes) - 1) / (1 << 30)))
-    assert cache.evict(root) == 1
-    kept = {e.key for e in cache.entries(root)}
-    assert cache.entry_key(fns[1], 2) not in kept  # the least recently used went
-    assert {cache.entry_key(fns[0], 2), cache.entry_key(fns[2], 2)} == kept
+    assert cache_store.evict(root) == 1
+    kept = {e.key for e in cache_store.entries(root)}
+    assert cache_store.entry_key(fns[1], 2) not in kept  # the least recently used went
+    assert {cache_store.entry_key(fns[0], 2), cache_store.entry_key(fns[2], 2)} == kept

@@ -10,7 +10,8 @@ from rich.table import Table
 
 def show_cache() -> None:
     """``biooc cache info``: the cache directory, its entries and the compiler."""
-    from biooc.transcription.cache import cache_dir, compile_mode, compiler, enabled, entries
+    from biooc.transcription.cache_compile import compile_mode, compiler
+    from biooc.transcription.cache_store import cache_dir, enabled, entries
 
     root = cache_dir()
     items = entries(root)

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from biooc.transcription.cache import NodeDerivatives, derivatives
+from biooc.transcription.cache import derivatives
+from biooc.transcription.cache_store import NodeDerivatives
 
 
 @dataclass

@@ -1,0 +1,350 @@
+"""The store of the node-derivative cache (:mod:`biooc.transcription.cache`): keys, the
+entries on disk, their reading and atomic writing, the size limit, listing and clearing.
+
+``<cache>/<key>/`` holds ``functions.casadi`` (the serialised SX functions: value, Jacobian,
+Hessian and gradient nonzeros) and ``meta.json`` (their sparsity patterns, the SHA-256 of the
+payload); ``<cache>/<key>.compiled/`` holds ``functions.so`` and its ``meta.json``
+(:mod:`biooc.transcription.cache_compile`). A missing, truncated, corrupted or foreign entry
+(its key, format or payload hash do not match) is discarded, never trusted.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+
+FORMAT = 1
+"""Version of the entry layout; a change makes every older entry foreign."""
+
+DEFAULT_MAX_BYTES = 2 << 30
+"""The cache's size limit (``BIOOC_CACHE_MAX_GB`` changes it): beyond it the least recently
+used entries are deleted."""
+
+
+def cache_dir() -> Path:
+    """The cache directory: ``BIOOC_CACHE_DIR``, else the user's cache directory."""
+    env = os.environ.get("BIOOC_CACHE_DIR")
+    if env:
+        return Path(env).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "biooc"
+
+
+def enabled() -> bool:
+    """False when ``BIOOC_CACHE=off`` (or 0, no, false)."""
+    return os.environ.get("BIOOC_CACHE", "on").strip().lower() not in ("off", "0", "no", "false")
+
+
+def entry_key(fn: ca.Function, n_parts: int) -> str:
+    """SHA-256 of what determines the derivatives of ``fn`` and how they are stored."""
+    from biooc import __version__
+
+    h = hashlib.sha256()
+    h.update(f"biooc-node-derivatives/{FORMAT}/{__version__}/{ca.__version__}/{n_parts}/".encode())
+    h.update(fn.serialize().encode())
+    return h.hexdigest()
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _sparsity_to_json(sp: ca.Sparsity) -> list:
+    rows, cols = sp.get_triplet()
+    return [sp.size1(), sp.size2(), list(rows), list(cols)]
+
+
+def _sparsity_from_json(data: list) -> ca.Sparsity:
+    n_rows, n_cols, rows, cols = data
+    rows, cols = [int(r) for r in rows], [int(c) for c in cols]
+    return ca.Sparsity.triplet(int(n_rows), int(n_cols), rows, cols)
+
+
+@dataclass
+class NodeDerivatives:
+    """The functions Ipopt's assembly needs from one node function: ``value`` (the node
+    function), ``jac`` (Jacobian nonzeros), ``hess`` (nonzeros of the Hessian of mu . value),
+    ``grad`` (gradient nonzeros of a scalar term, else None), each taking the x-parts first,
+    then the shared inputs (and mu for ``hess``); with the local sparsity patterns of the
+    Jacobian, the Hessian and the gradient. ``source`` is 'built', 'cache' or 'compiled'."""
+
+    value: ca.Function
+    jac: ca.Function
+    hess: ca.Function
+    grad: ca.Function | None
+    jac_sparsity: ca.Sparsity
+    hess_sparsity: ca.Sparsity
+    grad_sparsity: ca.Sparsity | None
+    source: str = "built"
+
+    def functions(self) -> dict[str, ca.Function]:
+        out = {"value": self.value, "jac": self.jac, "hess": self.hess}
+        if self.grad is not None:
+            out["grad"] = self.grad
+        return out
+
+    def patterns(self) -> dict:
+        data = {
+            "jac": _sparsity_to_json(self.jac_sparsity),
+            "hess": _sparsity_to_json(self.hess_sparsity),
+        }
+        if self.grad_sparsity is not None:
+            data["grad"] = _sparsity_to_json(self.grad_sparsity)
+        return data
+
+
+def _nonzeros(expr: ca.SX) -> ca.SX:
+    """The structural nonzeros of expr as a column (in column-major order)."""
+    return ca.vertcat(*expr.nonzeros()) if expr.nnz() else ca.SX(0, 1)
+
+
+_CSE = {"cse": True}
+
+
+def build_derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
+    """The exact derivative functions of the SX node function ``fn`` (symbolic work)."""
+    ins = fn.sx_in()
+    z_parts, shared = ins[:n_parts], ins[n_parts:]
+    z = ca.vertcat(*z_parts)
+    out = fn.call(ins)[0]
+    mu = ca.SX.sym("mu", out.shape[0])
+    jac = ca.jacobian(out, z)
+    hess = ca.hessian(ca.dot(mu, out), z)[0]
+    name = fn.name()
+    jac_fn = ca.Function(f"{name}_jac", [*z_parts, *shared], [_nonzeros(jac)], _CSE)
+    hess_fn = ca.Function(f"{name}_hess", [*z_parts, *shared, mu], [_nonzeros(hess)], _CSE)
+    grad_fn, grad_sp = None, None
+    if out.shape[0] == 1:
+        grad = ca.gradient(out, z)
+        grad_sp = grad.sparsity()
+        grad_fn = ca.Function(f"{name}_grad", [*z_parts, *shared], [_nonzeros(grad)], _CSE)
+    return NodeDerivatives(fn, jac_fn, hess_fn, grad_fn, jac.sparsity(), hess.sparsity(), grad_sp)
+
+
+def _read_meta(entry: Path, key: str, kind: str) -> dict | None:
+    try:
+        meta = json.loads((entry / "meta.json").read_text())
+    except (OSError, ValueError):
+        return None
+    ok = (
+        isinstance(meta, dict)
+        and meta.get("key") == key
+        and meta.get("format") == FORMAT
+        and meta.get("kind") == kind
+        and isinstance(meta.get("sha256"), str)
+        and isinstance(meta.get("file"), str)
+    )
+    if not ok:
+        return None
+    payload = entry / meta["file"]
+    try:
+        if _sha256(payload) != meta["sha256"]:
+            return None
+    except OSError:
+        return None
+    return meta
+
+
+def discard(entry: Path) -> None:
+    """Move a bad entry out of the way (atomically) and delete it."""
+    if not entry.exists():
+        return
+    trash = entry.with_name(f".trash-{entry.name}-{os.getpid()}-{time.monotonic_ns()}")
+    try:
+        entry.rename(trash)
+    except OSError:
+        return
+    shutil.rmtree(trash, ignore_errors=True)
+
+
+def load_serialized(root: Path, key: str) -> NodeDerivatives | None:
+    entry = root / key
+    if not entry.is_dir():
+        return None
+    meta = _read_meta(entry, key, "serialized")
+    if meta is None:
+        discard(entry)
+        return None
+    try:
+        data = ca.StringDeserializer((entry / meta["file"]).read_text())
+        fns = {role: data.unpack() for role in meta["roles"]}
+        patterns = {k: _sparsity_from_json(v) for k, v in meta["patterns"].items()}
+    except Exception:  # anything unreadable is rebuilt, never trusted
+        discard(entry)
+        return None
+    with contextlib.suppress(OSError):
+        os.utime(entry / "meta.json")  # recently used: kept by evict()
+    return NodeDerivatives(
+        fns["value"], fns["jac"], fns["hess"], fns.get("grad"),
+        patterns["jac"], patterns["hess"], patterns.get("grad"), source="cache",
+    )  # fmt: skip
+
+
+def load_compiled(root: Path, key: str, base: NodeDerivatives) -> NodeDerivatives | None:
+    entry = root / f"{key}.compiled"
+    if not entry.is_dir():
+        return None
+    meta = _read_meta(entry, key, "compiled")
+    if meta is None:
+        discard(entry)
+        return None
+    lib = str(entry / meta["file"])
+    try:
+        ext = {role: ca.external(f.name(), lib) for role, f in base.functions().items()}
+    except Exception:  # a library that does not load is rebuilt
+        discard(entry)
+        return None
+    return NodeDerivatives(
+        ext["value"], ext["jac"], ext["hess"], ext.get("grad"),
+        base.jac_sparsity, base.hess_sparsity, base.grad_sparsity, source="compiled",
+    )  # fmt: skip
+
+
+def install_entry(tmp: Path, final: Path) -> bool:
+    """Rename a finished temporary entry into place; False when another process won."""
+    try:
+        tmp.rename(final)
+        return True
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return False
+
+
+def write_meta(entry: Path, key: str, kind: str, payload: str, **extra) -> None:
+    meta = {
+        "key": key,
+        "format": FORMAT,
+        "kind": kind,
+        "file": payload,
+        "sha256": _sha256(entry / payload),
+        "casadi": ca.__version__,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        **extra,
+    }
+    (entry / "meta.json").write_text(json.dumps(meta))
+
+
+def store_serialized(root: Path, key: str, d: NodeDerivatives) -> None:
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-", dir=root))
+    except OSError:
+        return  # a cache that cannot be written is skipped, never an error
+    try:
+        s = ca.StringSerializer()
+        roles = list(d.functions())
+        for role in roles:
+            s.pack(d.functions()[role])
+        (tmp / "functions.casadi").write_text(s.encode())
+        write_meta(tmp, key, "serialized", "functions.casadi", roles=roles,
+                    name=d.value.name(), patterns=d.patterns())  # fmt: skip
+    except (OSError, RuntimeError):
+        shutil.rmtree(tmp, ignore_errors=True)
+        return
+    if install_entry(tmp, root / key):
+        evict(root, keep=key)
+
+
+def max_bytes() -> int:
+    """The cache's size limit in bytes (``BIOOC_CACHE_MAX_GB``, default 2)."""
+    try:
+        return int(float(os.environ.get("BIOOC_CACHE_MAX_GB", "")) * (1 << 30))
+    except ValueError:
+        return DEFAULT_MAX_BYTES
+
+
+def evict(root: Path, keep: str | None = None) -> int:
+    """Delete the least recently used entries until the cache fits its size limit; returns
+    how many were deleted. ``keep`` (a key) is never deleted."""
+    items = entries(root)
+    total = sum(e.size_bytes for e in items)
+    limit = max_bytes()
+    if total <= limit:
+        return 0
+
+    def used(e: CacheEntry) -> float:
+        try:
+            return (root / e.key / "meta.json").stat().st_mtime
+        except OSError:
+            return 0.0
+
+    n = 0
+    for e in sorted(items, key=used):
+        if total <= limit:
+            break
+        if e.key == keep:
+            continue
+        discard(root / f"{e.key}.compiled")
+        discard(root / e.key)
+        total -= e.size_bytes
+        n += 1
+    return n
+
+
+@dataclass
+class CacheEntry:
+    """One cached node function: its key, name, size on disk (bytes) and whether it is
+    compiled."""
+
+    key: str
+    name: str
+    size_bytes: int
+    compiled: bool
+    created: str
+
+
+def _size(path: Path) -> int:
+    return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+
+
+def entries(root: Path | None = None) -> list[CacheEntry]:
+    """The cache's entries (serialised ones; compiled ones are reported with them)."""
+    root = root or cache_dir()
+    if not root.is_dir():
+        return []
+    out = []
+    for entry in sorted(root.iterdir()):
+        if entry.name.startswith(".") or entry.suffix == ".compiled" or not entry.is_dir():
+            continue
+        try:
+            meta = json.loads((entry / "meta.json").read_text())
+        except (OSError, ValueError):
+            meta = {}
+        compiled = root / f"{entry.name}.compiled"
+        size = _size(entry) + (_size(compiled) if compiled.is_dir() else 0)
+        name, created = str(meta.get("name", "?")), str(meta.get("created", "?"))
+        out.append(CacheEntry(entry.name, name, size, compiled.is_dir(), created))
+    return out
+
+
+def clear(root: Path | None = None) -> int:
+    """Delete every entry (and leftovers of stopped writers); returns how many entries."""
+    root = root or cache_dir()
+    if not root.is_dir():
+        return 0
+    n = 0
+    for entry in root.iterdir():
+        if entry.name.startswith(".lock-"):
+            continue  # a live compiler holds it; a stale one is taken over later
+        if entry.is_dir() and entry.name.startswith("."):
+            shutil.rmtree(entry, ignore_errors=True)  # a stopped writer's temporary entry
+        elif entry.is_dir():
+            n += entry.suffix != ".compiled"
+            discard(entry)
+        else:
+            with contextlib.suppress(OSError):
+                entry.unlink()
+    return n
