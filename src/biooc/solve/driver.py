@@ -23,7 +23,10 @@ from biooc.transcription.guess import (
     pack_guess,
     simulation_guess,
 )
+from biooc.transcription.layout import DecisionBlock, DecisionLayout
 from biooc.transcription.problem import OptimalControlProblem
+
+B = DecisionBlock
 
 
 @dataclass
@@ -144,15 +147,15 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
     chain = problem.chain
     lay = tr.layout
     N = problem.n_steps
-    dt = float(x[lay.slice("dt")][0]) if lay.free_time else float(problem.dt)
-    u = lay.stack(x, "u")
+    dt = float(x[lay.slice(B.DT)][0]) if lay.free_time else float(problem.dt)
+    u = lay.stack(x, B.U)
     uu, qq = ca.SX.sym("u", chain.n_dof), ca.SX.sym("q", chain.n_q)
     F = ca.Function("F", [uu, qq], [chain.reparametrise(uu, qq)])
     q = np.zeros((N + 1, chain.n_q))
     q[0] = problem.q_init
     for n in range(1, N + 1):
         q[n] = np.asarray(F(u[n - 1], q[n - 1])).ravel()
-    controls = lay.stack(x, "c") if problem.n_controls else np.zeros((N, 0))
+    controls = lay.stack(x, B.C) if problem.n_controls else np.zeros((N, 0))
     tau = (
         controls @ problem.control_matrix().T if problem.n_controls else np.zeros((N, chain.n_dof))
     )
@@ -160,17 +163,17 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
     muscles, extra = None, None
     if problem.n_muscles:
-        act = lay.stack(x, "a")
+        act = lay.stack(x, B.A)
         if problem.has_activation_dynamics:
             # re-projected like q: the activations integrated from the optimal excitations by
             # the transcription's midpoint rule, so the rule holds to round-off
-            blocks = activation_guess(problem, lay.stack(x, "e"), dt)
-            act = blocks["a"]
+            blocks = activation_guess(problem, lay.stack(x, B.E), dt)
+            act = blocks[B.A]
         muscles, extra = muscle_states(problem.chain, problem.muscles, q, act, dt)
         if problem.has_activation_dynamics:
             for k, m in enumerate(problem.muscles):
-                muscles[m.name]["excitation"] = blocks["e"][:, k]
-                muscles[m.name]["activation_node"] = blocks["a_node"][:, k]
+                muscles[m.name]["excitation"] = blocks[B.E][:, k]
+                muscles[m.name]["activation_node"] = blocks[B.A_NODE][:, k]
     lam, p = node_multipliers(dm, q, tau, dt, p0, extra=extra)
     traj = Trajectory(
         time=dt * np.arange(N + 1),
@@ -185,6 +188,28 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
         applied=extra,
     )
     return traj, controls, dm, muscles
+
+
+def trajectory_vector(
+    layout: DecisionLayout,
+    traj: Trajectory,
+    controls: np.ndarray,
+    *,
+    lam: np.ndarray | None = None,
+    muscle_blocks: dict[DecisionBlock, np.ndarray] | None = None,
+) -> np.ndarray:
+    """The decision vector of a trajectory: its q, u, controls (N, n_c), the muscle blocks
+    given (``a``, ``e``, ``a_node``), the interior multipliers ``lam`` (N-1, m) where the
+    layout lifts them, and its time step where it is free."""
+    values = {B.Q: traj.q, B.U: traj.u}
+    if controls.shape[1]:
+        values[B.C] = controls
+    values.update(muscle_blocks or {})
+    if layout.has_multipliers:
+        values[B.LAM] = lam
+    if layout.free_time:
+        values[B.DT] = traj.dt
+    return layout.pack(values)
 
 
 def perturb_guess(
@@ -232,7 +257,7 @@ def perturb_guess(
     theta_of = ca.Function("theta", [qs], [chain.minimal_coordinates(qs)])
     th = ca.SX.sym("th", chain.n_dof)
     conf = ca.Function("configuration", [th], [chain.configuration(th)])
-    q = layout.stack(x0, "q")
+    q = layout.stack(x0, B.Q)
     theta = np.unwrap(np.array([np.asarray(theta_of(x)).ravel() for x in q]), axis=0)
     span = np.full(chain.n_dof, np.pi)
     lower = np.full(chain.n_dof, -np.inf)
@@ -259,7 +284,7 @@ def perturb_guess(
     q[0] = problem.q_init
     controls = np.zeros((N, 0))
     if problem.n_controls:
-        controls = layout.stack(x0, "c")
+        controls = layout.stack(x0, B.C)
         bound = problem.control_bounds()
         bound = np.where(np.isfinite(bound), bound, max(np.abs(controls).max(), 1.0))
         controls = np.clip(
@@ -270,20 +295,18 @@ def perturb_guess(
     dt = problem.dt
     if layout.free_time:
         lo_dt, hi_dt = problem.dt_bounds
-        dt = float(x0[layout.slice("dt")][0])
+        dt = float(x0[layout.slice(B.DT)][0])
         dt = float(np.clip(dt * (1.0 + perturbation * rng.uniform(-1.0, 1.0)), lo_dt, hi_dt))
     x = pack_guess(problem, layout, q, controls, dt)
     if problem.n_muscles:
         lo_a, hi_a = problem.activation_bounds
         if problem.has_activation_dynamics:  # perturb the excitations; activations follow
-            e = layout.stack(x0, "e")
+            e = layout.stack(x0, B.E)
             e = e + perturbation * (hi_a - lo_a) * rng.uniform(-1.0, 1.0, e.shape)
             return pack_guess(problem, layout, q, controls, dt, excitations=e)
-        act = layout.stack(x0, "a")
+        act = layout.stack(x0, B.A)
         act = act + perturbation * (hi_a - lo_a) * rng.uniform(-1.0, 1.0, act.shape)
-        x_act = layout.pack({"a": np.clip(act, lo_a, hi_a)})
-        for n in layout.nodes("a"):
-            x[layout.slice("a", n)] = x_act[layout.slice("a", n)]
+        x = layout.pack({B.A: np.clip(act, lo_a, hi_a)}, base=x)
     return x
 
 
@@ -336,17 +359,12 @@ def solve_problem(
     qs = ca.SX.sym("q", problem.chain.n_q)
     P = np.asarray(ca.Function("P", [qs], [problem.chain.null_space(qs)])(traj.q[-1]))
     # every constraint re-evaluated on the stored (re-projected) trajectory
-    values = {"q": traj.q, "u": traj.u}
-    if problem.n_controls:
-        values["c"] = controls
-    for block, key in (("a", "activation"), ("e", "excitation"), ("a_node", "activation_node")):
+    muscle_blocks = {}
+    for block, key in ((B.A, "activation"), (B.E, "excitation"), (B.A_NODE, "activation_node")):
         if tr.layout.has(block, 0):
-            values[block] = np.column_stack([muscles[m.name][key] for m in problem.muscles])
-    if tr.layout.has_multipliers:
-        values["lam"] = tr.layout.stack(result.x, "lam")
-    x_rec = tr.layout.pack(values)
-    if tr.layout.free_time:
-        x_rec[tr.layout.slice("dt")] = traj.dt
+            muscle_blocks[block] = np.column_stack([muscles[m.name][key] for m in problem.muscles])
+    lam = tr.layout.stack(result.x, B.LAM) if tr.layout.has_multipliers else None
+    x_rec = trajectory_vector(tr.layout, traj, controls, lam=lam, muscle_blocks=muscle_blocks)
     g_rec = np.asarray(tr.function("g", [tr.g])(x_rec, tr.p_value))
     return OptimalMotion(
         problem=problem,

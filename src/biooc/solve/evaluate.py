@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from biooc.solve.driver import OptimalMotion
+from biooc.solve.driver import OptimalMotion, trajectory_vector
 from biooc.transcription.dmocc import evaluate, transcribe
 from biooc.transcription.guess import interior_multipliers
 from biooc.transcription.problem import Criterion
@@ -17,14 +17,10 @@ def criteria_values(motion: OptimalMotion, criteria: list[Criterion]) -> dict[st
     problem = replace(motion.problem, criteria=list(criteria))
     tr = transcribe(problem, nodes=motion.transcription.nodes)  # the same model's node functions
     traj, lay = motion.trajectory, tr.layout
-    values = {"q": traj.q, "u": traj.u}
-    if problem.n_controls:
-        values["c"] = motion.controls
+    lam = None
     if lay.has_multipliers:
-        values["lam"] = interior_multipliers(problem, traj.q, motion.controls, traj.dt)
-    x = lay.pack(values)
-    if lay.free_time:
-        x[lay.slice("dt")] = traj.dt
+        lam = interior_multipliers(problem, traj.q, motion.controls, traj.dt)
+    x = trajectory_vector(lay, traj, motion.controls, lam=lam)
     out = evaluate(tr, x)
     return {c.name: float(out[f"term:{c.name}"]) for c in criteria}
 

@@ -36,12 +36,12 @@ import numpy as np
 
 from biooc.errors import BioocError
 from biooc.mechanics.bodies import BODY_COORDINATES, centre_of_mass, directors
+from biooc.transcription.context import NodeContext
 from biooc.transcription.criteria import CRITERIA
-from biooc.transcription.layout import DecisionLayout
+from biooc.transcription.layout import DecisionBlock, DecisionLayout
 from biooc.transcription.nodes import NodeFunctions, as_dm, selected_nodes
-from biooc.transcription.separable import Block, SeparableNLP, make_block
 from biooc.transcription.problem import OptimalControlProblem
-
+from biooc.transcription.separable import Block, SeparableNLP, make_block
 
 
 class TranscriptionError(BioocError):
@@ -109,18 +109,15 @@ class Transcription:
         return out
 
 
-class _Builder:
-    """The NLP under construction and the criteria context: index arrays of the decision
-    variables per node, the time step input, the node functions, and the blocks added."""
+class _Builder(NodeContext):
+    """The NLP under construction: the node context the criteria see, the decision and
+    parameter symbols, and the constraint blocks added."""
 
     def __init__(
         self, problem: OptimalControlProblem, with_multipliers: bool, nodes: NodeFunctions
     ) -> None:
-        self.problem = problem
-        self.chain = chain = problem.chain
-        self.fn = nodes
-        self.n_steps = problem.n_steps
-        self.layout = lay = DecisionLayout(
+        chain = problem.chain
+        lay = DecisionLayout(
             problem.n_steps,
             chain.n_q,
             chain.n_dof,
@@ -133,38 +130,13 @@ class _Builder:
         self.xs = ca.MX.sym("x", lay.size)
         self.params = ParameterLayout(problem)
         self.ps = ca.MX.sym("p", self.params.size)
+        dt = self.params.slice("dt") if self.params.has("dt") else None
+        super().__init__(problem, lay, nodes, self.ps, dt)
         self.blocks: list[ConstraintBlock] = []
         self.constraint_blocks: list[Block] = []
         self._lb: list[np.ndarray] = []
         self._ub: list[np.ndarray] = []
         self._rows = 0
-
-    # -- criteria context ----------------------------------------------------------------
-    def idx(self, name: str, nodes) -> np.ndarray:
-        """(size, len(nodes)) indices into x of block ``name`` at ``nodes``; ``c`` and ``a``
-        are (0, n) without controls or muscles."""
-        nodes = list(nodes)
-        lay = self.layout
-        if not nodes or not lay.has(name, nodes[0]):
-            return np.zeros((0, len(nodes)), int)
-        return np.array([np.arange(lay.slice(name, n).start, lay.slice(name, n).stop) for n in nodes]).T
-
-    def dt(self, n: int):
-        """The time step input for n instances: x-part (free time) or the parameter."""
-        if self.problem.free_time:
-            return np.full((1, n), self.layout.slice("dt").start)
-        return self.ps[self.params.slice("dt")]
-
-    def cached(self, key: str, build):
-        """A node function built once per model (kept on the node functions)."""
-        store = self.fn.extra
-        if key not in store:
-            store[key] = build()
-        return store[key]
-
-    @property
-    def starts_at_rest(self) -> bool:
-        return self.problem.p_init is None or not np.any(self.problem.p_init)
 
     # -- constraint assembly ----------------------------------------------------------------
     def add(self, name, fn, inputs, n, lower, upper, node=None, dynamic=False, sum_rows=False):
@@ -244,9 +216,7 @@ class ParameterLayout:
         return p
 
 
-def transcribe(
-    problem: OptimalControlProblem, nodes: NodeFunctions | None = None
-) -> Transcription:
+def transcribe(problem: OptimalControlProblem, nodes: NodeFunctions | None = None) -> Transcription:
     """Build the NLP of ``problem``; see the module docstring for the constraint table.
 
     Each block is a node function of :class:`~biooc.transcription.nodes.NodeFunctions`
@@ -269,8 +239,7 @@ def transcribe(
             raise TranscriptionError(msg)
         if CRITERIA[crit.name].needs_excitations and not problem.has_activation_dynamics:
             msg = (
-                f"criterion {crit.name!r} acts on excitations, which need "
-                "model.activation_dynamics"
+                f"criterion {crit.name!r} acts on excitations, which need model.activation_dynamics"
             )
             raise TranscriptionError(msg)
     if problem.n_steps < 4:
@@ -284,9 +253,10 @@ def transcribe(
     p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
     pl = b.params
     all_nodes = range(1, N + 1)
-    q, c, a = (lambda nodes, k=k: b.idx(k, nodes) for k in ("q", "c", "a"))
+    B = DecisionBlock
+    q, c, a = (lambda nodes, k=k: b.idx(k, nodes) for k in (B.Q, B.C, B.A))
 
-    b.add("reparam", fn.reparam, [b.idx("u", all_nodes), q(range(N)), q(all_nodes)], N, 0, 0, 1)
+    b.add("reparam", fn.reparam, [b.idx(B.U, all_nodes), q(range(N)), q(all_nodes)], N, 0, 0, 1)
     b.add(
         "momentum_start", fn.momentum_start, [q([0]), q([1]), c([0]), a([0]), b.dt(1), as_dm(p0)],
         1, 0, 0, 0, dynamic=True,
@@ -295,7 +265,7 @@ def transcribe(
     args = [q(range(N - 1)), q(inner), q(range(2, N + 1)), c(range(N - 1)), c(inner)]
     args += [a(range(N - 1)), a(inner)]
     if with_lam:
-        b.add("del", fn.del_full, [*args, b.idx("lam", inner), b.dt(N - 1)], N - 1, 0, 0, 1, True)
+        b.add("del", fn.del_full, [*args, b.idx(B.LAM, inner), b.dt(N - 1)], N - 1, 0, 0, 1, True)
     else:
         b.add("del", fn.del_reduced, [*args, b.dt(N - 1)], N - 1, 0, 0, 1, True)
     if problem.final_rest:
@@ -305,9 +275,9 @@ def transcribe(
         from biooc.muscles.activation import midpoint_residual
 
         f_act = b.cached("activation_midpoint", lambda: midpoint_residual(problem.n_muscles))
-        nodes_a = lambda nodes: b.idx("a_node", nodes)  # noqa: E731
+        nodes_a = lambda nodes: b.idx(B.A_NODE, nodes)  # noqa: E731
         taus = [b.ps[pl.slice("tau_act")], b.ps[pl.slice("tau_deact")]]
-        inputs = [nodes_a(range(N)), nodes_a(all_nodes), a(range(N)), b.idx("e", range(N))]
+        inputs = [nodes_a(range(N)), nodes_a(all_nodes), a(range(N)), b.idx(B.E, range(N))]
         b.add("activation", f_act, [*inputs, *taus, b.dt(N)], N, 0, 0, 0)
     targets = b.ps[pl.slice("targets")]
     for k, fp in enumerate(problem.final_points):
@@ -329,11 +299,21 @@ def transcribe(
         b.add("half_space", f_hs, inputs, len(cols), hs.offset, np.inf, cols[0])
     for db in problem.director_bounds:
         cols = selected_nodes(db.nodes, N)
-        f_dir = b.cached(f"director:{db.body}:{db.director}:{db.toward is not None}", lambda db=db: _director(db))
+        f_dir = b.cached(
+            f"director:{db.body}:{db.director}:{db.toward is not None}", lambda db=db: _director(db)
+        )
         w = db.toward if db.toward is not None else db.direction
-        b.add("director", f_dir, [q(cols)[chain.body_slice(db.body)], as_dm(w)], len(cols), db.lower, db.upper, cols[0])
+        b.add(
+            "director",
+            f_dir,
+            [q(cols)[chain.body_slice(db.body)], as_dm(w)],
+            len(cols),
+            db.lower,
+            db.upper,
+            cols[0],
+        )
     if problem.effort_max is not None:
-        (f_eff, inputs, n), = CRITERIA["effort"].function(b)
+        ((f_eff, inputs, n),) = CRITERIA["effort"].function(b)
         b.add("effort_max", f_eff, inputs, n, -np.inf, problem.effort_max, sum_rows=True)
 
     term_blocks = []
@@ -429,11 +409,12 @@ def momentum_scale(problem: OptimalControlProblem) -> float:
 def _variable_bounds(problem: OptimalControlProblem, layout: DecisionLayout):
     lbx = np.full(layout.size, -np.inf)
     ubx = np.full(layout.size, np.inf)
-    sl = layout.slice("q", 0)
+    B = DecisionBlock
+    sl = layout.slice(B.Q, 0)
     lbx[sl] = ubx[sl] = problem.q_init  # initial configuration fixed
     bounds = problem.control_bounds()
-    for n in layout.nodes("c"):
-        sl = layout.slice("c", n)
+    for n in layout.nodes(B.C):
+        sl = layout.slice(B.C, n)
         lbx[sl], ubx[sl] = -bounds, bounds
     if problem.max_increment is not None:
         rotational = np.ones(problem.chain.n_dof, bool)
@@ -441,22 +422,22 @@ def _variable_bounds(problem: OptimalControlProblem, layout: DecisionLayout):
             if j.kind == "free":  # its first three increments are translations
                 sl = problem.chain.dof_slices[j.name]
                 rotational[sl.start : sl.start + 3] = False
-        for n in layout.nodes("u"):
-            idx = np.arange(layout.slice("u", n).start, layout.slice("u", n).stop)[rotational]
+        for n in layout.nodes(B.U):
+            idx = np.arange(layout.slice(B.U, n).start, layout.slice(B.U, n).stop)[rotational]
             lbx[idx], ubx[idx] = -problem.max_increment, problem.max_increment
     # with activation dynamics the interval activations are the midpoints of the bounded node
     # states: bounds on them too are redundant and cost Ipopt (arm_lift N = 10: 281
     # iterations with them, 147 without, the same optimum)
-    bounded = ("e", "a_node") if problem.has_activation_dynamics else ("a",)
+    bounded = (B.E, B.A_NODE) if problem.has_activation_dynamics else (B.A,)
     for block in bounded:
         for n in layout.nodes(block):
             sl = layout.slice(block, n)
             lbx[sl], ubx[sl] = problem.activation_bounds
-    if layout.has("a_node", 0):
-        sl = layout.slice("a_node", 0)
+    if layout.has(B.A_NODE, 0):
+        sl = layout.slice(B.A_NODE, 0)
         lbx[sl] = ubx[sl] = problem.activation_dynamics.initial
     if problem.free_time:
-        sl = layout.slice("dt")
+        sl = layout.slice(B.DT)
         lbx[sl], ubx[sl] = problem.dt_bounds
     return lbx, ubx
 
@@ -469,4 +450,3 @@ def evaluate(tr: Transcription, x: np.ndarray) -> dict[str, np.ndarray | float]:
     for name, value in zip(names, out[2:], strict=True):
         result[f"term:{name}"] = float(value)
     return result
-

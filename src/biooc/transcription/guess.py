@@ -9,7 +9,7 @@ import numpy as np
 from biooc.errors import GuessError
 from biooc.mechanics.discrete import DiscreteMechanics
 from biooc.mechanics.simulate import simulate_variational
-from biooc.transcription.layout import DecisionLayout
+from biooc.transcription.layout import DecisionBlock, DecisionLayout
 from biooc.transcription.problem import OptimalControlProblem
 
 IK_LENGTH_SCALE = 1e-3
@@ -150,26 +150,28 @@ def pack_guess(
     Muscles start at a constant activation 0.1 (clipped to the bounds); with activation
     dynamics that is the excitation (or ``excitations``, (N, n_muscles)) and the activations
     follow from it by the midpoint rule, so the guess satisfies the activation block."""
-    values = {"q": q, "u": increments_from_configurations(problem, q)}
+    B = DecisionBlock
+    values = {B.Q: q, B.U: increments_from_configurations(problem, q)}
     if problem.n_controls:
-        values["c"] = controls
+        values[B.C] = controls
     if problem.n_muscles:
         lo, hi = problem.activation_bounds
-        values["a"] = np.full((problem.n_steps, problem.n_muscles), min(max(0.1, lo), hi))
+        values[B.A] = np.full((problem.n_steps, problem.n_muscles), min(max(0.1, lo), hi))
         if problem.has_activation_dynamics:
-            e = values["a"] if excitations is None else excitations
+            e = values[B.A] if excitations is None else excitations
             values.update(activation_guess(problem, e, dt))
     if layout.has_multipliers:
         if lam is None:
             lam = interior_multipliers(problem, q, controls, dt)
-        values["lam"] = lam
-    x = layout.pack(values)
+        values[B.LAM] = lam
     if layout.free_time:
-        x[layout.slice("dt")] = dt
-    return x
+        values[B.DT] = dt
+    return layout.pack(values)
 
 
-def activation_guess(problem: OptimalControlProblem, excitations: np.ndarray, dt: float) -> dict:
+def activation_guess(
+    problem: OptimalControlProblem, excitations: np.ndarray, dt: float
+) -> dict[DecisionBlock, np.ndarray]:
     """Blocks ``e``, ``a_node`` and ``a`` of excitations (N, n_muscles) held on each interval,
     the activations integrated from the initial ones by the midpoint rule of the transcription."""
     from biooc.muscles.activation import integrate_midpoint
@@ -177,7 +179,7 @@ def activation_guess(problem: OptimalControlProblem, excitations: np.ndarray, dt
     dyn = problem.activation_dynamics
     e = np.clip(excitations, *problem.activation_bounds)
     nodes, mids = integrate_midpoint(e, dyn.initial, dt, dyn.tau_act, dyn.tau_deact)
-    return {"e": e, "a_node": nodes, "a": mids}
+    return {DecisionBlock.E: e, DecisionBlock.A_NODE: nodes, DecisionBlock.A: mids}
 
 
 def interior_multipliers(

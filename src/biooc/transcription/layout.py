@@ -19,21 +19,37 @@ block      nodes            size                   meaning (unit)
 =========  ===============  =====================  =====================================
 
 Within node n the order is q_n, u_n, c_n, a_n, e_n, a_node_n, lam_n; ``dt`` comes last.
+The blocks are named by :class:`DecisionBlock`; :meth:`DecisionLayout.pack` is the one way to
+build a numeric decision vector from them.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import Enum
 
 import casadi as ca
 import numpy as np
 
 
-@dataclass(frozen=True)
-class Block:
-    """One named entry of the layout: its first index and size."""
+class DecisionBlock(str, Enum):
+    """The blocks of the decision vector (the table of the module docstring)."""
 
-    name: str
+    Q = "q"
+    U = "u"
+    C = "c"
+    A = "a"
+    E = "e"
+    A_NODE = "a_node"
+    LAM = "lam"
+    DT = "dt"
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One block of the layout at one node: its first index and size."""
+
+    name: DecisionBlock
     node: int
     start: int
     size: int
@@ -57,57 +73,65 @@ class DecisionLayout:
         n_muscles: int = 0,
         activation_states: bool = False,
     ) -> None:
+        B = DecisionBlock
         self.n_steps = n_steps
-        self.blocks: dict[tuple[str, int], Block] = {}
+        self.blocks: dict[tuple[DecisionBlock, int], Entry] = {}
         start = 0
         for n in range(n_steps + 1):
-            entries = [("q", n_q)]
+            entries = [(B.Q, n_q)]
             if n >= 1:
-                entries.append(("u", n_dof))
+                entries.append((B.U, n_dof))
             if n <= n_steps - 1 and n_controls:
-                entries.append(("c", n_controls))
+                entries.append((B.C, n_controls))
             if n <= n_steps - 1 and n_muscles:
-                entries.append(("a", n_muscles))
+                entries.append((B.A, n_muscles))
             if activation_states and n_muscles:
                 if n <= n_steps - 1:
-                    entries.append(("e", n_muscles))
-                entries.append(("a_node", n_muscles))
+                    entries.append((B.E, n_muscles))
+                entries.append((B.A_NODE, n_muscles))
             if n_multipliers and 1 <= n <= n_steps - 1:
-                entries.append(("lam", n_multipliers))
+                entries.append((B.LAM, n_multipliers))
             for name, size in entries:
-                self.blocks[(name, n)] = Block(name, n, start, size)
+                self.blocks[(name, n)] = Entry(name, n, start, size)
                 start += size
         if free_time:
-            self.blocks[("dt", 0)] = Block("dt", 0, start, 1)
+            self.blocks[(B.DT, 0)] = Entry(B.DT, 0, start, 1)
             start += 1
         self.size = start
         self.free_time = free_time
         self.has_multipliers = bool(n_multipliers)
 
-    def slice(self, name: str, node: int = 0) -> slice:
+    def slice(self, name: DecisionBlock, node: int = 0) -> slice:
         """Slice of block ``name`` at ``node``."""
-        return self.blocks[(name, node)].slice
+        return self.blocks[(DecisionBlock(name), node)].slice
 
-    def has(self, name: str, node: int = 0) -> bool:
-        return (name, node) in self.blocks
+    def has(self, name: DecisionBlock, node: int = 0) -> bool:
+        return (DecisionBlock(name), node) in self.blocks
 
-    def nodes(self, name: str) -> list[int]:
-        return sorted(n for (b, n) in self.blocks if b == name)
+    def nodes(self, name: DecisionBlock) -> list[int]:
+        name = DecisionBlock(name)
+        return sorted(n for (b, n) in self.blocks if b is name)
 
-    def get(self, x, name: str, node: int = 0):
+    def get(self, x, name: DecisionBlock, node: int = 0):
         """Block ``name`` at ``node`` of a symbolic or numeric decision vector."""
         return x[self.slice(name, node)]
 
-    def stack(self, x: np.ndarray, name: str) -> np.ndarray:
+    def stack(self, x: np.ndarray, name: DecisionBlock) -> np.ndarray:
         """All nodes of block ``name`` of a numeric vector, (n_nodes, size)."""
         return np.array([np.asarray(x[self.slice(name, n)]).ravel() for n in self.nodes(name)])
 
     def symbol(self) -> ca.SX:
         return ca.SX.sym("x", self.size)
 
-    def pack(self, values: dict[str, np.ndarray], fill: float = 0.0) -> np.ndarray:
-        """A numeric vector from per-block arrays (n_nodes, size) keyed by block name."""
-        x = np.full(self.size, fill)
+    def pack(
+        self,
+        values: dict[DecisionBlock, np.ndarray],
+        fill: float = 0.0,
+        base: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """A numeric vector from per-block arrays (n_nodes, size), a free time step ``dt``
+        as a number; the blocks not given are ``fill``, or those of ``base``."""
+        x = np.full(self.size, fill) if base is None else np.array(base, float)
         for name, arr in values.items():
             arr = np.atleast_2d(np.asarray(arr, float))
             for k, n in enumerate(self.nodes(name)):
