@@ -16,17 +16,17 @@ from biooc.errors import SimulationError
 from biooc.examples import three_component as tc
 from biooc.examples.integrators import (
     GRAVITY,
+    NEWTON_TOL,
     MuscleRun,
     _check_step,
     _energy_check,
     _integrate_ode,
-    _PackedStep,
-    _step_solver,
 )
 from biooc.mechanics.bodies import RigidBody
 from biooc.mechanics.chain import Chain
 from biooc.mechanics.discrete import DiscreteMechanics
 from biooc.mechanics.joints import SphericalJoint
+from biooc.mechanics.newton import PackedStep, rootfinder_step
 
 
 @dataclass(frozen=True)
@@ -117,13 +117,14 @@ def _arm_step(model: ArmLift, chain: Chain, dm: DiscreteMechanics, geo: _ArmGeom
     r_mech = P.T @ (p_now + dm.d1_lagrangian(q_now, q_next, dt) + f_minus)  # (4.14), (A.12)
     r_cc = x - x_now - dt / 2 * (v_now + node.v_cc)  # (6.10)
     p_next = dm.d2_lagrangian(q_now, q_next, dt) + f_plus  # p+_n+1 (4.9), before projection
-    return _step_solver(
+    return rootfinder_step(
         "arm_lift_step",
         z,
         params,
         names,
         ca.vertcat(r_mech, r_cc),
         {"q_next": q_next, "F_next": node.force, "v_next": node.v_cc, "p_next": p_next},
+        tol=NEWTON_TOL,
     )
 
 
@@ -227,7 +228,7 @@ def simulate_arm_lift(
     work_state = None
     if integrator == "variational":
         dm = DiscreteMechanics(chain)
-        step = _PackedStep(_arm_step(model, chain, dm, geo))
+        step = PackedStep(_arm_step(model, chain, dm, geo))
         q = np.zeros((n_steps + 1, 12))
         mom = np.zeros((n_steps + 1, 12))
         x, F, v = (np.zeros(n_steps + 1) for _ in range(3))

@@ -1,7 +1,8 @@
 """Shared pieces of the muscle examples of :mod:`biooc.examples`: constants, the
-result :class:`MuscleRun`, the energy check (6.13)-(6.16), the Newton step solver of the
-variational integrator, the ODE integrator dispatch (rk4, dop853, radau) and the scalar
-figures of a run (:func:`run_summary`).
+result :class:`MuscleRun`, the energy check (6.13)-(6.16), Newton's tolerances for the
+variational step (solved by :func:`biooc.mechanics.newton.rootfinder_step`), the ODE
+integrator dispatch (rk4, dop853, radau) and the scalar figures of a run
+(:func:`run_summary`).
 """
 
 from __future__ import annotations
@@ -74,65 +75,6 @@ def _energy_check(energy, force, muscle_length, work_state=None):
     else:
         state = np.diff(energy) - np.diff(work_state)
     return work, echec, eerr, state
-
-
-def _step_solver(name: str, z, params: list, names: list, R, outputs: dict) -> ca.Function:
-    """A named Function ``(z_guess, *params, scale) -> (z, residual, *outputs)`` that solves
-    ``R(z, params) = 0`` by CasADi's Newton rootfinder (exact Jacobian) in one call.
-
-    The residual is divided componentwise by ``scale``; Newton stops at a scaled residual of
-    :data:`NEWTON_TOL` or when the step falls to round-off. ``residual`` is the scaled
-    residual at the returned z, for the caller to check.
-    """
-    scale = ca.SX.sym("scale", R.shape[0])
-    par = ca.vertcat(*params, scale)
-    G = ca.Function(f"{name}_residual", [z, par], [R / scale], ["z", "par"], ["residual"])
-    rf = ca.rootfinder(
-        f"{name}_newton",
-        "newton",
-        G,
-        {"abstol": NEWTON_TOL, "abstolStep": 1e-17, "max_iter": 40, "error_on_fail": False},
-    )
-    z0 = ca.MX.sym("z_guess", z.shape[0])
-    par_mx = [ca.MX.sym(n, *p.shape) for n, p in zip(names, params, strict=True)]
-    scale_mx = ca.MX.sym("scale", R.shape[0])
-    par_all = ca.vertcat(*par_mx, scale_mx)
-    z_sol = rf(z0, par_all)
-    post = ca.Function(
-        f"{name}_outputs",
-        [z, par],
-        [G(z, par), *outputs.values()],
-        ["z", "par"],
-        ["residual", *outputs.keys()],
-    )
-    outs = post(z_sol, par_all)
-    return ca.Function(
-        name,
-        [z0, *par_mx, scale_mx],
-        [z_sol, *outs],
-        ["z_guess", *names, "scale"],
-        ["z", "residual", *outputs.keys()],
-    )
-
-
-class _PackedStep:
-    """One-vector form of a step solver for the time loop: ``(z_guess, par) -> all outputs
-    stacked``, which saves the per-argument conversion cost of a CasADi call."""
-
-    def __init__(self, fn: ca.Function) -> None:
-        zg = ca.MX.sym("z_guess", fn.sparsity_in(0))
-        sizes = [fn.numel_in(i) for i in range(1, fn.n_in())]
-        par = ca.MX.sym("par", sum(sizes))
-        pieces = ca.vertsplit(par, np.cumsum([0, *sizes]).tolist())
-        outs = fn(zg, *pieces)
-        self.fn = ca.Function(f"{fn.name()}_packed", [zg, par], [ca.vertcat(*outs)])
-        ends = np.cumsum([fn.numel_out(i) for i in range(fn.n_out())])
-        self.slices = [slice(a, b) for a, b in zip([0, *ends[:-1]], ends, strict=True)]
-
-    def __call__(self, z_guess, *params) -> list[np.ndarray]:
-        par = np.concatenate([np.ravel(x) for x in params])
-        out = np.asarray(self.fn(z_guess, par)).ravel()
-        return [out[s] for s in self.slices]
 
 
 def _check_step(residual, n: int, t: float) -> None:

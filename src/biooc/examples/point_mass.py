@@ -13,13 +13,13 @@ import numpy as np
 from biooc.examples import three_component as tc
 from biooc.examples.integrators import (
     GRAVITY,
+    NEWTON_TOL,
     MuscleRun,
     _check_step,
     _energy_check,
     _integrate_ode,
-    _PackedStep,
-    _step_solver,
 )
+from biooc.mechanics.newton import PackedStep, rootfinder_step
 
 E1_CASES = {
     "E1a": {"mass": 0.05, "gearing": 1.0, "t_end": 0.25},
@@ -46,13 +46,14 @@ def _point_mass_step(p: tc.ThreeComponentParameters) -> ca.Function:
     r_mech = p_now - m * (q_next - q_now) / dt - dt * m * GRAVITY / 2 + dt / 2 * G * F_bar
     r_cc = x - x_now - dt / 2 * (v_now + node.v_cc)  # (6.10)
     p_next = m * (q_next - q_now) / dt - dt * m * GRAVITY / 2 + dt / 2 * G * F_bar  # p+_n+1
-    return _step_solver(
+    return rootfinder_step(
         "point_mass_step",
         z,
         params,
         names,
         ca.vertcat(r_mech, r_cc),
         {"F_next": node.force, "v_next": node.v_cc, "p_next": p_next},
+        tol=NEWTON_TOL,
     )
 
 
@@ -105,7 +106,7 @@ def simulate_point_mass(
     l0, x0 = point_mass_start(mass, gearing, p)
     work_state = None
     if integrator == "variational":
-        step = _PackedStep(_point_mass_step(p))
+        step = PackedStep(_point_mass_step(p))
         q, x, F, v, mom = (np.zeros(n_steps + 1) for _ in range(5))
         x[0] = x0
         node0 = tc.evaluate_node(l0, x0, act[0], p)

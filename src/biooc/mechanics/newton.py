@@ -1,9 +1,11 @@
-"""Newton's method on the reduced discrete Euler-Lagrange equations (4.14), step after step.
+"""Newton's method on the reduced discrete Euler-Lagrange equations (4.14), step after step:
+the step solvers of every variational time loop.
 
 One algorithm, two implementations:
 
 * :func:`newton`, a plain Python loop for one step: the reference, used for the first step
-  (A.12) and for every step the chunks hand back;
+  (A.12) and for every step the chunks hand back, and by the muscle-driven replay
+  (:mod:`biooc.results.muscle_replay`, with its own tolerances and damping);
 * :class:`NewtonChunks`, the same iterations as CasADi functions, ``mapaccum`` over a chunk of
   steps and called through a ``casadi.FunctionBuffer`` that reads and writes the trajectory's
   numpy arrays in place. From Python every CasADi call costs 10-30 us and every DM conversion
@@ -16,6 +18,9 @@ so that a converged step skips the rest, and solve with LAPACK's LU (:func:`lu_s
 Python loop): the chunks reproduce the Python loop bit for bit. A step that needs damping,
 more than :data:`UNROLLED_ITERATIONS` iterations, or fails is handed back to :func:`newton`,
 which damps, iterates further or raises the error.
+
+The thesis' muscle examples E1/E2 (:mod:`biooc.examples`) step a few unknowns many thousand
+times: :func:`rootfinder_step` builds their step as one CasADi Newton rootfinder call.
 
 Ctrl-C: Python handles SIGINT between CasADi calls only, so a chunk is sized to take about
 :data:`CHUNK_SECONDS` from the measured time of the previous one, and every function is
@@ -100,57 +105,150 @@ def lu_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.asarray(_LU_SOLVERS[n](A, b)).ravel()
 
 
-def newton(eval_at, x, threshold, floor, max_iter, step, t_next):
-    """Newton's method on ``eval_at(x) -> (R, J, q_next)`` from the guess x.
+def newton(
+    eval_at,
+    x,
+    threshold,
+    floor,
+    max_iter,
+    step,
+    t_next=None,
+    *,
+    solve: Callable[[np.ndarray, np.ndarray], np.ndarray] = lu_solve,
+    max_halvings: int = 8,
+    hint: str = "try a smaller dt",
+):
+    """Newton's method on ``eval_at(x) -> (R, J, *outputs)`` from the guess x: the one Newton
+    step solver of the variational step, for the forward simulation and the replays.
 
     Converged when ``|R|_inf <= threshold``, or when Newton stalls within 1e3 ``floor``;
-    damped far from the solution (the step halved up to 8 times while the residual grows).
+    damped far from the solution (the step halved up to ``max_halvings`` times while the
+    residual grows; ``floor = 0`` damps everywhere and never stops at a stall).
 
     Parameters
     ----------
-    step, t_next : the step's number (from 1) and end time (s), for the error message.
+    step, t_next : the step's number (from 1) and end time (s, or None), for the message.
+    solve : ``solve(J, b)``, the linear solver (default :func:`lu_solve`, as the chunks).
+    hint : the advice that ends the error message.
 
     Returns
     -------
-    x : (n_dof,) the solution. q_next : (12K,) the configuration it gives. k : iterations.
+    x : (n_dof,) the solution; then every further output of ``eval_at`` at it, raveled;
+    then k, the iterations.
 
     Raises
     ------
     SimulationError
-        After ``max_iter`` iterations, or at a non-finite residual.
+        After ``max_iter`` iterations, at a non-finite residual or a singular Jacobian.
     """
-    R, J, qn = eval_at(x)
+    R, J, *outs = eval_at(x)
     R = np.asarray(R).ravel()
     norm = np.abs(R).max()
     k = 0
     while not norm <= threshold:
+        where = f"at step {step}" if t_next is None else f"at step {step} (t = {t_next:.6g} s)"
         if k >= max_iter or not np.isfinite(norm):
             msg = (
-                f"Newton did not converge at step {step} (t = {t_next:.6g} s): "
-                f"residual {norm:.3e} > {threshold:.3e} after {k} iterations; "
-                "try a smaller dt"
+                f"Newton did not converge {where}: residual {norm:.3e} > {threshold:.3e} "
+                f"after {k} iterations; {hint}"
             )
             raise SimulationError(msg)
-        delta = lu_solve(np.asarray(J), -R)
-        R_try, J_try, q_try = eval_at(x + delta)
+        try:
+            delta = solve(np.asarray(J), -R)
+        except np.linalg.LinAlgError as exc:
+            msg = f"Newton did not converge {where}: singular Jacobian after {k} iterations"
+            raise SimulationError(msg) from exc
+        R_try, J_try, *outs_try = eval_at(x + delta)
         R_try = np.asarray(R_try).ravel()
         norm_try = np.abs(R_try).max()
         # damped Newton far from the solution: halve the step while the residual grows
         halvings = 0
-        while not norm_try < norm and norm > 1e3 * floor and halvings < 8:
+        while not norm_try < norm and norm > 1e3 * floor and halvings < max_halvings:
             delta *= 0.5
-            R_try, J_try, q_try = eval_at(x + delta)
+            R_try, J_try, *outs_try = eval_at(x + delta)
             R_try = np.asarray(R_try).ravel()
             norm_try = np.abs(R_try).max()
             halvings += 1
         x = x + delta
-        R, J, qn = R_try, J_try, q_try
+        R, J, outs = R_try, J_try, outs_try
         stalled = norm_try > 0.5 * norm and norm_try <= 1e3 * floor
         norm = norm_try
         k += 1
         if stalled:  # converged to round-off: no further digits to gain
             break
-    return x, np.asarray(qn).ravel(), k
+    return (x, *(np.asarray(o).ravel() for o in outs), k)
+
+
+def rootfinder_step(
+    name: str,
+    z,
+    params: list,
+    names: list,
+    R,
+    outputs: dict,
+    *,
+    tol: float,
+    step_tol: float = 1e-17,
+    max_iter: int = 40,
+) -> ca.Function:
+    """A named Function ``(z_guess, *params, scale) -> (z, residual, *outputs)`` that solves
+    ``R(z, params) = 0`` by CasADi's Newton rootfinder (exact Jacobian) in one call.
+
+    The residual is divided componentwise by ``scale``; Newton stops at a scaled residual of
+    ``tol`` or when the step falls below ``step_tol`` (round-off), after at most ``max_iter``
+    iterations. ``residual`` is the scaled residual at the returned z, for the caller to
+    check. For the time loops of many small steps (the muscle examples E1/E2), where a
+    Python iteration (:func:`newton`) would cost more than the step itself.
+    """
+    scale = ca.SX.sym("scale", R.shape[0])
+    par = ca.vertcat(*params, scale)
+    G = ca.Function(f"{name}_residual", [z, par], [R / scale], ["z", "par"], ["residual"])
+    rf = ca.rootfinder(
+        f"{name}_newton",
+        "newton",
+        G,
+        {"abstol": tol, "abstolStep": step_tol, "max_iter": max_iter, "error_on_fail": False},
+    )
+    z0 = ca.MX.sym("z_guess", z.shape[0])
+    par_mx = [ca.MX.sym(n, *p.shape) for n, p in zip(names, params, strict=True)]
+    scale_mx = ca.MX.sym("scale", R.shape[0])
+    par_all = ca.vertcat(*par_mx, scale_mx)
+    z_sol = rf(z0, par_all)
+    post = ca.Function(
+        f"{name}_outputs",
+        [z, par],
+        [G(z, par), *outputs.values()],
+        ["z", "par"],
+        ["residual", *outputs.keys()],
+    )
+    outs = post(z_sol, par_all)
+    return ca.Function(
+        name,
+        [z0, *par_mx, scale_mx],
+        [z_sol, *outs],
+        ["z_guess", *names, "scale"],
+        ["z", "residual", *outputs.keys()],
+    )
+
+
+class PackedStep:
+    """One-vector form of a step solver for the time loop: ``(z_guess, par) -> all outputs
+    stacked``, which saves the per-argument conversion cost of a CasADi call."""
+
+    def __init__(self, fn: ca.Function) -> None:
+        zg = ca.MX.sym("z_guess", fn.sparsity_in(0))
+        sizes = [fn.numel_in(i) for i in range(1, fn.n_in())]
+        par = ca.MX.sym("par", sum(sizes))
+        pieces = ca.vertsplit(par, np.cumsum([0, *sizes]).tolist())
+        outs = fn(zg, *pieces)
+        self.fn = ca.Function(f"{fn.name()}_packed", [zg, par], [ca.vertcat(*outs)])
+        ends = np.cumsum([fn.numel_out(i) for i in range(fn.n_out())])
+        self.slices = [slice(a, b) for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+
+    def __call__(self, z_guess, *params) -> list[np.ndarray]:
+        par = np.concatenate([np.ravel(x) for x in params])
+        out = np.asarray(self.fn(z_guess, par)).ravel()
+        return [out[s] for s in self.slices]
 
 
 def _parametric_split(exprs: list[ca.SX], params: list[ca.SX]):

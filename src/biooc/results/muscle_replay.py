@@ -20,7 +20,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from biooc.errors import SimulationError
+from biooc.mechanics.newton import newton
 
 NEWTON_TOL = 1e-12  # relative to the step's momentum scale
 NEWTON_FLOOR = 1e-13  # N s: round-off of the residual's terms, reached first on tiny substeps
@@ -66,31 +66,16 @@ def _step_functions(problem):
     return first, step
 
 
-def _newton(fn, u0: np.ndarray, args: tuple, scale: float, where: str):
-    """Newton's method with backtracking on |R|_inf (the muscles' force-velocity relation
-    makes the step equations stiff at large substeps)."""
-    u = u0.copy()
-    r, J, q_next, F = fn(u, *args)
-    r = np.asarray(r).ravel()
-    for _ in range(NEWTON_MAX_ITER):
-        if np.abs(r).max() <= max(NEWTON_TOL * scale, NEWTON_FLOOR):
-            return u, np.asarray(q_next).ravel(), np.asarray(F).ravel()
-        try:
-            du = np.linalg.solve(np.asarray(J), r)
-        except np.linalg.LinAlgError:
-            break
-        t = 1.0
-        for _ in range(30):
-            trial = fn(u - t * du, *args)
-            r_trial = np.asarray(trial[0]).ravel()
-            if np.abs(r_trial).max() < np.abs(r).max():
-                break
-            t /= 2
-        u = u - t * du
-        r, J, q_next, F = trial
-        r = r_trial
-    msg = f"Newton did not converge {where} (|R| {np.abs(r).max():.2e})"
-    raise SimulationError(msg)
+def _newton(fn, u0: np.ndarray, args: tuple, scale: float, step: int):
+    """The step's increment, configuration and tensions by :func:`~biooc.mechanics.newton.
+    newton`, damped everywhere with up to 29 halvings (the muscles' force-velocity relation
+    makes the step equations stiff at large substeps), on numpy's LU."""
+    threshold = max(NEWTON_TOL * scale, NEWTON_FLOOR)
+    u, q_next, F, _ = newton(
+        lambda u: fn(u, *args), u0.copy(), threshold, 0.0, NEWTON_MAX_ITER, step,
+        solve=np.linalg.solve, max_halvings=29, hint="the replay stops here",
+    )  # fmt: skip
+    return u, q_next, F
 
 
 def replay_muscle_driven(
@@ -128,12 +113,12 @@ def replay_muscle_driven(
     qs = [q[0]]
     u = np.zeros(chain.n_dof)
     args = (q[0], p0, tau[0], substep_activations[0], h)
-    u, q_next, F = _newton(first, u, args, scale, "at step 1")
+    u, q_next, F = _newton(first, u, args, scale, 1)
     qs.append(q_next)
     for j in range(1, N * refine):
         k_prev, k_now = (j - 1) // refine, j // refine
         args = (qs[-2], qs[-1], tau[k_prev], tau[k_now], substep_activations[j], F, h)
         momentum = np.abs(chain.mass_matrix @ (qs[-1] - qs[-2])).max() / h
-        u, q_next, F = _newton(step, u, args, max(scale, momentum), f"at step {j + 1}")
+        u, q_next, F = _newton(step, u, args, max(scale, momentum), j + 1)
         qs.append(q_next)
     return np.asarray(qs)[::refine]
