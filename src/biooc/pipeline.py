@@ -234,7 +234,7 @@ class Pipeline:
     def write(self, out: Path, solved: Solved, provenance: dict | None = None) -> Path:
         """Write the result atomically (see :func:`biooc.results.hdf5.write_result`)."""
         from biooc.results.hdf5 import optimal_control_writer, write_result
-        from biooc.results.read import Kind
+        from biooc.results.stored import Kind
 
         setup, motion, loaded = solved.setup, solved.motion, solved.loaded
         return write_result(

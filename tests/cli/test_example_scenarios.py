@@ -8,8 +8,8 @@ import h5py
 import numpy as np
 import pytest
 
-from biooc.run.simulate import run_simulation
 from biooc.examples.scenario import is_example_file, load_example
+from biooc.run.simulate import run_simulation
 from tests.cli.test_cli import assert_one_line_error, biooc_cli
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "scenarios" / "examples"

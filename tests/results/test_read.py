@@ -14,7 +14,8 @@ from typer.testing import CliRunner
 
 from biooc.cli import app
 from biooc.errors import ResultError
-from biooc.results.read import Kind, read_result, read_unsound_reasons
+from biooc.results.read import read_result, read_unsound_reasons
+from biooc.results.stored import Kind
 from biooc.run.simulate import run_simulation
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"

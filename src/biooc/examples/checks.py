@@ -30,8 +30,8 @@ _SERIES = {
     "diagnostics/energy_total": "energy",
     "diagnostics/muscle_work": "work",
 }
-"""The stored series (named as in the file's layout, :mod:`biooc.examples.result`) and the
-:class:`~biooc.examples.integrators.MuscleRun` attributes a re-simulation gives them."""
+"""The stored series (named as in the file's layout, :mod:`biooc.results.example_hdf5`) and
+the :class:`~biooc.examples.integrators.MuscleRun` attributes a re-simulation gives them."""
 
 
 def _stored_series(stored) -> dict[str, np.ndarray]:

@@ -1,5 +1,5 @@
 """Result files of the three-component muscle examples E1 and E2 (kind
-:attr:`~biooc.results.read.Kind.MUSCLE_EXAMPLE`, layout in :mod:`biooc.examples.result`), as
+:attr:`~biooc.results.stored.Kind.MUSCLE_EXAMPLE`, layout in :mod:`biooc.results.example_hdf5`), as
 read by :func:`biooc.results.read.read_result`, seen by the report, and the scalar figures of
 merit of their energy and angular momentum balance.
 
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from biooc.results.read import StoredResult
+from biooc.results.stored import StoredResult
 
 EXAMPLE_NAMES = {"point_mass": "E1, point mass", "arm_lift": "E2, arm lift"}
 

@@ -15,8 +15,14 @@ import numpy as np
 
 from biooc.errors import ResultError
 from biooc.examples.data import ExampleData, example_data
-from biooc.mechanics.bodies import body_slice, centre_of_mass, rotation_matrix_numeric
-from biooc.results.read import Kind, StoredResult, read_result
+from biooc.mechanics.bodies import (
+    body_point_numeric,
+    body_slice,
+    centre_of_mass,
+    rotation_matrix_numeric,
+)
+from biooc.results.read import read_result
+from biooc.results.stored import Kind, StoredResult
 
 MUSCLE_KEYS = ("activation", "force", "velocity", "fl", "fv", "length")
 MUSCLE_DIRECTIONS = ("direction_origin", "direction_insertion")
@@ -86,8 +92,7 @@ class ResultData:
 
     def body_point(self, body: str, point) -> np.ndarray:
         """Global path (n, 3) m of a point given in the body's directors from its COM."""
-        phi, R = self.frame(body)
-        return phi + R @ np.asarray(point, float)
+        return body_point_numeric(self.q[:, body_slice(self.body_index(body))], point)
 
     def body_shape(self, body: str) -> dict | None:
         """The scenario's shape of a body (``kind`` and its dimensions), or None for a body
@@ -155,10 +160,7 @@ def result_data(stored: StoredResult) -> ResultData:
     if stored.solver is not None:
         solver = dict(stored.solver.attrs)
         if stored.solver.starts_attrs or stored.solver.starts:
-            cols = stored.solver.starts
-            n = len(cols.get("seed", []))
-            starts = [{k: (_text(v[i]) if k == "status" else v[i].item()) for k, v in cols.items()}
-                      for i in range(n)]  # fmt: skip
+            starts = stored.solver.start_rows
             starts_summary = str(stored.solver.starts_attrs.get("summary", ""))
             solver["starts_best_seed"] = int(stored.solver.starts_attrs.get("best_seed", -1))
     return ResultData(
@@ -189,10 +191,6 @@ def result_data(stored: StoredResult) -> ResultData:
         starts_summary=starts_summary,
         muscles=muscles,
     )
-
-
-def _text(value) -> str:
-    return value.decode() if isinstance(value, bytes) else str(value)
 
 
 # ----------------------------------------------------------------------------- geometry

@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from biooc.errors import BioocError, ResultError, SimulationError
-from biooc.results.read import Kind, StoredResult, read_result, read_unsound_reasons
+from biooc.results.read import read_result, read_unsound_reasons
 from biooc.results.replay import replay_result
+from biooc.results.stored import Kind, StoredResult
 
 # relative round-off tolerances of a sound file (the solver holds the scaled equations of
 # motion to 1e-11, the stored trajectory is re-projected so the constraints hold to ~1e-15)

@@ -53,7 +53,7 @@ import numpy as np
 
 from biooc import __version__
 from biooc.results.atomic import write_atomically
-from biooc.results.read import Kind
+from biooc.results.stored import Kind
 
 
 def _dataset(group: h5py.Group, name: str, data, unit: str, description: str = "") -> None:

@@ -1,6 +1,7 @@
-"""``biooc check``: each result file checked by the checks of its :class:`~biooc.results.read.Kind`
-(:mod:`biooc.results.checks` for a director result, :mod:`biooc.examples.checks` for a muscle
-example), one line per problem or one ``sound`` line per file."""
+"""``biooc check``: each result file checked by the checks of its
+:class:`~biooc.results.stored.Kind` (:mod:`biooc.results.checks` for a director result,
+:mod:`biooc.examples.checks` for a muscle example), one line per problem or one ``sound``
+line per file."""
 
 from __future__ import annotations
 
@@ -10,8 +11,9 @@ import numpy as np
 
 from biooc.examples.checks import check_example
 from biooc.results.checks import CheckReport, check_result
-from biooc.results.read import Kind, read_result, read_unsound_reasons
+from biooc.results.read import read_result, read_unsound_reasons
 from biooc.results.replay import REPLAY_REFINE, REPLAY_RTOL
+from biooc.results.stored import Kind
 
 
 def check_file(path: str | Path, replay: bool = False) -> CheckReport:

@@ -32,7 +32,8 @@ def report_results(paths: list[Path], *, output: Path | None = None, site: bool 
         needs.
     """
     from biooc.errors import ResultError
-    from biooc.results.read import Kind, read_result
+    from biooc.results.read import read_result
+    from biooc.results.stored import Kind
 
     table = Table(title="biooc results")
     for col in (

@@ -88,8 +88,8 @@ def run_example(
 ) -> Path:
     """``biooc simulate`` of a muscle example file (E1, E2; :mod:`biooc.examples.scenario`)."""
     from biooc.errors import ScenarioError
-    from biooc.examples.result import write_example_result
     from biooc.examples.scenario import load_example, simulate_example, with_simulation
+    from biooc.results.example_hdf5 import write_example_result
 
     if variant is not None:
         raise ScenarioError("muscle example files have no variants", path=f"{scenario}: variant")

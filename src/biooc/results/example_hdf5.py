@@ -1,5 +1,7 @@
-"""Result files of the three-component muscle examples E1 and E2 (kind
-:attr:`~biooc.results.read.Kind.MUSCLE_EXAMPLE`, ``"muscle_example"``).
+"""The HDF5 layout of the results of the three-component muscle examples E1 and E2 (kind
+:attr:`~biooc.results.stored.Kind.MUSCLE_EXAMPLE`, ``"muscle_example"``), and its writer;
+:mod:`biooc.results.read` is its reader. The examples themselves are
+:mod:`biooc.examples`.
 
 Layout
 ------
@@ -27,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from biooc.results.hdf5 import _dataset, write_hdf5, write_header
-from biooc.results.read import Kind
+from biooc.results.stored import Kind
 
 
 def write_example_result(path: str | Path, loaded, run) -> Path:

@@ -1,0 +1,221 @@
+"""What a result file holds, typed: its :class:`Kind` and the :class:`StoredResult` that
+:func:`biooc.results.read.read_result` returns, with the groups of the layout of
+:mod:`biooc.results.hdf5` (and :mod:`biooc.results.example_hdf5`) as dataclasses. Arrays in SI
+units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from biooc.errors import ResultError
+
+
+class Kind(str, Enum):
+    """The root attribute ``kind`` of a result file."""
+
+    SIMULATION = "simulation"
+    OPTIMAL_CONTROL = "optimal_control"
+    MUSCLE_EXAMPLE = "muscle_example"  # the thesis examples E1, E2 (biooc.results.example_hdf5)
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """The root attributes: who wrote the file, when, and with which integrator.
+    ``example`` is the example's kind (``point_mass``, ``arm_lift``) of a muscle example,
+    else ""."""
+
+    biooc_version: str
+    scenario_name: str
+    created: str
+    integrator: str
+    example: str = ""
+
+
+@dataclass(frozen=True)
+class StoredScenario:
+    """The ``scenario`` dataset: the YAML text as loaded and, as attributes, the resolved
+    YAML (what the result was computed from), its sha256, the variant and the source path."""
+
+    text: str
+    resolved: str
+    sha256: str
+    variant: str
+    source: str
+
+    def resolved_mapping(self, path: Path) -> dict:
+        """The resolved YAML parsed (``{}`` when empty).
+
+        Raises
+        ------
+        ResultError
+            If it does not parse or is not a mapping (message naming ``path``).
+        """
+        import yaml
+
+        try:
+            resolved = yaml.safe_load(self.resolved) or {}
+        except yaml.YAMLError as exc:
+            msg = f"{path}: unreadable biooc result ({exc})"
+            raise ResultError(" ".join(msg.split())) from exc
+        if not isinstance(resolved, dict):
+            msg = f"{path}: unreadable biooc result (the stored resolved scenario is not a mapping)"
+            raise ResultError(msg)
+        return resolved
+
+
+@dataclass(frozen=True)
+class StoredModel:
+    """The ``model`` group: body names, masses (K,) kg, principal inertias (K, 3) kg m^2,
+    gravity (3,) m/s^2, the reference point (3,) m and the joint list (plain dicts: name,
+    type, parent, child, points in m, axes, formulation, n_dof)."""
+
+    bodies: list[str]
+    mass: np.ndarray
+    inertia: np.ndarray
+    gravity: np.ndarray
+    reference_point: np.ndarray
+    joints: list[dict]
+
+
+@dataclass(frozen=True)
+class StoredJoint:
+    """``joints/<j>``: its minimal coordinates ``angle`` (N+1, r_J) rad, the ``torque``
+    (N, r_J) N m where actuated, and the reactions (N+1, 3) N, N m where stored."""
+
+    name: str
+    type: str
+    angle: np.ndarray
+    torque: np.ndarray | None = None
+    reaction_force: np.ndarray | None = None
+    reaction_torque: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class StoredSolver:
+    """The ``solver`` group of an optimal control result: its attributes (status, success,
+    iterations, objective, criterion, terms, options, provenance; text decoded), the NLP
+    decision vector ``x`` and Ipopt's multipliers, and of a multi-start solve the ``starts``
+    columns (seed, objective, status, ...) with their attributes (summary, best_seed, ...)."""
+
+    attrs: dict[str, Any]
+    x: np.ndarray | None = None
+    lam_x: np.ndarray | None = None
+    lam_g: np.ndarray | None = None
+    starts: dict[str, np.ndarray] = field(default_factory=dict)
+    starts_attrs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def start_rows(self) -> list[dict[str, Any]]:
+        """The ``starts`` columns as one row per start, plain Python values."""
+        n = len(self.starts.get("seed", ()))
+        return [
+            {
+                k: (v[i].item() if isinstance(v[i], np.generic) else v[i])
+                for k, v in self.starts.items()
+            }
+            for i in range(n)
+        ]
+
+
+@dataclass(frozen=True)
+class StoredSweep:
+    """The ``sweep`` group a sweep task adds: the task key, its inputs, cell, seed and
+    perturbation, the criteria values and metrics, the summary line and the worker."""
+
+    task_key: str
+    task: dict
+    cell: str
+    seed: int
+    perturbation: float
+    values: dict
+    metrics: dict
+    summary: str
+    worker: str
+
+
+@dataclass
+class StoredResult:
+    """One result file, read. Arrays in SI units (the layout of :mod:`biooc.results.hdf5`).
+
+    Every kind has ``kind``, ``provenance``, ``scenario``, ``time`` (N+1,) s and the
+    ``diagnostics`` datasets and attributes. A simulation or optimal control result
+    (``is_director``) also has ``model``, ``q``, ``p`` (N+1, 12K), ``multipliers`` (N+1, m),
+    ``com[body]`` (N+1, 3), ``joints``; an optimal control result ``controls`` (N, n_c) N m,
+    ``control_joints`` (joint -> [start, stop] columns), ``time_step`` s, ``solver``, and with
+    muscles ``muscles[name][key]`` (activation, force, velocity, fl, fv per interval; length,
+    directions, path_kind per node; with activation dynamics excitation, activation_node).
+    A muscle example (E1, E2) has ``coordinates`` (N+1, n) and ``muscle[key]`` (N+1,) for
+    length, cc_length, force, activation instead.
+    """
+
+    path: Path
+    kind: Kind
+    provenance: Provenance
+    scenario: StoredScenario
+    time: np.ndarray
+    diagnostics: dict[str, np.ndarray]
+    diagnostics_attrs: dict[str, Any]
+    model: StoredModel | None = None
+    q: np.ndarray | None = None
+    p: np.ndarray | None = None
+    multipliers: np.ndarray | None = None
+    com: dict[str, np.ndarray] = field(default_factory=dict)
+    joints: dict[str, StoredJoint] = field(default_factory=dict)
+    controls: np.ndarray | None = None
+    control_joints: dict[str, list[int]] = field(default_factory=dict)
+    time_step: float | None = None
+    muscles: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    solver: StoredSolver | None = None
+    sweep: StoredSweep | None = None
+    coordinates: np.ndarray | None = None
+    muscle: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.time) - 1
+
+    @property
+    def is_director(self) -> bool:
+        """A result of the director-formulation chain (simulation or optimal control)."""
+        return self.kind is not Kind.MUSCLE_EXAMPLE
+
+    @property
+    def dt(self) -> float:
+        """The time step (s): the stored ``time_step`` of an optimal control result, else
+        the first step of the time grid."""
+        if self.time_step is not None:
+            return self.time_step
+        return float(self.time[1] - self.time[0])
+
+    def muscle_series(self, key: str) -> dict[str, np.ndarray]:
+        """``muscles/<m>/<key>`` of every muscle that stores it, by muscle name."""
+        return {name: g[key] for name, g in self.muscles.items() if key in g}
+
+    @property
+    def activations(self) -> dict[str, np.ndarray]:
+        """The muscle activations on each interval (N,), by muscle name."""
+        return self.muscle_series("activation")
+
+    @property
+    def excitations(self) -> dict[str, np.ndarray]:
+        """With activation dynamics: the excitations on each interval (N,), by muscle name."""
+        return self.muscle_series("excitation")
+
+    @property
+    def activation_nodes(self) -> dict[str, np.ndarray]:
+        """With activation dynamics: the activation states at the nodes (N+1,)."""
+        return self.muscle_series("activation_node")
+
+    @property
+    def torques(self) -> dict[str, np.ndarray]:
+        """The stored joint torques (N, r_J), actuated joints only."""
+        return {n: j.torque for n, j in self.joints.items() if j.torque is not None}
