@@ -130,7 +130,7 @@ def _arm_step(model: ArmLift, chain: Chain, dm: DiscreteMechanics, geo: _ArmGeom
 
 def _arm_observables(model: ArmLift, chain: Chain, geo: _ArmGeometry) -> ca.Function:
     q, mom = ca.SX.sym("q", 12), ca.SX.sym("p", 12)
-    gravity_f = ca.vertcat(ca.DM(chain.bodies[0].mass * chain.gravity), ca.DM.zeros(9))
+    gravity_f = chain.gravity_force()
     G = chain.constraint_jacobian(q)
     Minv = ca.DM(np.diag(1.0 / np.diag(chain.mass_matrix)))
     # M^-1-orthogonal projection onto the hidden constraint G M^-1 p = 0
@@ -159,7 +159,7 @@ def _arm_ode(model: ArmLift, chain: Chain, geo: _ArmGeometry):
     J = ca.jacobian(q, th)
     qdot = J @ thd
     M = ca.DM(chain.mass_matrix)
-    gravity_f = ca.vertcat(ca.DM(chain.bodies[0].mass * chain.gravity), ca.DM.zeros(9))
+    gravity_f = chain.gravity_force()
     l_m = geo.muscle_length(q)
     node = tc.evaluate_node(l_m, x, act, p)
     bias = ca.jacobian(qdot, th) @ thd

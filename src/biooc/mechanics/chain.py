@@ -240,6 +240,18 @@ class Chain:
             new[j.child] = ca.vertcat(phi, R_c[:, 0], R_c[:, 1], R_c[:, 2])
         return ca.vertcat(*[new[b.name] for b in self.bodies])
 
+    def configuration_function(self) -> ca.Function:
+        """:meth:`configuration` as a named Function ``theta -> q``."""
+        th = ca.SX.sym("theta", self.n_dof)
+        return ca.Function("configuration", [th], [self.configuration(th)], ["theta"], ["q"])
+
+    def minimal_coordinates_function(self) -> ca.Function:
+        """:meth:`minimal_coordinates` as a named Function ``q -> theta``."""
+        q = ca.SX.sym("q", self.n_q)
+        return ca.Function(
+            "minimal_coordinates", [q], [self.minimal_coordinates(q)], ["q"], ["theta"]
+        )
+
     def joint_angles(self, q: ca.SX) -> dict[str, ca.SX]:
         """Joint angles (rad) computed from the directors, one (r_J,) entry per joint.
 

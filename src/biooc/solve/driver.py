@@ -78,7 +78,7 @@ class PreviousSolve:
 def initial_guess(setup, tr: Transcription, kind: str, init: PreviousSolve | None = None):
     """Decision vector to start from and a description of where it came from."""
     problem = setup.problem
-    dt = problem.dt if problem.dt is not None else float(np.mean(problem.dt_bounds))
+    dt = problem.nominal_dt
     if init is not None:
         return guess_from_result(problem, tr, init), f"result {init.path}"
     if kind == "simulation":
@@ -117,10 +117,7 @@ def guess_from_result(problem: OptimalControlProblem, tr: Transcription, init: P
         dt = float(np.clip(dt, *problem.dt_bounds))
     if q.shape[0] != N + 1:
         chain = problem.chain
-        qs = ca.SX.sym("q", chain.n_q)
-        theta_of = ca.Function("theta", [qs], [chain.minimal_coordinates(qs)])
-        th = ca.SX.sym("th", chain.n_dof)
-        conf = ca.Function("conf", [th], [chain.configuration(th)])
+        theta_of, conf = chain.minimal_coordinates_function(), chain.configuration_function()
         s_old = np.linspace(0, 1, q.shape[0])
         s_new = np.linspace(0, 1, N + 1)
         theta = np.array([np.asarray(theta_of(x)).ravel() for x in q])
@@ -253,10 +250,7 @@ def perturb_guess(
     chain = problem.chain
     rng = np.random.default_rng(seed)
     N = problem.n_steps
-    qs = ca.SX.sym("q", chain.n_q)
-    theta_of = ca.Function("theta", [qs], [chain.minimal_coordinates(qs)])
-    th = ca.SX.sym("th", chain.n_dof)
-    conf = ca.Function("configuration", [th], [chain.configuration(th)])
+    theta_of, conf = chain.minimal_coordinates_function(), chain.configuration_function()
     q = layout.stack(x0, B.Q)
     theta = np.unwrap(np.array([np.asarray(theta_of(x)).ravel() for x in q]), axis=0)
     span = np.full(chain.n_dof, np.pi)

@@ -402,7 +402,7 @@ def momentum_scale(problem: OptimalControlProblem) -> float:
         if j.parent is not None
     )
     reach += max(np.linalg.norm(j.point_child) for j in chain.joints)
-    dt = problem.dt if problem.dt is not None else float(np.mean(problem.dt_bounds))
+    dt = problem.nominal_dt
     return float(chain.total_mass * max(reach, 1e-3) / (problem.n_steps * dt))
 
 

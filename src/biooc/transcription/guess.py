@@ -123,9 +123,7 @@ def interpolation_guess(
 ) -> np.ndarray:
     """Linear interpolation of the minimal coordinates from start to end posture, mapped to
     configurations, increments and static controls."""
-    chain = problem.chain
-    th = ca.SX.sym("theta", chain.n_dof)
-    conf = ca.Function("configuration", [th], [chain.configuration(th)])
+    conf = problem.chain.configuration_function()
     N = problem.n_steps
     s = np.linspace(0.0, 1.0, N + 1)
     # smooth rest-to-rest profile: zero velocity at both ends

@@ -141,6 +141,11 @@ class OptimalControlProblem:
     def free_time(self) -> bool:
         return self.dt is None
 
+    @property
+    def nominal_dt(self) -> float:
+        """The time step (s): the fixed one, else the middle of a free one's bounds."""
+        return self.dt if self.dt is not None else float(np.mean(self.dt_bounds))
+
     def control_slices(self) -> dict[str, slice]:
         """Slices of the actuated joints' torques in the control vector of an interval."""
         out, start = {}, 0
