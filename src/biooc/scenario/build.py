@@ -122,8 +122,7 @@ def build_simulation(
     # before anything is built or allocated (a --dt 1e-9 would ask for 37 GiB)
     n_steps = check_simulation_budget(len(spec.model.bodies), step, total, where="simulation")
     chain = build_chain(spec.model)
-    th = ca.SX.sym("theta", chain.n_dof)
-    q0 = np.asarray(ca.Function("q0", [th], [chain.configuration(th)])(initial_theta(chain, sim)))
+    q0 = np.asarray(chain.configuration_function()(initial_theta(chain, sim)))
     nu0 = np.zeros(chain.n_dof)
     for name, values in sim.initial.velocity.items():
         nu0[chain.dof_slices[name]] = values
@@ -407,9 +406,7 @@ def build_problem(spec: Scenario) -> ProblemSetup:
             targets=[point_target(ps.initial.point)],
             director_bounds=[_director_bound(d, "final") for d in ps.initial.directors],
         )
-    th = ca.SX.sym("theta", chain.n_dof)
-    conf = ca.Function("configuration", [th], [chain.configuration(th)])
-    problem.q_init = np.asarray(conf(theta_start)).ravel()
+    problem.q_init = np.asarray(chain.configuration_function()(theta_start)).ravel()
     return ProblemSetup(problem=problem, theta_start=theta_start, theta_reference=theta_ref)
 
 
