@@ -21,30 +21,6 @@ import yaml
 MAX_RESIMULATED_STEPS = 200_000
 TOL_SERIES = 1e-9  # relative to each series' largest magnitude
 
-_SERIES = {
-    "coordinates": "coordinates",
-    "muscle/length": "muscle_length",
-    "muscle/cc_length": "cc_length",
-    "muscle/force": "force",
-    "muscle/activation": "activation",
-    "diagnostics/energy_total": "energy",
-    "diagnostics/muscle_work": "work",
-}
-"""The stored series (named as in the file's layout, :mod:`biooc.results.example_hdf5`) and
-the :class:`~biooc.examples.integrators.MuscleRun` attributes a re-simulation gives them."""
-
-
-def _stored_series(stored) -> dict[str, np.ndarray]:
-    """The series of :data:`_SERIES` (and the angular momentum of E2) of a read result."""
-    d = stored.diagnostics
-    series = {"coordinates": stored.coordinates}
-    series.update({f"muscle/{k}": v for k, v in stored.muscle.items()})
-    series["diagnostics/energy_total"] = d["energy_total"]
-    series["diagnostics/muscle_work"] = d["muscle_work"]
-    if "angular_momentum" in d:
-        series["diagnostics/angular_momentum"] = d["angular_momentum"]
-    return series
-
 
 def check_example(path: str | Path):
     """Check one muscle example result; returns a :class:`~biooc.results.checks.CheckReport`.
@@ -59,13 +35,14 @@ def check_example(path: str | Path):
     from biooc.errors import ResultError
     from biooc.examples.scenario import ExampleScenario, simulate_example
     from biooc.results.checks import CheckReport
+    from biooc.results.example_hdf5 import run_series
     from biooc.results.read import read_result
 
     path = Path(path)
     report = CheckReport(path)
     result = read_result(path)
-    stored = _stored_series(result)
-    E, W = stored["diagnostics/energy_total"], stored["diagnostics/muscle_work"]
+    stored = result.example_series()
+    E, W = result.diagnostics["energy_total"], result.diagnostics["muscle_work"]
     echec = result.diagnostics["energy_error"]
     eerr = result.diagnostics["energy_error_percent"]
     time = result.time
@@ -95,9 +72,7 @@ def check_example(path: str | Path):
         report.figures["resimulated_steps"] = 0.0
         return report
     run = simulate_example(spec)
-    fresh = {k: np.asarray(getattr(run, a)) for k, a in _SERIES.items()}
-    if run.angular_momentum is not None:
-        fresh["diagnostics/angular_momentum"] = run.angular_momentum
+    fresh = run_series(run)
     worst = 0.0
     for name, value in stored.items():
         again = np.reshape(fresh[name], value.shape) if fresh[name].size == value.size else None

@@ -70,3 +70,24 @@ def write_example_result(path: str | Path, loaded, run) -> Path:
         d.attrs["wall_time_s"] = float(run.wall_time_s)
 
     return write_hdf5(path, fill)
+
+
+_RUN_SERIES = {
+    "coordinates": "coordinates",
+    "muscle/length": "muscle_length",
+    "muscle/cc_length": "cc_length",
+    "muscle/force": "force",
+    "muscle/activation": "activation",
+    "diagnostics/energy_total": "energy",
+    "diagnostics/muscle_work": "work",
+}
+"""The datasets :func:`write_example_result` fills from the run's attributes."""
+
+
+def run_series(run) -> dict[str, np.ndarray]:
+    """The series of a :class:`~biooc.examples.integrators.MuscleRun` by the dataset path it
+    is written to (the names of :meth:`biooc.results.stored.StoredResult.example_series`)."""
+    series = {k: np.asarray(getattr(run, a)) for k, a in _RUN_SERIES.items()}
+    if run.angular_momentum is not None:
+        series["diagnostics/angular_momentum"] = run.angular_momentum
+    return series

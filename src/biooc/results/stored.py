@@ -215,6 +215,20 @@ class StoredResult:
         """With activation dynamics: the activation states at the nodes (N+1,)."""
         return self.muscle_series("activation_node")
 
+    def example_series(self) -> dict[str, np.ndarray]:
+        """The series of a muscle example by dataset path, as ``biooc check`` names them and
+        :func:`biooc.results.example_hdf5.run_series` gives a run's: ``coordinates``,
+        ``muscle/<key>``, ``diagnostics/energy_total``, ``diagnostics/muscle_work`` and, for
+        E2, ``diagnostics/angular_momentum``."""
+        d = self.diagnostics
+        series = {"coordinates": self.coordinates}
+        series.update({f"muscle/{k}": v for k, v in self.muscle.items()})
+        series["diagnostics/energy_total"] = d["energy_total"]
+        series["diagnostics/muscle_work"] = d["muscle_work"]
+        if "angular_momentum" in d:
+            series["diagnostics/angular_momentum"] = d["angular_momentum"]
+        return series
+
     @property
     def torques(self) -> dict[str, np.ndarray]:
         """The stored joint torques (N, r_J), actuated joints only."""
