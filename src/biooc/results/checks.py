@@ -149,11 +149,7 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
     dm = DiscreteMechanics(chain)
     variational = s.provenance.integrator == "variational"
     if variational:
-        p0 = (
-            s.p[0]
-            if problem is None
-            else (np.zeros(chain.n_q) if problem.p_init is None else problem.p_init)
-        )
+        p0 = s.p[0] if problem is None else problem.initial_momentum
         lam, p = node_multipliers(dm, s.q, tau, s.dt, p0, extra=extra)
     else:  # the baselines' momenta and multipliers come from their own states
         lam, p = s.multipliers, s.p

@@ -108,7 +108,7 @@ def replay_muscle_driven(
     N = q.shape[0] - 1
     tau = controls @ problem.control_matrix().T
     h = dt / refine
-    p0 = np.zeros(chain.n_q) if problem.p_init is None else np.asarray(problem.p_init, float)
+    p0 = np.asarray(problem.initial_momentum, float)
     scale = chain.total_mass * max(np.abs(chain.gravity).max(), 1.0) * h
     qs = [q[0]]
     u = np.zeros(chain.n_dof)

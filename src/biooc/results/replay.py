@@ -80,7 +80,7 @@ def replay_result(
     N = q.shape[0] - 1
     tau = controls @ problem.control_matrix().T
     muscles = problem.muscles if problem.n_muscles else None
-    if problem.p_init is None or not np.any(problem.p_init):
+    if problem.starts_at_rest:
         qdot0 = np.zeros(chain.n_q)
     else:
         qdot0 = problem.p_init / np.diag(chain.mass_matrix)

@@ -157,7 +157,7 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
         controls @ problem.control_matrix().T if problem.n_controls else np.zeros((N, chain.n_dof))
     )
     dm = DiscreteMechanics(chain)
-    p0 = np.zeros(chain.n_q) if problem.p_init is None else problem.p_init
+    p0 = problem.initial_momentum
     muscles, extra = None, None
     if problem.n_muscles:
         act = lay.stack(x, B.A)

@@ -80,4 +80,4 @@ class NodeContext:
 
     @property
     def starts_at_rest(self) -> bool:
-        return self.problem.p_init is None or not np.any(self.problem.p_init)
+        return self.problem.starts_at_rest

@@ -192,7 +192,7 @@ def interior_multipliers(
         if problem.n_controls
         else np.zeros((q.shape[0] - 1, problem.chain.n_dof))
     )
-    p0 = np.zeros(problem.chain.n_q) if problem.p_init is None else problem.p_init
+    p0 = problem.initial_momentum
     extra = None
     if problem.n_muscles:
         from biooc.muscles.actuation import muscle_states

@@ -142,6 +142,15 @@ class OptimalControlProblem:
         return self.dt is None
 
     @property
+    def initial_momentum(self) -> np.ndarray:
+        """p_0 (12K,), N s: ``p_init``, zero for a start from rest."""
+        return np.zeros(self.chain.n_q) if self.p_init is None else self.p_init
+
+    @property
+    def starts_at_rest(self) -> bool:
+        return self.p_init is None or not np.any(self.p_init)
+
+    @property
     def nominal_dt(self) -> float:
         """The time step (s): the fixed one, else the middle of a free one's bounds."""
         return self.dt if self.dt is not None else float(np.mean(self.dt_bounds))
