@@ -23,6 +23,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m biooc.bench --out results/bench.json
+	$(BIN)/python -m biooc.bench --starts-table 16 --out results/starts_bench.json
 	$(BIN)/python -m biooc.bench.sweep --out results/sweep_bench.json
 	$(BIN)/python -m biooc.bench.osim --model models/arm26.osim --out tests/data/arm26_opensim_reference.json
 	$(BIN)/python -m pytest -m slow -s

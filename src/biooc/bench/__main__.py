@@ -4,7 +4,9 @@ dynamics, and the forward simulation speed. Prints a table, writes results/bench
 
 Run as ``python -m biooc.bench [--out results/bench.json]``. ``python -m biooc.bench
 --multistart 13`` instead solves each of :data:`~biooc.bench.multistart.COARSE_PROBLEMS`
-from 13 starts: the best-known objectives behind the tests' bounds (results/multistart.json).
+from 13 starts: the best-known objectives behind the tests' bounds (results/multistart.json);
+``--starts-table 16`` the spread of 16 starts of each shipped muscle scenario and the K that
+reproduces its best (:mod:`biooc.bench.starts`, results/starts_bench.json).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from biooc.bench.paths import bench_cylinder_wrap, path_modes
 from biooc.bench.refinement import reach_refinement, throw_speed_row, throw_speed_study
 from biooc.bench.report import report_speed
 from biooc.bench.simulation import simulation_speed
+from biooc.bench.starts import starts_table
 from biooc.results.atomic import write_atomically
 
 
@@ -41,6 +44,14 @@ def main(argv: list[str] | None = None) -> None:
         "--problems",
         help="with --multistart: comma-separated keys of COARSE_PROBLEMS; with --cache: "
         "scenario names",
+    )
+    parser.add_argument(
+        "--starts-table",
+        type=int,
+        metavar="STARTS",
+        help="only the spread of STARTS starts (as biooc solve --starts) of every shipped "
+        "muscle scenario at its N, and the K that reproduces the best; with --problems: "
+        "labels such as weight_lift-mass_10; --out defaults to results/starts_bench.json",
     )
     parser.add_argument(
         "--perturbation",
@@ -77,6 +88,11 @@ def main(argv: list[str] | None = None) -> None:
                 r.setdefault(c, "-")
         console.print(table("the compiled cache: whole biooc solve commands", rows, cols))
         save_rows(console, Path(args.out or "results/cache_bench.json"), rows)
+        return
+    if args.starts_table is not None:
+        names = args.problems.split(",") if args.problems else None
+        starts_table(console, args.starts_table, Path(args.out or "results/starts_bench.json"),
+                     names)  # fmt: skip
         return
     if args.multistart is not None:
         out = Path(args.out or "results/multistart.json")
