@@ -2,10 +2,10 @@
 prints the tables of the torque- and muscle-driven scenarios, the refinement studies
 (:mod:`.refinement`), the muscle path modes and the cylinder wrap (:mod:`.paths`), the report
 (:mod:`.report`) and the forward simulation speed (:mod:`.simulation`), and writes
-results/bench.json; ``--multistart`` (:mod:`.multistart`), ``--cache`` and ``--scaling``
-(:mod:`.cache`) run one study instead. Beside it: the sweep (:mod:`.sweep`), the OpenSim
-reference table (:mod:`.osim`, a process of its own) and the muscle examples E1/E2
-(:mod:`.examples`).
+results/bench.json; ``--multistart`` (:mod:`.multistart`), ``--starts-table``
+(:mod:`.starts`), ``--cache`` and ``--scaling`` (:mod:`.cache`) run one study instead.
+Beside it: the sweep (:mod:`.sweep`), the OpenSim reference table (:mod:`.osim`, a process
+of its own) and the muscle examples E1/E2 (:mod:`.examples`).
 
 This module holds what the benchmarks share: the scenario lists, one solve of a shipped
 scenario through the pipeline, a scenario's row of figures, and the table and JSON writers.
