@@ -58,10 +58,9 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
                 row = {"scenario": name, "run": label, "exit_code": code,
                        "whole_command_s": wall, "peak_memory_MB": mem}  # fmt: skip
                 if out.is_file():
-                    a = read_result(out, arrays=False).solver.attrs
-                    row.update(status=str(a["status"]), iterations=int(a["iterations"]),
-                               objective=float(a["objective"]),
-                               ipopt_s=float(a["wall_time_s"]))  # fmt: skip
+                    s = read_result(out, arrays=False).solver
+                    row.update(status=s.status, iterations=s.iterations, objective=s.objective,
+                               ipopt_s=s.wall_time_s)  # fmt: skip
                     row["construction_s"] = wall - row["ipopt_s"]
                     out.unlink()
                 rows.append(row)

@@ -114,6 +114,33 @@ class StoredSolver:
     starts_attrs: dict[str, Any] = field(default_factory=dict)
 
     @property
+    def status(self) -> str:
+        """Ipopt's return status (KeyError when the file lacks it, as every field below)."""
+        return str(self.attrs["status"])
+
+    @property
+    def success(self) -> bool:
+        return bool(self.attrs["success"])
+
+    @property
+    def iterations(self) -> int:
+        return int(self.attrs["iterations"])
+
+    @property
+    def objective(self) -> float:
+        return float(self.attrs["objective"])
+
+    @property
+    def criterion(self) -> str:
+        """The optimised criterion, ``1*effort``."""
+        return str(self.attrs["criterion"])
+
+    @property
+    def wall_time_s(self) -> float:
+        """Ipopt's wall time (s)."""
+        return float(self.attrs["wall_time_s"])
+
+    @property
     def start_rows(self) -> list[dict[str, Any]]:
         """The ``starts`` columns as one row per start, plain Python values."""
         n = len(self.starts.get("seed", ()))

@@ -17,8 +17,8 @@ def _solver_cells(stored) -> tuple[str, str, str]:
     """(status, criterion, objective) of an optimal control result, blanks otherwise."""
     if stored.solver is None:
         return "", "", ""
-    s = stored.solver.attrs
-    return str(s["status"]), str(s["criterion"]), f"{s['objective']:.6g}"
+    s = stored.solver
+    return s.status, s.criterion, f"{s.objective:.6g}"
 
 
 def report_results(paths: list[Path], *, output: Path | None = None, site: bool = True) -> None:

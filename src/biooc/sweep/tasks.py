@@ -290,16 +290,15 @@ def outcome_from_file(task: Task, path: Path) -> TaskOutcome | None:
     g, solver = stored.sweep, stored.solver
     if g is None or solver is None or stored.q is None or g.task_key != task.key:
         return None
-    s = solver.attrs
     try:
         return TaskOutcome(
             key=task.key,
             name=task.name,
-            status=str(s["status"]),
-            success=bool(s["success"]),
-            objective=float(s["objective"]),
-            iterations=int(s["iterations"]),
-            wall_time_s=float(s["wall_time_s"]),
+            status=solver.status,
+            success=solver.success,
+            objective=solver.objective,
+            iterations=solver.iterations,
+            wall_time_s=solver.wall_time_s,
             values=g.values,
             metrics=g.metrics,
             summary=g.summary,
