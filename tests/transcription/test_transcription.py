@@ -35,7 +35,8 @@ NODES = 8  # coarse grids: the derivative structure does not depend on N
 
 def setup_of(name: str, criterion: str | None = None, nodes: int | None = NODES):
     loaded = load_scenario(SCENARIOS / f"{name}.yaml", criterion=criterion)
-    return loaded, build_problem(loaded.spec.with_steps(nodes))
+    spec = loaded.spec if nodes is None else loaded.spec.with_steps(nodes)
+    return loaded, build_problem(spec)
 
 
 def node_of_column(tr) -> np.ndarray:

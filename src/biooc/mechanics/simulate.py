@@ -282,7 +282,7 @@ def diagnose(chain: Chain, traj: Trajectory, dm: DiscreteMechanics | None = None
 
 
 def simulate(
-    chain: Chain, q0, nu0, dt, n_steps, torque, integrator="variational", **kw
+    chain: Chain, q0, nu0, dt, n_steps, torque, integrator=Integrator.VARIATIONAL.value, **kw
 ) -> Trajectory:
     """Dispatch to :func:`simulate_variational` or :func:`simulate_minimal`."""
     if integrator == Integrator.VARIATIONAL:

@@ -130,7 +130,7 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
         if s.controls is None or s.controls.shape != (N, problem.n_controls):
             problems.append(f"controls/tau missing or not of shape ({N}, {problem.n_controls})")
             return report
-        tau = s.controls @ problem.control_matrix().T
+        tau = problem.joint_torques(s.controls)
         if problem.n_muscles:
             from biooc.muscles.actuation import muscle_states
 

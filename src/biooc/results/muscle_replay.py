@@ -106,7 +106,7 @@ def replay_muscle_driven(
         substep_activations = np.repeat(activations, refine, axis=0)
     chain = problem.chain
     N = q.shape[0] - 1
-    tau = controls @ problem.control_matrix().T
+    tau = problem.joint_torques(controls)
     h = dt / refine
     p0 = np.asarray(problem.initial_momentum, float)
     scale = chain.total_mass * max(np.abs(chain.gravity).max(), 1.0) * h

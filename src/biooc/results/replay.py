@@ -78,7 +78,7 @@ def replay_result(
 
     chain = problem.chain
     N = q.shape[0] - 1
-    tau = controls @ problem.control_matrix().T
+    tau = problem.joint_torques(controls)
     muscles = problem.muscles if problem.n_muscles else None
     if problem.starts_at_rest:
         qdot0 = np.zeros(chain.n_q)

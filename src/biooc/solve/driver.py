@@ -12,6 +12,7 @@ import numpy as np
 from biooc.errors import GuessError
 from biooc.mechanics.bodies import BODY_COORDINATES
 from biooc.mechanics.discrete import DiscreteMechanics, node_multipliers
+from biooc.mechanics.integrators import Integrator
 from biooc.mechanics.simulate import Diagnostics, Trajectory, diagnose
 from biooc.muscles.actuation import muscle_states
 from biooc.solve.ipopt import SolverOptions, SolverResult, solve_nlp
@@ -153,9 +154,7 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
     for n in range(1, N + 1):
         q[n] = np.asarray(F(u[n - 1], q[n - 1])).ravel()
     controls = lay.stack(x, B.C) if problem.n_controls else np.zeros((N, 0))
-    tau = (
-        controls @ problem.control_matrix().T if problem.n_controls else np.zeros((N, chain.n_dof))
-    )
+    tau = problem.joint_torques(controls)
     dm = DiscreteMechanics(chain)
     p0 = problem.initial_momentum
     muscles, extra = None, None
@@ -179,7 +178,7 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
         lam=lam,
         tau=tau,
         u=u,
-        integrator="variational",
+        integrator=Integrator.VARIATIONAL.value,
         dt=dt,
         wall_time_s=0.0,
         applied=extra,

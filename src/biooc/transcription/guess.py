@@ -187,11 +187,7 @@ def interior_multipliers(
     from biooc.mechanics.discrete import node_multipliers
 
     dm = DiscreteMechanics(problem.chain)
-    tau = (
-        controls @ problem.control_matrix().T
-        if problem.n_controls
-        else np.zeros((q.shape[0] - 1, problem.chain.n_dof))
-    )
+    tau = problem.joint_torques(controls)
     p0 = problem.initial_momentum
     extra = None
     if problem.n_muscles:

@@ -176,6 +176,12 @@ class OptimalControlProblem:
             S[dof, sl] = np.eye(sl.stop - sl.start)
         return S
 
+    def joint_torques(self, controls: np.ndarray) -> np.ndarray:
+        """The chain's torques ``tau = S c`` (N, n_dof) of controls (N, n_controls)."""
+        if not self.n_controls:
+            return np.zeros((len(controls), self.chain.n_dof))
+        return controls @ self.control_matrix().T
+
     def control_bounds(self) -> np.ndarray:
         """(n_controls,) symmetric bounds (N m)."""
         b = np.zeros(self.n_controls)
