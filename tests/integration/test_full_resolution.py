@@ -83,10 +83,10 @@ def test_steering_compare_hand_on_wheel(tmp_path):
     for r in rows:
         assert r["success"] == "True", r
         stored = read_result(r["file"])
-        attrs = stored.diagnostics_attrs
-        blocks = json.loads(attrs["constraint_violation_by_block"])
-        rel = attrs["max_momentum_residual"] / np.abs(stored.diagnostics["angular_momentum"]).max()
-        g = attrs["max_constraint_residual"]
+        d = stored.diagnostics
+        blocks = json.loads(d.constraint_violation_by_block)
+        rel = d.max_momentum_residual / np.abs(d.angular_momentum).max()
+        g = d.max_constraint_residual
         print(
             f"\n{r['criterion']}: {r['status']} circle {blocks['circle']:.1e} m, "
             f"momentum residual {rel:.1e}, max |g| {g:.1e}"

@@ -75,7 +75,7 @@ def test_muscle_lines_have_the_stored_lengths(shipped_results):
     with h5py.File(shipped_results["shotput"], "r") as f:
         kinds = {name: np.asarray(f[f"muscles/{name}/path_kind"]) for name in ends}
     for name, (xo, xi) in ends.items():
-        chord, length = np.linalg.norm(xi - xo, axis=1), data.muscles[name]["length"]
+        chord, length = np.linalg.norm(xi - xo, axis=1), data.muscles[name].length
         line = kinds[name] == b"line"
         straight += int(line.sum())
         np.testing.assert_allclose(chord[line], length[line], rtol=1e-9, atol=1e-12)

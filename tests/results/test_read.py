@@ -42,13 +42,13 @@ def test_a_simulation_reads_back_as_written(pendulum):
         np.testing.assert_array_equal(stored.p, f["p"][()])
         np.testing.assert_array_equal(stored.multipliers, f["multipliers"][()])
         assert (
-            stored.diagnostics_attrs["max_constraint_residual"]
+            stored.diagnostics.max_constraint_residual
             == (f["diagnostics"].attrs["max_constraint_residual"])
         )
         for name in f["joints"]:
             np.testing.assert_array_equal(stored.joints[name].angle, f[f"joints/{name}/angle"])
         for key in f["diagnostics"]:
-            np.testing.assert_array_equal(stored.diagnostics[key], f[f"diagnostics/{key}"])
+            np.testing.assert_array_equal(getattr(stored.diagnostics, key), f[f"diagnostics/{key}"])
     assert stored.n_steps == n - 1 and stored.q.shape == (n, 12 * k)
     assert stored.model.bodies == [j["child"] for j in stored.model.joints]
     assert stored.dt == pytest.approx(stored.time[1] - stored.time[0])
@@ -64,9 +64,9 @@ def test_an_optimum_reads_back_with_its_solver_controls_and_muscles(shipped_resu
     assert stored.solver.attrs["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     assert stored.solver.x.ndim == 1 and stored.solver.lam_g is not None
     assert set(stored.activations) == set(stored.muscles)
-    for series in stored.muscles.values():
-        assert series["activation"].shape == (N,)
-        assert series["length"].shape == (N + 1,)
+    for m in stored.muscles.values():
+        assert m.activation.shape == (N,)
+        assert m.length.shape == (N + 1,)
     head = read_result(shipped_results["arm_lift"], arrays=False)
     assert head.kind is Kind.OPTIMAL_CONTROL and head.q is None
     assert head.solver.attrs["objective"] == stored.solver.attrs["objective"]

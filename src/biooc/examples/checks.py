@@ -42,9 +42,8 @@ def check_example(path: str | Path):
     report = CheckReport(path)
     result = read_result(path)
     stored = result.example_series()
-    E, W = result.diagnostics["energy_total"], result.diagnostics["muscle_work"]
-    echec = result.diagnostics["energy_error"]
-    eerr = result.diagnostics["energy_error_percent"]
+    d = result.diagnostics
+    E, W, echec, eerr = d.energy_total, d.muscle_work, d.energy_error, d.energy_error_percent
     time = result.time
     integrator = result.provenance.integrator
     try:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from biooc.results.stored import StoredResult
+from biooc.results.stored import StoredDiagnostics, StoredExampleMuscle, StoredResult
 
 EXAMPLE_NAMES = {"point_mass": "E1, point mass", "arm_lift": "E2, arm lift"}
 
@@ -26,8 +26,8 @@ class ExampleData:
     """One muscle example result as the report sees it. Arrays in SI units.
 
     ``time`` (N+1,) s; ``coordinates`` (N+1, n) (E1: the height q of the mass, m; E2: the
-    arm's 12 director coordinates, m for phi and 1 for the directors); ``muscle[key]`` (N+1,)
-    for ``length`` l_m (m), ``cc_length`` dl_CC (m), ``force`` F_m (N), ``activation`` A (1);
+    arm's 12 director coordinates, m for phi and 1 for the directors); ``muscle`` (N+1,) each:
+    ``length`` l_m (m), ``cc_length`` dl_CC (m), ``force`` F_m (N), ``activation`` A (1);
     ``energy_total`` (N+1,) J; ``muscle_work``, ``echec``, ``echec_state`` (N,) J per step;
     ``eerr`` (N,) % (NaN where the work is 0); for E2 ``angular_momentum`` (N+1, 3) kg m^2/s
     about the shoulder and ``lchec`` (N, 3) N m s, else None.
@@ -44,7 +44,7 @@ class ExampleData:
     resolved: dict
     time: np.ndarray
     coordinates: np.ndarray
-    muscle: dict[str, np.ndarray]
+    muscle: StoredExampleMuscle
     energy_total: np.ndarray
     muscle_work: np.ndarray
     echec: np.ndarray
@@ -52,7 +52,7 @@ class ExampleData:
     echec_state: np.ndarray
     angular_momentum: np.ndarray | None
     lchec: np.ndarray | None
-    diagnostics: dict
+    diagnostics: StoredDiagnostics
 
     # the attributes the index and the comparison pages read from every result
     solver = None
@@ -108,8 +108,7 @@ class ExampleData:
 
     @property
     def wall_time_s(self) -> float | None:
-        value = self.diagnostics.get("wall_time_s")
-        return None if value is None else float(value)
+        return self.diagnostics.wall_time_s
 
 
 def example_data(stored: StoredResult) -> ExampleData:
@@ -135,12 +134,12 @@ def example_data(stored: StoredResult) -> ExampleData:
         time=stored.time,
         coordinates=stored.coordinates,
         muscle=stored.muscle,
-        energy_total=d["energy_total"],
-        muscle_work=d["muscle_work"],
-        echec=d["energy_error"],
-        eerr=d["energy_error_percent"],
-        echec_state=d["energy_error_state"],
-        angular_momentum=d.get("angular_momentum"),
-        lchec=d.get("angular_momentum_error"),
-        diagnostics=dict(stored.diagnostics_attrs),
+        energy_total=d.energy_total,
+        muscle_work=d.muscle_work,
+        echec=d.energy_error,
+        eerr=d.energy_error_percent,
+        echec_state=d.energy_error_state,
+        angular_momentum=d.angular_momentum,
+        lchec=d.angular_momentum_error,
+        diagnostics=d,
     )

@@ -22,7 +22,7 @@ from biooc.examples.data import ExampleData
 from biooc.report.figures import XYZ, _margins, colour, save, write_overlay_figures
 
 EERR_YLIM = (-1.5, 2.0)  # % (the thesis' axis of Eerr)
-MUSCLE_PANELS = (
+MUSCLE_PANELS = (  # (attribute of StoredExampleMuscle, axis label, title)
     ("length", "l_m (m)", "muscle-tendon length"),
     ("cc_length", "dl_CC (m)", "contractile element length"),
     ("force", "F_m (N)", "muscle force"),
@@ -80,7 +80,7 @@ def fig_motion(data: ExampleData) -> Figure:
 def fig_muscle(data: ExampleData) -> Figure:
     fig, axes = _panels(2, 2, 5.0, 3.2)
     for ax, (key, ylabel, title) in zip(axes, MUSCLE_PANELS, strict=True):
-        ax.plot(data.time, data.muscle[key], color=colour(0))
+        ax.plot(data.time, getattr(data.muscle, key), color=colour(0))
         ax.set_xlabel("time (s)")
         ax.set_ylabel(ylabel)
         ax.set_title(title, fontsize="small")
@@ -226,7 +226,7 @@ def overlay_muscle(group: Sequence[ExampleData]) -> Figure:
         for ax, (key, _, _) in zip(axes, MUSCLE_PANELS, strict=True):
             ax.plot(
                 data.time,
-                data.muscle[key],
+                getattr(data.muscle, key),
                 color=colour(c),
                 lw=1,
                 ls="-" if c == 0 else "--",

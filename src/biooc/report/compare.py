@@ -116,7 +116,7 @@ def overlay_activations(group: list[ResultData]) -> Figure | None:
     fig, axes = _grid(len(names), width=3.6, height=2.8, ncols_max=4)
     for ax, name in zip(axes, names, strict=True):
         for c, data in enumerate(group):
-            _step(ax, data, data.muscles[name]["activation"], color=colour(c), label=label(data))
+            _step(ax, data, data.muscles[name].activation, color=colour(c), label=label(data))
         ax.set_title(name)
         ax.set_xlabel("time (s)")
         ax.set_ylabel("activation (1)")

@@ -22,11 +22,7 @@ from biooc.mechanics.bodies import (
     rotation_matrix_numeric,
 )
 from biooc.results.read import read_result
-from biooc.results.stored import Kind, StoredResult
-
-MUSCLE_KEYS = ("activation", "force", "velocity", "fl", "fv", "length")
-MUSCLE_DIRECTIONS = ("direction_origin", "direction_insertion")
-ACTIVATION_DYNAMICS_KEYS = ("excitation", "activation_node")  # with activation dynamics only
+from biooc.results.stored import Kind, StoredDiagnostics, StoredMuscle, StoredResult
 
 
 @dataclass
@@ -36,9 +32,10 @@ class ResultData:
     ``q`` is (n_nodes, 12 K); ``angles[joint]`` (n_nodes, r_J) rad; ``torques[joint]``
     (n_nodes - 1, r_J) N m; ``reaction_force``/``reaction_torque[joint]`` (n_nodes, 3) N, N m;
     ``energy`` kinetic/potential/total (n_nodes,) J; ``momentum_residual`` (n_nodes - 1, 3)
-    kg m^2/s; ``muscles[name][key]`` per interval (activation 1, force N, fl, fv, velocity
-    m/s) or per node (length m, directions (n_nodes, 3)); with activation dynamics also
-    ``excitation`` per interval and ``activation_node`` per node (1).
+    kg m^2/s; ``diagnostics`` the stored diagnostics (their attributes: residuals, wall
+    time, final point error); ``muscles[name]`` the stored
+    :class:`~biooc.results.stored.StoredMuscle` (activation, force, ... per interval; length,
+    directions per node; with activation dynamics excitation and activation_node).
     """
 
     path: Path
@@ -62,9 +59,9 @@ class ResultData:
     energy: dict[str, np.ndarray]
     momentum_residual: np.ndarray
     constraint_residual: np.ndarray
-    diagnostics: dict
+    diagnostics: StoredDiagnostics
     solver: dict | None
-    muscles: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    muscles: dict[str, StoredMuscle] = field(default_factory=dict)
     # a multi-start result (biooc solve --starts): one row per start and the spread's summary
     starts: list[dict] = field(default_factory=list)
     starts_summary: str = ""
@@ -122,14 +119,11 @@ def load_result(path: str | Path) -> ResultData | ExampleData:
         raise ResultError(msg) from exc
 
 
-def _muscle(name: str, series: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    out = {}
-    for k in MUSCLE_KEYS + MUSCLE_DIRECTIONS:
-        if k not in series:
-            raise KeyError(f"missing muscles/{name}/{k}")
-        out[k] = np.asarray(series[k], float)
-    out.update({k: np.asarray(series[k], float) for k in ACTIVATION_DYNAMICS_KEYS if k in series})
-    return out
+def _required(values: np.ndarray | None, name: str) -> np.ndarray:
+    """A stored diagnostic as float array; KeyError naming it when the file lacks it."""
+    if values is None:
+        raise KeyError(name)
+    return np.asarray(values, float)
 
 
 def result_data(stored: StoredResult) -> ResultData:
@@ -154,7 +148,6 @@ def result_data(stored: StoredResult) -> ResultData:
             force[j["name"]] = sj.reaction_force
             torque[j["name"]] = sj.reaction_torque
     d = stored.diagnostics
-    muscles = {name: _muscle(name, series) for name, series in stored.muscles.items()}
     solver = None
     starts, starts_summary = [], ""
     if stored.solver is not None:
@@ -182,14 +175,18 @@ def result_data(stored: StoredResult) -> ResultData:
         torques=torques,
         reaction_force=force,
         reaction_torque=torque,
-        energy={k: np.asarray(d[f"energy_{k}"], float) for k in ("kinetic", "potential", "total")},
-        momentum_residual=np.asarray(d["momentum_residual"], float).reshape(-1, 3),
-        constraint_residual=np.asarray(d["constraint_residual"], float),
-        diagnostics=dict(stored.diagnostics_attrs),
+        energy={
+            "kinetic": _required(d.energy_kinetic, "energy_kinetic"),
+            "potential": _required(d.energy_potential, "energy_potential"),
+            "total": _required(d.energy_total, "energy_total"),
+        },
+        momentum_residual=_required(d.momentum_residual, "momentum_residual").reshape(-1, 3),
+        constraint_residual=_required(d.constraint_residual, "constraint_residual"),
+        diagnostics=d,
         solver=solver,
         starts=starts,
         starts_summary=starts_summary,
-        muscles=muscles,
+        muscles=stored.muscles,
     )
 
 

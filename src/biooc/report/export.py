@@ -69,7 +69,7 @@ def example_table(data: ExampleData) -> Table:
     for key, unit in (("length", "m"), ("cc_length", "m"), ("force", "N"), ("activation", "1")):
         labels.append(f"muscle_{key}")
         units.append(unit)
-        cols.append(data.muscle[key])
+        cols.append(getattr(data.muscle, key))
     return Table(data.time, labels, units, np.column_stack(cols), "SI: s, m, N; activation 1")
 
 
@@ -121,7 +121,7 @@ def export_table(data: ResultData | ExampleData) -> Table:
     for name, m in data.muscles.items():
         labels += [f"{name}_activation", f"{name}_force"]
         units += ["1", "N"]
-        cols += [_hold(m["activation"], n), _hold(m["force"], n)]
+        cols += [_hold(m.activation, n), _hold(m.force, n)]
     values = np.column_stack(cols) if cols else np.zeros((n, 0))
     return Table(data.time, labels, units, values)
 

@@ -158,7 +158,7 @@ def fig_muscles(data: ResultData) -> Figure | None:
     )
     for ax, (key, ylabel) in zip(axes, panels, strict=True):
         for name, m in data.muscles.items():
-            _step(ax, data, m[key], color=colours[name], label=name)
+            _step(ax, data, getattr(m, key), color=colours[name], label=name)
         ax.set_xlabel("time (s)")
         ax.set_ylabel(ylabel)
     axes[1].set_ylim(-0.02, 1.02)
@@ -170,14 +170,14 @@ def fig_muscles(data: ResultData) -> Figure | None:
 def fig_excitations(data: ResultData) -> Figure | None:
     """Excitations (the controls, piecewise constant) and the activations they drive (states
     at the nodes), one panel per muscle; None without activation dynamics."""
-    names = [n for n, m in data.muscles.items() if "excitation" in m and "activation_node" in m]
+    names = [n for n, m in data.muscles.items() if m.has_activation_dynamics]
     if not names:
         return None
     fig, axes = _grid(len(names), width=4.0, height=2.8)
     for ax, name in zip(axes, names, strict=True):
         m = data.muscles[name]
-        _step(ax, data, m["excitation"], color=colour(0), label="excitation e")
-        ax.plot(data.time, m["activation_node"], color=colour(1), marker=".", label="activation a")
+        _step(ax, data, m.excitation, color=colour(0), label="excitation e")
+        ax.plot(data.time, m.activation_node, color=colour(1), marker=".", label="activation a")
         ax.set_title(name)
         ax.set_xlabel("time (s)")
         ax.set_ylabel("e, a (1)")
@@ -307,7 +307,7 @@ def fig_muscle_directions(data: ResultData) -> Figure | None:
             np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v), color="0.85", lw=0.5
         )
         for name, m in data.muscles.items():
-            d = m[key]
+            d = getattr(m, key)
             ax.plot(d[:, 0], d[:, 1], d[:, 2], "-", color=colours[name], lw=1.5, label=name)
             ax.scatter(*d[-1], color=colours[name], s=12)
         ax.set_box_aspect((1, 1, 1))

@@ -94,15 +94,15 @@ def summary_items(data: ResultData) -> list[tuple[str, str]]:
             (f"term {k[5:]}", number(v, ".6g")) for k, v in s.items() if k.startswith("term_")
         ]
     items += [
-        ("max constraint residual |g| (m or 1)", number(d.get("max_constraint_residual"), ".2e")),
-        ("max momentum residual (kg m^2/s)", number(d.get("max_momentum_residual"), ".2e")),
+        ("max constraint residual |g| (m or 1)", number(d.max_constraint_residual, ".2e")),
+        ("max momentum residual (kg m^2/s)", number(d.max_momentum_residual, ".2e")),
         ("energy drift E(T) - E(0) (J)", number(E[-1] - E[0], "+.3e")),
-        ("wall time (s)", number(d.get("wall_time_s"), ".3g")),
+        ("wall time (s)", number(d.wall_time_s, ".3g")),
     ]
-    if "final_point_error" in d:
+    if d.final_point_error is not None:
         items += [
-            ("final point error (m)", number(d["final_point_error"], ".2e")),
-            ("final momentum (N s)", number(d["final_momentum"], ".2e")),
+            ("final point error (m)", number(d.final_point_error, ".2e")),
+            ("final momentum (N s)", number(d.final_momentum, ".2e")),
         ]
     return items
 
@@ -188,8 +188,8 @@ def index_page(
                 e(s.get("criterion", "")),
                 number(s.get("objective"), ".6g"),
                 number(s.get("iterations"), "d"),
-                number(data.diagnostics.get("max_constraint_residual"), ".2e"),
-                number(data.diagnostics.get("max_momentum_residual"), ".2e"),
+                number(data.diagnostics.max_constraint_residual, ".2e"),
+                number(data.diagnostics.max_momentum_residual, ".2e"),
                 number(data.max_abs_echec, ".2e") if isinstance(data, ExampleData) else "",
             ]
         )
@@ -248,7 +248,7 @@ def compare_page(
                 number(s.get("wall_time_s"), ".3g"),
                 number(s.get("objective"), ".6g"),
                 number(data.time[-1] - data.time[0], ".4g"),
-                number(data.diagnostics.get("max_momentum_residual"), ".2e"),
+                number(data.diagnostics.max_momentum_residual, ".2e"),
             ]
         )
     parts.append(

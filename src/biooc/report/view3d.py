@@ -93,7 +93,7 @@ def figure(data: ResultData) -> dict:
             updates[u].append(_xyz(verts[n]))
 
     for name, (xo, xi) in muscle_endpoints(data).items():
-        act = data.muscles[name]["activation"]
+        act = data.muscles[name].activation
         dynamic.append(len(traces))
         traces.append(
             {

@@ -172,7 +172,7 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
             f"{TOL_CONSTRAINT:g}); q does not satisfy the joint and director constraints"
         )
     _compare(problems, "diagnostics/constraint_residual", diag.constraint_residual,
-             stored_diag.get("constraint_residual"), max(g_max, 1e-12), absolute=1e-12)  # fmt: skip
+             stored_diag.constraint_residual, max(g_max, 1e-12), absolute=1e-12)  # fmt: skip
 
     # discrete equations of motion and momenta
     if variational:
@@ -195,19 +195,16 @@ def check_result(path: str | Path, replay: bool = False) -> CheckReport:
             f"<= {TOL_DYNAMICS:g}, the discrete Noether theorem)"
         )
     _compare(problems, "diagnostics/momentum_residual", diag.momentum_residual,
-             stored_diag.get("momentum_residual"), L)  # fmt: skip
+             stored_diag.momentum_residual, L)  # fmt: skip
     _compare(problems, "diagnostics/angular_momentum", diag.angular_momentum,
-             stored_diag.get("angular_momentum"), L)  # fmt: skip
+             stored_diag.angular_momentum, L)  # fmt: skip
     E = max(float(np.abs(diag.energy_total).max()), float(np.abs(diag.energy_kinetic).max()))
     _compare(problems, "diagnostics/energy_total", diag.energy_total,
-             stored_diag.get("energy_total"), max(E, 1e-12))  # fmt: skip
-    for key, stored in (("max_constraint_residual", g_max),):
-        if (
-            key in s.diagnostics_attrs
-            and abs(float(s.diagnostics_attrs[key]) - stored) > 1e-12 + 1e-6 * stored
-        ):
-            problems.append(f"diagnostics attribute {key} = {float(s.diagnostics_attrs[key]):.3e}, "
-                            f"recomputed {stored:.3e}")  # fmt: skip
+             stored_diag.energy_total, max(E, 1e-12))  # fmt: skip
+    stored_g = stored_diag.max_constraint_residual
+    if stored_g is not None and abs(stored_g - g_max) > 1e-12 + 1e-6 * g_max:
+        problems.append(f"diagnostics attribute max_constraint_residual = {stored_g:.3e}, "
+                        f"recomputed {g_max:.3e}")  # fmt: skip
 
     if problem is not None:
         _check_bounds(report, problem, s, diag, p)
@@ -333,7 +330,7 @@ def _check_bounds(report: CheckReport, problem, s: StoredResult, diag, p) -> Non
     report.figures["final_point_error_m"] = miss
     if miss > TOL_TARGET:
         problems.append(f"final point misses its target by {miss:.2e} m")
-    stored_miss = s.diagnostics_attrs.get("final_point_error")
+    stored_miss = s.diagnostics.final_point_error
     if stored_miss is not None and abs(float(stored_miss) - miss) > 1e-10 + 1e-6 * miss:
         problems.append(
             f"diagnostics attribute final_point_error = {float(stored_miss):.3e} m, "
@@ -347,7 +344,7 @@ def _check_bounds(report: CheckReport, problem, s: StoredResult, diag, p) -> Non
         scale = max(float(np.abs(p).max()), 1e-12)
         if final > TOL_DYNAMICS * scale + 1e-12:
             problems.append(f"final momentum {final:.2e} N s; the motion should end at rest")
-    blocks = s.diagnostics_attrs.get("constraint_violation_by_block")
+    blocks = s.diagnostics.constraint_violation_by_block
     if blocks:
         for name, value in json.loads(blocks).items():
             if value > 1e-6:

@@ -27,8 +27,11 @@ from biooc.errors import ResultError
 from biooc.results.stored import (
     Kind,
     Provenance,
+    StoredDiagnostics,
+    StoredExampleMuscle,
     StoredJoint,
     StoredModel,
+    StoredMuscle,
     StoredResult,
     StoredScenario,
     StoredSolver,
@@ -197,7 +200,7 @@ def read_result(path: str | Path, *, sound: bool = True, arrays: bool = True) ->
 
 def _read(path: Path, f, kind: Kind, arrays: bool) -> StoredResult:
     d = _get(f, "diagnostics")
-    diagnostics_attrs = _attrs(d)
+    diagnostics_attrs = _diagnostics_attrs(d)
     sc = _get(f, "scenario")
     scenario = StoredScenario(
         text=_text(sc[()]),
@@ -220,8 +223,7 @@ def _read(path: Path, f, kind: Kind, arrays: bool) -> StoredResult:
         provenance=provenance,
         scenario=scenario,
         time=time,
-        diagnostics={},
-        diagnostics_attrs=diagnostics_attrs,
+        diagnostics=StoredDiagnostics(**diagnostics_attrs),
     )
     if "solver" in f:
         out.solver = StoredSolver(attrs=_attrs(f["solver"]))
@@ -233,6 +235,37 @@ def _read(path: Path, f, kind: Kind, arrays: bool) -> StoredResult:
         _read_example(f, out)
     else:
         _read_director(f, out)
+    return out
+
+
+_DIAGNOSTICS_NUMBERS = (
+    "max_constraint_residual",
+    "max_momentum_residual",
+    "wall_time_s",
+    "steps_per_second",
+    "final_point_error",
+    "final_momentum",
+    "max_abs_energy_error",
+)
+"""The numeric attributes of the ``diagnostics`` group (each optional)."""
+
+_DIRECTOR_DIAGNOSTICS = (
+    "energy_kinetic",
+    "energy_potential",
+    "energy_total",
+    "angular_momentum",
+    "momentum_residual",
+    "constraint_residual",
+    "newton_iterations",
+)
+"""The datasets of the ``diagnostics`` group of a director result (each optional)."""
+
+
+def _diagnostics_attrs(d) -> dict[str, Any]:
+    """The attributes of the ``diagnostics`` group as :class:`StoredDiagnostics` fields."""
+    out: dict[str, Any] = {k: float(d.attrs[k]) for k in _DIAGNOSTICS_NUMBERS if k in d.attrs}
+    if "constraint_violation_by_block" in d.attrs:
+        out["constraint_violation_by_block"] = _text(d.attrs["constraint_violation_by_block"])
     return out
 
 
@@ -253,7 +286,10 @@ def _read_sweep(g) -> StoredSweep:
 
 def _read_director(f, out: StoredResult) -> None:
     d = f["diagnostics"]
-    out.diagnostics = {k: np.asarray(d[k]) for k in d}
+    out.diagnostics = StoredDiagnostics(
+        **{k: np.asarray(d[k]) for k in _DIRECTOR_DIAGNOSTICS if k in d},
+        **_diagnostics_attrs(d),
+    )
     m = _get(f, "model")
     joints = json.loads(_text(_get(m, "joints")[()]))
     out.model = StoredModel(
@@ -294,7 +330,7 @@ def _read_director(f, out: StoredResult) -> None:
     if "time_step" in f:
         out.time_step = float(f["time_step"][()])
     if "muscles" in f:
-        out.muscles = {name: {k: np.asarray(g[k]) for k in g} for name, g in f["muscles"].items()}
+        out.muscles = {name: _read_muscle(g) for name, g in f["muscles"].items()}
     if "solver" in f:
         s = f["solver"]
 
@@ -313,6 +349,29 @@ def _read_director(f, out: StoredResult) -> None:
             starts=starts,
             starts_attrs=starts_attrs,
         )
+
+
+_MUSCLE_SERIES = (
+    "activation",
+    "force",
+    "velocity",
+    "fl",
+    "fv",
+    "length",
+    "direction_origin",
+    "direction_insertion",
+    "path_kind",
+)
+"""The datasets of ``muscles/<m>``, each required."""
+_ACTIVATION_DYNAMICS_SERIES = ("excitation", "activation_node")
+
+
+def _read_muscle(g) -> StoredMuscle:
+    """``muscles/<m>``; the activation dynamics series only where stored."""
+    series = {k: np.asarray(_get(g, k), float) for k in _MUSCLE_SERIES if k != "path_kind"}
+    series["path_kind"] = np.asarray(_get(g, "path_kind"))
+    series.update({k: np.asarray(g[k], float) for k in _ACTIVATION_DYNAMICS_SERIES if k in g})
+    return StoredMuscle(**series)
 
 
 EXAMPLE_MUSCLE_KEYS = ("length", "cc_length", "force", "activation")
@@ -337,7 +396,7 @@ def _read_example(f, out: StoredResult) -> None:
     coordinates = _array(f, "coordinates", nodes)
     out.coordinates = coordinates.reshape(len(time), -1)
     m = _get(f, "muscle")
-    out.muscle = {k: _array(m, k, nodes) for k in EXAMPLE_MUSCLE_KEYS}
+    out.muscle = StoredExampleMuscle(**{k: _array(m, k, nodes) for k in EXAMPLE_MUSCLE_KEYS})
     d = f["diagnostics"]
     diag = {"energy_total": _array(d, "energy_total", nodes)}
     diag.update({k: _array(d, k, steps) for k in _EXAMPLE_PER_STEP})
@@ -347,4 +406,4 @@ def _read_example(f, out: StoredResult) -> None:
         diag["angular_momentum_error"] = _array(d, "angular_momentum_error", steps).reshape(
             len(time) - 1, 3
         )
-    out.diagnostics = diag
+    out.diagnostics = StoredDiagnostics(**diag, **_diagnostics_attrs(d))

@@ -100,6 +100,88 @@ class StoredJoint:
 
 
 @dataclass(frozen=True)
+class StoredDiagnostics:
+    """The ``diagnostics`` group. A dataset is None when the file lacks it or was read
+    without arrays; an attribute None when the file lacks it.
+
+    Datasets of a simulation or optimal control result: ``energy_kinetic``,
+    ``energy_potential``, ``energy_total`` (N+1,) J; ``angular_momentum`` (N+1, 3) kg m^2/s
+    about the reference point; ``momentum_residual`` (N, 3) kg m^2/s; ``constraint_residual``
+    (N+1,) max |g| (m or 1); of the variational integrator ``newton_iterations`` (N,).
+    Of a muscle example (E1, E2): ``energy_total`` (N+1,) J; ``muscle_work`` (N,) J per step
+    (6.15); ``energy_error`` Echec (N,) J (6.14); ``energy_error_percent`` Eerr (N,) %
+    (6.16), NaN where the work is 0; ``energy_error_state`` (N,) J against the work as an
+    ODE state (NaN for the variational integrator); for E2 ``angular_momentum`` (N+1, 3)
+    kg m^2/s about the shoulder and ``angular_momentum_error`` Lchec (N, 3) N m s (6.18).
+
+    Attributes: ``max_constraint_residual`` (m or 1), ``max_momentum_residual``
+    (kg m^2/s), ``wall_time_s`` (s), ``steps_per_second``; of an optimal control result
+    ``final_point_error`` (m), ``final_momentum`` (N s) and
+    ``constraint_violation_by_block`` (JSON text: block -> violation); of a muscle example
+    ``max_abs_energy_error`` (J).
+    """
+
+    energy_total: np.ndarray | None = None
+    energy_kinetic: np.ndarray | None = None
+    energy_potential: np.ndarray | None = None
+    angular_momentum: np.ndarray | None = None
+    momentum_residual: np.ndarray | None = None
+    constraint_residual: np.ndarray | None = None
+    newton_iterations: np.ndarray | None = None
+    muscle_work: np.ndarray | None = None
+    energy_error: np.ndarray | None = None
+    energy_error_percent: np.ndarray | None = None
+    energy_error_state: np.ndarray | None = None
+    angular_momentum_error: np.ndarray | None = None
+    max_constraint_residual: float | None = None
+    max_momentum_residual: float | None = None
+    wall_time_s: float | None = None
+    steps_per_second: float | None = None
+    final_point_error: float | None = None
+    final_momentum: float | None = None
+    constraint_violation_by_block: str | None = None
+    max_abs_energy_error: float | None = None
+
+
+@dataclass(frozen=True)
+class StoredMuscle:
+    """``muscles/<m>`` of an optimal control result with muscles. Per interval (N,):
+    ``activation`` 1, ``force`` N, ``velocity`` m/s, ``fl``, ``fv`` 1; per node: ``length``
+    (N+1,) m, ``direction_origin``, ``direction_insertion`` (N+1, 3) unit vectors,
+    ``path_kind`` (N+1,) the path case (bytes). With activation dynamics also
+    ``excitation`` (N,) 1 and ``activation_node`` (N+1,) 1 (``activation`` is then the
+    midpoint of the node activations of each interval), else None."""
+
+    activation: np.ndarray
+    force: np.ndarray
+    velocity: np.ndarray
+    fl: np.ndarray
+    fv: np.ndarray
+    length: np.ndarray
+    direction_origin: np.ndarray
+    direction_insertion: np.ndarray
+    path_kind: np.ndarray
+    excitation: np.ndarray | None = None
+    activation_node: np.ndarray | None = None
+
+    @property
+    def has_activation_dynamics(self) -> bool:
+        return self.excitation is not None and self.activation_node is not None
+
+
+@dataclass(frozen=True)
+class StoredExampleMuscle:
+    """``muscle`` of a muscle example (E1, E2), per node (N+1,): the muscle-tendon length
+    ``length`` l_m m, the contractile element length ``cc_length`` dl_CC m, the ``force``
+    F_m N and the ``activation`` A 1."""
+
+    length: np.ndarray
+    cc_length: np.ndarray
+    force: np.ndarray
+    activation: np.ndarray
+
+
+@dataclass(frozen=True)
 class StoredSolver:
     """The ``solver`` group of an optimal control result: its attributes (status, success,
     iterations, objective, criterion, terms, options, provenance; text decoded), the NLP
@@ -174,14 +256,12 @@ class StoredResult:
     """One result file, read. Arrays in SI units (the layout of :mod:`biooc.results.hdf5`).
 
     Every kind has ``kind``, ``provenance``, ``scenario``, ``time`` (N+1,) s and the
-    ``diagnostics`` datasets and attributes. A simulation or optimal control result
+    ``diagnostics`` (:class:`StoredDiagnostics`). A simulation or optimal control result
     (``is_director``) also has ``model``, ``q``, ``p`` (N+1, 12K), ``multipliers`` (N+1, m),
     ``com[body]`` (N+1, 3), ``joints``; an optimal control result ``controls`` (N, n_c) N m,
     ``control_joints`` (joint -> [start, stop] columns), ``time_step`` s, ``solver``, and with
-    muscles ``muscles[name][key]`` (activation, force, velocity, fl, fv per interval; length,
-    directions, path_kind per node; with activation dynamics excitation, activation_node).
-    A muscle example (E1, E2) has ``coordinates`` (N+1, n) and ``muscle[key]`` (N+1,) for
-    length, cc_length, force, activation instead.
+    muscles ``muscles[name]`` (:class:`StoredMuscle`). A muscle example (E1, E2) has
+    ``coordinates`` (N+1, n) and ``muscle`` (:class:`StoredExampleMuscle`) instead.
     """
 
     path: Path
@@ -189,8 +269,7 @@ class StoredResult:
     provenance: Provenance
     scenario: StoredScenario
     time: np.ndarray
-    diagnostics: dict[str, np.ndarray]
-    diagnostics_attrs: dict[str, Any]
+    diagnostics: StoredDiagnostics
     model: StoredModel | None = None
     q: np.ndarray | None = None
     p: np.ndarray | None = None
@@ -200,11 +279,11 @@ class StoredResult:
     controls: np.ndarray | None = None
     control_joints: dict[str, list[int]] = field(default_factory=dict)
     time_step: float | None = None
-    muscles: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    muscles: dict[str, StoredMuscle] = field(default_factory=dict)
     solver: StoredSolver | None = None
     sweep: StoredSweep | None = None
     coordinates: np.ndarray | None = None
-    muscle: dict[str, np.ndarray] = field(default_factory=dict)
+    muscle: StoredExampleMuscle | None = None
 
     @property
     def n_steps(self) -> int:
@@ -223,37 +302,42 @@ class StoredResult:
             return self.time_step
         return float(self.time[1] - self.time[0])
 
-    def muscle_series(self, key: str) -> dict[str, np.ndarray]:
-        """``muscles/<m>/<key>`` of every muscle that stores it, by muscle name."""
-        return {name: g[key] for name, g in self.muscles.items() if key in g}
-
     @property
     def activations(self) -> dict[str, np.ndarray]:
         """The muscle activations on each interval (N,), by muscle name."""
-        return self.muscle_series("activation")
+        return {name: m.activation for name, m in self.muscles.items()}
 
     @property
     def excitations(self) -> dict[str, np.ndarray]:
         """With activation dynamics: the excitations on each interval (N,), by muscle name."""
-        return self.muscle_series("excitation")
+        return {n: m.excitation for n, m in self.muscles.items() if m.excitation is not None}
 
     @property
     def activation_nodes(self) -> dict[str, np.ndarray]:
         """With activation dynamics: the activation states at the nodes (N+1,)."""
-        return self.muscle_series("activation_node")
+        return {
+            n: m.activation_node for n, m in self.muscles.items() if m.activation_node is not None
+        }
 
     def example_series(self) -> dict[str, np.ndarray]:
         """The series of a muscle example by dataset path, as ``biooc check`` names them and
         :func:`biooc.results.example_hdf5.run_series` gives a run's: ``coordinates``,
         ``muscle/<key>``, ``diagnostics/energy_total``, ``diagnostics/muscle_work`` and, for
         E2, ``diagnostics/angular_momentum``."""
-        d = self.diagnostics
+        d, m = self.diagnostics, self.muscle
         series = {"coordinates": self.coordinates}
-        series.update({f"muscle/{k}": v for k, v in self.muscle.items()})
-        series["diagnostics/energy_total"] = d["energy_total"]
-        series["diagnostics/muscle_work"] = d["muscle_work"]
-        if "angular_momentum" in d:
-            series["diagnostics/angular_momentum"] = d["angular_momentum"]
+        series.update(
+            {
+                "muscle/length": m.length,
+                "muscle/cc_length": m.cc_length,
+                "muscle/force": m.force,
+                "muscle/activation": m.activation,
+            }
+        )
+        series["diagnostics/energy_total"] = d.energy_total
+        series["diagnostics/muscle_work"] = d.muscle_work
+        if d.angular_momentum is not None:
+            series["diagnostics/angular_momentum"] = d.angular_momentum
         return series
 
     @property

@@ -21,6 +21,13 @@ def _solver_cells(stored) -> tuple[str, str, str]:
     return s.status, s.criterion, f"{s.objective:.6g}"
 
 
+def _present(value, name: str):
+    """``value``; KeyError naming the diagnostic when the file lacks it (None)."""
+    if value is None:
+        raise KeyError(name)
+    return value
+
+
 def report_results(paths: list[Path], *, output: Path | None = None, site: bool = True) -> None:
     """Print a table summarising result files, then (``site``) build the report site in
     ``output`` (default ``report/`` beside the first file), see :mod:`biooc.report.site`.
@@ -54,17 +61,17 @@ def report_results(paths: list[Path], *, output: Path | None = None, site: bool 
         table.add_column(col)
     for path in paths:
         stored = read_result(path)
-        d, attrs = stored.diagnostics, stored.diagnostics_attrs
+        d = stored.diagnostics
         try:
-            E = d["energy_total"]
+            E = _present(d.energy_total, "energy_total")
             if stored.kind is Kind.MUSCLE_EXAMPLE:
                 # E changes by the muscle work; its balance error is Echec (6.14)
-                echec = np.max(np.abs(d["energy_error"]))
+                echec = np.max(np.abs(_present(d.energy_error, "energy_error")))
                 residuals = ("", "", "", f"{echec:.2e}")
             else:
                 residuals = (
-                    f"{attrs['max_constraint_residual']:.2e}",
-                    f"{attrs['max_momentum_residual']:.2e}",
+                    f"{_present(d.max_constraint_residual, 'max_constraint_residual'):.2e}",
+                    f"{_present(d.max_momentum_residual, 'max_momentum_residual'):.2e}",
                     f"{E[-1] - E[0]:+.3e}",
                     "",
                 )
@@ -75,7 +82,7 @@ def report_results(paths: list[Path], *, output: Path | None = None, site: bool 
                 stored.provenance.integrator,
                 str(stored.n_steps),
                 *residuals,
-                f"{attrs['wall_time_s']:.2f}",
+                f"{_present(d.wall_time_s, 'wall_time_s'):.2f}",
                 *_solver_cells(stored),
             )
         except KeyError as exc:
