@@ -163,8 +163,8 @@ def _run_starts(loaded, scenario: Path, out: Path, starts: int, *, criterion, no
         best = min(ok, key=lambda r: r["objective"]) if ok else None
         chosen = best or next((r for r in rows if r["status"] != "error"), None)
         if chosen is None:
-            errors = "; ".join(f"seed {t.seed}: {o.error}" for t, o in zip(tasks, outcomes,
-                                                                           strict=True))  # fmt: skip
+            pairs = zip(tasks, outcomes, strict=True)
+            errors = "; ".join(f"seed {t.seed}: {o.error}" for t, o in pairs)
             from biooc.errors import BioocError
 
             raise BioocError(f"no start produced a result: {errors}")
