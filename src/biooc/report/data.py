@@ -22,7 +22,13 @@ from biooc.mechanics.bodies import (
     rotation_matrix_numeric,
 )
 from biooc.results.read import read_result
-from biooc.results.stored import Kind, StoredDiagnostics, StoredMuscle, StoredResult
+from biooc.results.stored import (
+    Kind,
+    StoredDiagnostics,
+    StoredMuscle,
+    StoredResult,
+    StoredSolver,
+)
 
 
 @dataclass
@@ -60,7 +66,7 @@ class ResultData:
     momentum_residual: np.ndarray
     constraint_residual: np.ndarray
     diagnostics: StoredDiagnostics
-    solver: dict | None
+    solver: StoredSolver | None
     muscles: dict[str, StoredMuscle] = field(default_factory=dict)
     # a multi-start result (biooc solve --starts): one row per start and the spread's summary
     starts: list[dict] = field(default_factory=list)
@@ -73,7 +79,7 @@ class ResultData:
     @property
     def criterion(self) -> str:
         """The optimised criterion (``1*effort``), empty for a simulation."""
-        return str(self.solver.get("criterion", "")) if self.solver else ""
+        return self.solver.criterion if self.solver else ""
 
     @property
     def problem(self) -> dict:
@@ -148,14 +154,10 @@ def result_data(stored: StoredResult) -> ResultData:
             force[j["name"]] = sj.reaction_force
             torque[j["name"]] = sj.reaction_torque
     d = stored.diagnostics
-    solver = None
+    solver = stored.solver
     starts, starts_summary = [], ""
-    if stored.solver is not None:
-        solver = dict(stored.solver.attrs)
-        if stored.solver.starts_attrs or stored.solver.starts:
-            starts = stored.solver.start_rows
-            starts_summary = str(stored.solver.starts_attrs.get("summary", ""))
-            solver["starts_best_seed"] = int(stored.solver.starts_attrs.get("best_seed", -1))
+    if solver is not None and solver.has_starts:
+        starts, starts_summary = solver.start_rows, solver.starts_summary
     return ResultData(
         path=stored.path,
         name=stored.provenance.scenario_name,

@@ -81,18 +81,15 @@ def summary_items(data: ResultData) -> list[tuple[str, str]]:
         items += [
             (
                 "solver status",
-                f'<span class="status {"ok" if s.get("success") else "fail"}">'
-                f"{e(s.get('status', ''))}</span>",
+                f'<span class="status {"ok" if s.success else "fail"}">{e(s.status)}</span>',
             ),
-            ("criterion", e(s.get("criterion", ""))),
-            ("objective", number(s.get("objective"), ".6g")),
-            ("iterations", number(s.get("iterations"), "d")),
-            ("solver wall time (s)", number(s.get("wall_time_s"), ".3g")),
-            ("NLP constraint violation", number(s.get("constraint_violation"), ".2e")),
+            ("criterion", e(s.criterion)),
+            ("objective", number(s.objective, ".6g")),
+            ("iterations", number(s.iterations, "d")),
+            ("solver wall time (s)", number(s.wall_time_s, ".3g")),
+            ("NLP constraint violation", number(s.constraint_violation, ".2e")),
         ]
-        items += [
-            (f"term {k[5:]}", number(v, ".6g")) for k, v in s.items() if k.startswith("term_")
-        ]
+        items += [(f"term {k}", number(v, ".6g")) for k, v in s.terms.items()]
     items += [
         ("max constraint residual |g| (m or 1)", number(d.max_constraint_residual, ".2e")),
         ("max momentum residual (kg m^2/s)", number(d.max_momentum_residual, ".2e")),
@@ -151,7 +148,7 @@ def result_page(
 def _starts_table(data: ResultData) -> str:
     """The starts of a multi-start result: the spread, and one row per start (the written
     one marked)."""
-    best = data.solver.get("starts_best_seed") if data.solver else None
+    best = data.solver.best_seed if data.solver else None
     rows = []
     for r in data.starts:
         mark = " (written)" if r.get("seed") == best else ""
@@ -176,7 +173,7 @@ def index_page(
     """The index: every result (data, page href) and every comparison (scenario, href, n)."""
     rows = []
     for data, href in entries:
-        s = data.solver or {}
+        s = data.solver
         rows.append(
             [
                 f'<a href="{e(href)}">{e(data.path.name)}</a>',
@@ -184,10 +181,10 @@ def index_page(
                 e(data.kind),
                 e(data.integrator),
                 e(data.n_nodes - 1),
-                e(s.get("status", "")),
-                e(s.get("criterion", "")),
-                number(s.get("objective"), ".6g"),
-                number(s.get("iterations"), "d"),
+                e(s.status if s else ""),
+                e(s.criterion if s else ""),
+                number(s.objective if s else None, ".6g"),
+                number(s.iterations if s else None, "d"),
                 number(data.diagnostics.max_constraint_residual, ".2e"),
                 number(data.diagnostics.max_momentum_residual, ".2e"),
                 number(data.max_abs_echec, ".2e") if isinstance(data, ExampleData) else "",
@@ -238,15 +235,15 @@ def compare_page(
         parts.append(f'<p class="description">{e(description)}</p>')
     rows = []
     for data, href in entries:
-        s = data.solver or {}
+        s = data.solver
         rows.append(
             [
                 f'<a href="{e(href)}">{e(data.path.name)}</a>',
-                e(s.get("criterion", data.kind)),
-                e(s.get("status", "")),
-                number(s.get("iterations"), "d"),
-                number(s.get("wall_time_s"), ".3g"),
-                number(s.get("objective"), ".6g"),
+                e(s.criterion if s else data.kind),
+                e(s.status if s else ""),
+                number(s.iterations if s else None, "d"),
+                number(s.wall_time_s if s else None, ".3g"),
+                number(s.objective if s else None, ".6g"),
                 number(data.time[-1] - data.time[0], ".4g"),
                 number(data.diagnostics.max_momentum_residual, ".2e"),
             ]

@@ -223,6 +223,31 @@ class StoredSolver:
         return float(self.attrs["wall_time_s"])
 
     @property
+    def constraint_violation(self) -> float:
+        """The NLP's constraint violation at the optimum."""
+        return float(self.attrs["constraint_violation"])
+
+    @property
+    def terms(self) -> dict[str, Any]:
+        """The value of each term of the criterion, by term name."""
+        return {k.removeprefix("term_"): v for k, v in self.attrs.items() if k.startswith("term_")}
+
+    @property
+    def has_starts(self) -> bool:
+        """A multi-start result (``biooc solve --starts``)."""
+        return bool(self.starts_attrs or self.starts)
+
+    @property
+    def starts_summary(self) -> str:
+        """The spread of a multi-start solve, one line ("" when not stored)."""
+        return str(self.starts_attrs.get("summary", ""))
+
+    @property
+    def best_seed(self) -> int:
+        """The seed of the start the file holds (-1 when not stored)."""
+        return int(self.starts_attrs.get("best_seed", -1))
+
+    @property
     def start_rows(self) -> list[dict[str, Any]]:
         """The ``starts`` columns as one row per start, plain Python values."""
         n = len(self.starts.get("seed", ()))
