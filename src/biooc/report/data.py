@@ -28,6 +28,7 @@ from biooc.results.stored import (
     StoredMuscle,
     StoredResult,
     StoredSolver,
+    StoredStart,
 )
 
 
@@ -69,7 +70,7 @@ class ResultData:
     solver: StoredSolver | None
     muscles: dict[str, StoredMuscle] = field(default_factory=dict)
     # a multi-start result (biooc solve --starts): one row per start and the spread's summary
-    starts: list[dict] = field(default_factory=list)
+    starts: list[StoredStart] = field(default_factory=list)
     starts_summary: str = ""
 
     @property

@@ -151,12 +151,12 @@ def _starts_table(data: ResultData) -> str:
     best = data.solver.best_seed if data.solver else None
     rows = []
     for r in data.starts:
-        mark = " (written)" if r.get("seed") == best else ""
+        mark = " (written)" if r.seed == best else ""
         rows.append(
             "<tr>"
-            f"<td>{e(r.get('seed'))}{e(mark)}</td><td>{e(r.get('status', ''))}</td>"
-            f"<td>{number(r.get('iterations'), 'd')}</td><td>{number(r.get('objective'), '.6g')}</td>"
-            f"<td>{number(r.get('wall_time_s'), '.3g')}</td>"
+            f"<td>{e(r.seed)}{e(mark)}</td><td>{e(r.status)}</td>"
+            f"<td>{number(r.iterations, 'd')}</td><td>{number(r.objective, '.6g')}</td>"
+            f"<td>{number(r.wall_time_s, '.3g')}</td>"
             "</tr>"
         )
     head = "<tr><th>seed</th><th>status</th><th>iterations</th><th>objective</th><th>wall time (s)</th></tr>"

@@ -182,6 +182,20 @@ class StoredExampleMuscle:
 
 
 @dataclass(frozen=True)
+class StoredStart:
+    """One start of a multi-start solve (a row of ``solver/starts``): its seed, whether
+    Ipopt succeeded, its iterations, objective (the criterion's unit), Ipopt's wall time
+    (s) and return status."""
+
+    seed: int
+    success: bool
+    iterations: int
+    objective: float
+    wall_time_s: float
+    status: str
+
+
+@dataclass(frozen=True)
 class StoredSolver:
     """The ``solver`` group of an optimal control result: its attributes (status, success,
     iterations, objective, criterion, terms, options, provenance; text decoded), the NLP
@@ -248,15 +262,19 @@ class StoredSolver:
         return int(self.starts_attrs.get("best_seed", -1))
 
     @property
-    def start_rows(self) -> list[dict[str, Any]]:
-        """The ``starts`` columns as one row per start, plain Python values."""
-        n = len(self.starts.get("seed", ()))
+    def start_rows(self) -> list[StoredStart]:
+        """The ``starts`` columns as one :class:`StoredStart` per start."""
+        s = self.starts
         return [
-            {
-                k: (v[i].item() if isinstance(v[i], np.generic) else v[i])
-                for k, v in self.starts.items()
-            }
-            for i in range(n)
+            StoredStart(
+                seed=int(s["seed"][i]),
+                success=bool(s["success"][i]),
+                iterations=int(s["iterations"][i]),
+                objective=float(s["objective"][i]),
+                wall_time_s=float(s["wall_time_s"][i]),
+                status=str(s["status"][i]),
+            )
+            for i in range(len(s.get("seed", ())))
         ]
 
 
