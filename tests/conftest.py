@@ -20,6 +20,7 @@ os.environ["BIOOC_COMPILE"] = "off"
 def pytest_sessionfinish(session, exitstatus):
     shutil.rmtree(_CACHE, ignore_errors=True)
 
+
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 # Time steps per solve: coarse enough to keep the suite fast, fine enough that every scenario

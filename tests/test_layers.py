@@ -218,8 +218,12 @@ def test_the_check_sees_an_upward_import_added_to_the_real_package(tmp_path):
 
     shutil.copytree(SRC / "biooc", tmp_path / "biooc")
     chain = tmp_path / "biooc" / "mechanics" / "chain.py"
-    chain.write_text(chain.read_text() + "\n\ndef _up():\n    from biooc.run import solve\n")
-    assert "upward import: biooc.mechanics.chain -> biooc.run" in violations(tmp_path)
+    chain.write_text(
+        chain.read_text() + "\n\ndef _up():\n    from biooc.run.solve import run_solve\n"
+    )
+    found = violations(tmp_path)
+    assert "upward import: biooc.mechanics.chain -> biooc.run.solve" in found
+    assert violations() == []  # the package itself is untouched
 
 
 if __name__ == "__main__":

@@ -167,6 +167,7 @@ def solve(
     Ipopt at its next iteration; nothing is written unless --keep-partial).
     """
     from biooc.run.solve import run_solve
+
     if starts is not None and not 1 <= starts <= 64:
         raise typer.BadParameter(f"must be between 1 and 64, got {starts}", param_hint="--starts")
     _check_workers(workers, None)

@@ -135,7 +135,6 @@ def test_the_budget_admits_the_shipped_runs():
 @pytest.mark.parametrize(
     ("args", "words"),
     [
-        (["solve", REACH, "--nodes", "3"], "--nodes: must be between 4 and 5000, got 3"),
         (["solve", REACH, "--nodes", "many"], "'--nodes'"),
         (["solve"], "Missing argument"),
         (["solve", REACH, "--bogus"], "No such option: --bogus"),

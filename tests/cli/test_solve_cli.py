@@ -181,7 +181,10 @@ def test_compare_without_a_scenario_runs_every_shipped_one_and_shares_builds(tmp
     with csv_path.open(newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert [(r["scenario"], r["criterion"]) for r in rows] == [
-        ("reach", "effort"), ("reach", "jerk"), ("steering", "effort"), ("steering", "jerk")
+        ("reach", "effort"),
+        ("reach", "jerk"),
+        ("steering", "effort"),
+        ("steering", "jerk"),
     ]
     assert [r["built"] for r in rows] == ["True", "False", "True", "False"]
     by = {(r["scenario"], r["criterion"]): r for r in rows}
@@ -230,9 +233,8 @@ def test_starts_must_be_in_range_and_exclude_init(tmp_path):
     assert "--starts" in assert_one_line_error(proc, 2)
     previous = tmp_path / "previous.h5"
     previous.write_bytes(b"not read: refused before")
-    proc = biooc_cli(
-        "solve", SCENARIOS / "reach.yaml", "--starts", "2", "--init", previous, "-o", tmp_path / "r.h5"
-    )  # fmt: skip
+    args = ["--starts", "2", "--init", previous, "-o", tmp_path / "r.h5"]
+    proc = biooc_cli("solve", SCENARIOS / "reach.yaml", *args)
     assert "solver.starts" in assert_one_line_error(proc, 2)
     assert not (tmp_path / "r.h5").exists()
 

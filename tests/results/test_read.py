@@ -50,7 +50,7 @@ def test_a_simulation_reads_back_as_written(pendulum):
         for key in f["diagnostics"]:
             np.testing.assert_array_equal(getattr(stored.diagnostics, key), f[f"diagnostics/{key}"])
     assert stored.n_steps == n - 1 and stored.q.shape == (n, 12 * k)
-    assert stored.model.bodies == [j["child"] for j in stored.model.joints]
+    assert stored.model.bodies == [j.child for j in stored.model.joints]
     assert stored.dt == pytest.approx(stored.time[1] - stored.time[0])
     assert stored.solver is None and stored.controls is None and not stored.muscles
 

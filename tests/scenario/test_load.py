@@ -296,3 +296,10 @@ def test_a_bad_n_is_an_error_of_the_schema_naming_where_it_came_from(steps, word
 def test_n_for_a_scenario_without_a_problem_is_an_error() -> None:
     with pytest.raises(ScenarioError, match="no 'problem' section, so N"):
         load_scenario(SHIPPED / "pendulum3.yaml", steps=12)
+
+
+def test_steps_and_criterion_together_keep_both() -> None:
+    """compare loads each criterion at --nodes: the criterion is the objective and N is set."""
+    loaded = load_scenario(SHIPPED / "finger_grasp.yaml", criterion="jerk", steps=8)
+    assert loaded.spec.problem.steps == 8
+    assert [c for c in loaded.spec.problem.criteria] == ["jerk"]

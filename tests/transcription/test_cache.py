@@ -150,7 +150,7 @@ def test_ctrl_c_during_compilation_leaves_no_partial_entry(root, tmp_path):
     key = cache_store.entry_key(fn, 2)
     # a compiler that takes its time, so that the signal arrives while it runs
     slow = tmp_path / "slowcc"
-    slow.write_text(f"#!/bin/sh\nsleep 30\nexec {cache_compile.compiler()} \"$@\"\n")
+    slow.write_text(f'#!/bin/sh\nsleep 30\nexec {cache_compile.compiler()} "$@"\n')
     slow.chmod(0o755)
     env = dict(os.environ, CC=str(slow))
     proc = subprocess.Popen(

@@ -194,8 +194,9 @@ def test_jerk_of_a_body_point_with_ghost_nodes(evaluated):
 
 def test_jerk_effort_tie_break_is_a_term_of_its_own():
     weight = 3.5
-    problem = pendulum_problem([Criterion("jerk", 2.0, {"body": "rod", "point": TIP,
-                                                         "effort_weight": weight})])
+    problem = pendulum_problem(
+        [Criterion("jerk", 2.0, {"body": "rod", "point": TIP, "effort_weight": weight})]
+    )
     tr = transcribe(problem)
     q = np.array([configuration(t) for t in THETA])
     x = tr.layout.pack({"q": q, "u": np.diff(THETA)[:, None], "c": CONTROLS})

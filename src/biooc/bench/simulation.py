@@ -1,5 +1,4 @@
-"""The forward simulation speed of the variational integrator.
-"""
+"""The forward simulation speed of the variational integrator."""
 
 from __future__ import annotations
 

@@ -28,7 +28,7 @@ def overlay_angles(group: list[ResultData]) -> Figure:
     fig, axes = _grid(len(joints))
     for ax, j in zip(axes, joints, strict=True):
         for c, data in enumerate(group):
-            a = np.degrees(data.angles[j["name"]])
+            a = np.degrees(data.angles[j.name])
             for i, dof in enumerate(dof_labels(data, j)):
                 ax.plot(
                     data.time,
@@ -37,7 +37,7 @@ def overlay_angles(group: list[ResultData]) -> Figure:
                     color=colour(c),
                     label=f"{label(data)}: {dof}",
                 )
-        ax.set_title(j["name"])
+        ax.set_title(j.name)
         ax.set_xlabel("time (s)")
         ax.set_ylabel("angle (deg)")
     axes[0].legend(fontsize="x-small", loc="upper right")
@@ -46,13 +46,13 @@ def overlay_angles(group: list[ResultData]) -> Figure:
 
 
 def overlay_torques(group: list[ResultData]) -> Figure | None:
-    joints = [j for j in group[0].joints if all(j["name"] in d.torques for d in group)]
+    joints = [j for j in group[0].joints if all(j.name in d.torques for d in group)]
     if not joints:
         return None
     fig, axes = _grid(len(joints))
     for ax, j in zip(axes, joints, strict=True):
         for c, data in enumerate(group):
-            tau = data.torques[j["name"]]
+            tau = data.torques[j.name]
             for i in range(tau.shape[1]):
                 _step(
                     ax,
@@ -62,7 +62,7 @@ def overlay_torques(group: list[ResultData]) -> Figure | None:
                     ls=LINESTYLES[i % 4],
                     label=f"{label(data)}: {i + 1}",
                 )
-        ax.set_title(j["name"])
+        ax.set_title(j.name)
         ax.set_xlabel("time (s)")
         ax.set_ylabel("torque (N m)")
     axes[0].legend(fontsize="x-small", loc="upper right")

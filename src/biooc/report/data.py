@@ -25,6 +25,7 @@ from biooc.results.read import read_result
 from biooc.results.stored import (
     Kind,
     StoredDiagnostics,
+    StoredJointSpec,
     StoredMuscle,
     StoredResult,
     StoredSolver,
@@ -58,7 +59,7 @@ class ResultData:
     bodies: list[str]
     mass: np.ndarray
     inertia: np.ndarray
-    joints: list[dict]
+    joints: list[StoredJointSpec]
     angles: dict[str, np.ndarray]
     torques: dict[str, np.ndarray]
     reaction_force: dict[str, np.ndarray]
@@ -147,13 +148,13 @@ def result_data(stored: StoredResult) -> ResultData:
     model = stored.model
     angles, torques, force, torque = {}, {}, {}, {}
     for j in model.joints:
-        sj = stored.joints[j["name"]]
-        angles[j["name"]] = sj.angle
+        sj = stored.joints[j.name]
+        angles[j.name] = sj.angle
         if sj.torque is not None:
-            torques[j["name"]] = sj.torque
+            torques[j.name] = sj.torque
         if sj.reaction_force is not None:
-            force[j["name"]] = sj.reaction_force
-            torque[j["name"]] = sj.reaction_torque
+            force[j.name] = sj.reaction_force
+            torque[j.name] = sj.reaction_torque
     d = stored.diagnostics
     solver = stored.solver
     starts, starts_summary = [], ""
@@ -212,14 +213,14 @@ def attachment_path(data: ResultData, attachment: dict) -> np.ndarray:
         return np.broadcast_to(point, (data.n_nodes, 3)).copy()
     if not attachment.get("joint"):
         return data.body_point(body, point)
-    joint = next(j for j in data.joints if j["name"] == attachment["joint"])
+    joint = next(j for j in data.joints if j.name == attachment["joint"])
     phi, R_c = data.frame(body)
-    n1 = _unit(joint["axes"][0])
-    if joint["parent"] == "ground":
+    n1 = _unit(joint.axes[0])
+    if joint.parent == "ground":
         e1 = np.broadcast_to(n1, phi.shape)
     else:
-        e1 = data.frame(joint["parent"])[1] @ n1
-    e3 = R_c @ _unit(joint["axes"][1])
+        e1 = data.frame(joint.parent)[1] @ n1
+    e3 = R_c @ _unit(joint.axes[1])
     e2 = np.cross(e3, e1)
     return phi + point[0] * e1 + point[1] * e2 + point[2] * e3
 
@@ -306,12 +307,12 @@ def log_spiral_curve(path: np.ndarray, center, normal, samples: int = 200) -> np
     )
 
 
-def dof_labels(data: ResultData, joint: dict) -> list[str]:
+def dof_labels(data: ResultData, joint: StoredJointSpec) -> list[str]:
     """Names of a joint's minimal coordinates, in the order stored in ``joints/<j>/angle``."""
-    n = data.angles[joint["name"]].shape[1]
-    kind = joint["type"]
+    n = data.angles[joint.name].shape[1]
+    kind = joint.type
     if kind == "revolute":
-        return [joint["name"]]
+        return [joint.name]
     if kind == "cardan":
-        return [f"{joint['name']} 1 (parent axis)", f"{joint['name']} 2 (child axis)"][:n]
-    return [f"{joint['name']} {ax}" for ax in "xyz"][:n]
+        return [f"{joint.name} 1 (parent axis)", f"{joint.name} 2 (child axis)"][:n]
+    return [f"{joint.name} {ax}" for ax in "xyz"][:n]

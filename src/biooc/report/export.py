@@ -84,38 +84,38 @@ def export_table(data: ResultData | ExampleData) -> Table:
     labels, units, cols = [], [], []
     coords = _coordinates(data)
     for j in data.joints:
-        a = data.angles[j["name"]]
-        if j["name"] in coords and j["type"] == "spherical":  # an OpenSim BallJoint
+        a = data.angles[j.name]
+        if j.name in coords and j.type == "spherical":  # an OpenSim BallJoint
             from biooc.scenario.osim_base import ball_coordinates
 
             values = np.array([ball_coordinates(row) for row in a])
-            for k, c in enumerate(coords[j["name"]]):
+            for k, c in enumerate(coords[j.name]):
                 labels.append(c["name"])
                 units.append("rad")
                 cols.append(values[:, k])
             continue
         for k in range(a.shape[1]):
-            c = coords.get(j["name"])
+            c = coords.get(j.name)
             if c is not None:
                 labels.append(c[k]["name"])
                 cols.append((a[:, k] - c[k].get("offset", 0.0)) / c[k].get("scale", 1.0))
             else:
-                labels.append(f"{j['name']}_{k + 1}")
+                labels.append(f"{j.name}_{k + 1}")
                 cols.append(a[:, k])
             units.append("rad")
     for j in data.joints:
-        if j["name"] not in data.torques:
+        if j.name not in data.torques:
             continue
-        tau = _hold(data.torques[j["name"]], n)
+        tau = _hold(data.torques[j.name], n)
         for k in range(tau.shape[1]):
-            c = coords.get(j["name"])
-            if c is not None and j["type"] != "spherical":
+            c = coords.get(j.name)
+            if c is not None and j.type != "spherical":
                 labels.append(f"{c[k]['name']}_moment")
                 units.append("N m")
                 cols.append(tau[:, k] * c[k].get("scale", 1.0))  # d theta / d q
                 continue
-            force = j["type"] == "free" and k < 3
-            labels.append(f"{j['name']}_{k + 1}_{'force' if force else 'moment'}")
+            force = j.type == "free" and k < 3
+            labels.append(f"{j.name}_{k + 1}_{'force' if force else 'moment'}")
             units.append("N" if force else "N m")
             cols.append(tau[:, k])
     for name, m in data.muscles.items():

@@ -110,10 +110,10 @@ def _step(ax, data: ResultData, values: np.ndarray, **kw) -> None:
 def fig_joint_angles(data: ResultData) -> Figure:
     fig, axes = _grid(len(data.joints))
     for ax, j in zip(axes, data.joints, strict=True):
-        a = np.degrees(data.angles[j["name"]])
+        a = np.degrees(data.angles[j.name])
         for i, label in enumerate(dof_labels(data, j)):
             ax.plot(data.time, a[:, i], color=colour(i), label=label)
-        ax.set_title(f"{j['name']} ({j['type']})")
+        ax.set_title(f"{j.name} ({j.type})")
         ax.set_xlabel("time (s)")
         ax.set_ylabel("angle (deg)")
         ax.legend(fontsize="small", loc="upper right")
@@ -122,22 +122,22 @@ def fig_joint_angles(data: ResultData) -> Figure:
 
 
 def _torque_labels(data: ResultData, j: dict, n: int) -> tuple[list[str], str]:
-    if j["type"] == "free":
+    if j.type == "free":
         return ["Fx (N)", "Fy (N)", "Fz (N)", "Tx (N m)", "Ty (N m)", "Tz (N m)"][:n], "N, N m"
-    return dof_labels(data, j)[:n] + [f"{j['name']} {i}" for i in range(3, n)], "N m"
+    return dof_labels(data, j)[:n] + [f"{j.name} {i}" for i in range(3, n)], "N m"
 
 
 def fig_joint_torques(data: ResultData) -> Figure | None:
-    joints = [j for j in data.joints if j["name"] in data.torques]
+    joints = [j for j in data.joints if j.name in data.torques]
     if not joints:
         return None
     fig, axes = _grid(len(joints))
     for ax, j in zip(axes, joints, strict=True):
-        tau = data.torques[j["name"]]
+        tau = data.torques[j.name]
         labels, unit = _torque_labels(data, j, tau.shape[1])
         for i, label in enumerate(labels):
             _step(ax, data, tau[:, i], color=colour(i), label=label)
-        ax.set_title(j["name"])
+        ax.set_title(j.name)
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"torque ({unit})")
         ax.legend(fontsize="small", loc="upper right")
@@ -201,7 +201,7 @@ def fig_energy(data: ResultData) -> Figure:
 
 
 def fig_reactions(data: ResultData) -> Figure | None:
-    joints = [j for j in data.joints if j["name"] in data.reaction_force]
+    joints = [j for j in data.joints if j.name in data.reaction_force]
     if not joints:
         return None
     n = len(joints)
@@ -211,15 +211,15 @@ def fig_reactions(data: ResultData) -> Figure | None:
     for c, j in enumerate(joints):
         for r, (values, unit, what) in enumerate(
             (
-                (data.reaction_force[j["name"]], "N", "force"),
-                (data.reaction_torque[j["name"]], "N m", "torque"),
+                (data.reaction_force[j.name], "N", "force"),
+                (data.reaction_torque[j.name], "N m", "torque"),
             )
         ):
             ax = axes[r, c]
             for i in range(3):
                 ax.plot(data.time, values[:, i], color=colour(i), label=XYZ[i])
             ax.plot(data.time, np.linalg.norm(values, axis=1), "k--", label="|.|")
-            ax.set_title(f"{j['name']}: constraint {what}")
+            ax.set_title(f"{j.name}: constraint {what}")
             ax.set_xlabel("time (s)")
             ax.set_ylabel(f"{what} ({unit})")
             ax.legend(fontsize="small", loc="upper right")

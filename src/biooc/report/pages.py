@@ -159,7 +159,8 @@ def _starts_table(data: ResultData) -> str:
             f"<td>{number(r.wall_time_s, '.3g')}</td>"
             "</tr>"
         )
-    head = "<tr><th>seed</th><th>status</th><th>iterations</th><th>objective</th><th>wall time (s)</th></tr>"
+    columns = ("seed", "status", "iterations", "objective", "wall time (s)")
+    head = "<tr>" + "".join(f"<th>{c}</th>" for c in columns) + "</tr>"
     return (
         f"<h2>Starts</h2><p>{e(data.starts_summary)}</p>"
         f'<table class="starts">{head}{"".join(rows)}</table>'

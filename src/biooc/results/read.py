@@ -30,6 +30,7 @@ from biooc.results.stored import (
     StoredDiagnostics,
     StoredExampleMuscle,
     StoredJoint,
+    StoredJointSpec,
     StoredModel,
     StoredMuscle,
     StoredResult,
@@ -284,6 +285,25 @@ def _read_sweep(g) -> StoredSweep:
     )
 
 
+def _joint_spec(entry: dict) -> StoredJointSpec:
+    """A ``model/joints`` entry as a :class:`StoredJointSpec`."""
+    try:
+        return StoredJointSpec(
+            name=entry["name"],
+            type=entry["type"],
+            parent=entry["parent"],
+            child=entry["child"],
+            point_parent_m=entry["point_parent_m"],
+            point_child_m=entry["point_child_m"],
+            formulation=entry["formulation"],
+            n_dof=int(entry["n_dof"]),
+            axis=entry.get("axis"),
+            axes=entry.get("axes"),
+        )
+    except (KeyError, TypeError) as exc:
+        raise KeyError(f"missing {exc} of a model/joints entry") from None
+
+
 def _read_director(f, out: StoredResult) -> None:
     d = f["diagnostics"]
     out.diagnostics = StoredDiagnostics(
@@ -291,7 +311,7 @@ def _read_director(f, out: StoredResult) -> None:
         **_diagnostics_attrs(d),
     )
     m = _get(f, "model")
-    joints = json.loads(_text(_get(m, "joints")[()]))
+    joints = [_joint_spec(j) for j in json.loads(_text(_get(m, "joints")[()]))]
     out.model = StoredModel(
         bodies=[_text(b) for b in _get(m, "bodies")[()]],
         mass=np.asarray(_get(m, "mass"), float),
@@ -307,15 +327,15 @@ def _read_director(f, out: StoredResult) -> None:
     out.com = {name: np.asarray(_get(g, "com"), float) for name, g in bodies.items()}
     jg = _get(f, "joints")
     for j in joints:
-        g = _get(jg, j["name"])
+        g = _get(jg, j.name)
 
         def optional(key: str, g=g) -> np.ndarray | None:
             return np.asarray(g[key], float) if key in g else None
 
         reaction = optional("reaction_force")
-        out.joints[j["name"]] = StoredJoint(
-            name=j["name"],
-            type=_text(g.attrs.get("type", j.get("type", ""))),
+        out.joints[j.name] = StoredJoint(
+            name=j.name,
+            type=_text(g.attrs.get("type", j.type)),
             angle=np.asarray(_get(g, "angle"), float),
             torque=optional("torque"),
             reaction_force=reaction,

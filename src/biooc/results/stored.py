@@ -73,17 +73,36 @@ class StoredScenario:
 
 
 @dataclass(frozen=True)
+class StoredJointSpec:
+    """One entry of ``model/joints``: the joint's name and type, its parent ('ground' for the
+    inertial frame) and child bodies, its points on them (m, body frames), the unit axis of a
+    revolute joint, the two axes of a cardan joint (parent's, child's; None otherwise), its
+    velocity formulation and its number of degrees of freedom."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    point_parent_m: list[float]
+    point_child_m: list[float]
+    formulation: str
+    n_dof: int
+    axis: list[float] | None = None
+    axes: list[list[float]] | None = None
+
+
+@dataclass(frozen=True)
 class StoredModel:
     """The ``model`` group: body names, masses (K,) kg, principal inertias (K, 3) kg m^2,
-    gravity (3,) m/s^2, the reference point (3,) m and the joint list (plain dicts: name,
-    type, parent, child, points in m, axes, formulation, n_dof)."""
+    gravity (3,) m/s^2, the reference point (3,) m and the joints
+    (:class:`StoredJointSpec`, in the chain's order)."""
 
     bodies: list[str]
     mass: np.ndarray
     inertia: np.ndarray
     gravity: np.ndarray
     reference_point: np.ndarray
-    joints: list[dict]
+    joints: list[StoredJointSpec]
 
 
 @dataclass(frozen=True)

@@ -429,6 +429,4 @@ def _activation_dynamics(model: ModelSpec, bounds: tuple[float, float]):
                 f"bounds [{lo:g}, {hi:g}]"
             )
             raise ScenarioError(msg, path=f"model.activation_dynamics{where}.initial")
-    return ActivationDynamics(
-        np.array(values[:, 0], float), np.array(values[:, 1], float), initial
-    )
+    return ActivationDynamics(np.array(values[:, 0], float), np.array(values[:, 1], float), initial)

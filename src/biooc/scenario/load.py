@@ -127,10 +127,12 @@ def load_scenario(
     if overrides:
         root = apply_overrides(path, root, overrides)
         data = construct_data(root)
-    if criterion is not None:
-        root, data = _apply_criterion(path, root, criterion)
-    if steps is not None:
+    if steps is not None:  # on the node tree, so that an error points at the entry
         root, data = _apply_steps(path, root, data, steps)
+    if criterion is not None:  # (its objective lives in data only)
+        root, data = _apply_criterion(path, root, criterion)
+    if steps is not None:  # N wins over a criterion override's
+        data["problem"]["steps"] = steps
     from biooc.scenario.osim import expand_osim_model
 
     data = expand_osim_model(data, path)  # model: {osim: FILE} -> the explicit model

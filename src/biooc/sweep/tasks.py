@@ -249,9 +249,7 @@ def _solve_into(task: Task, out: TaskOutcome) -> None:
     if spiral is not None:
         from biooc.solve.evaluate import log_spiral_rms
 
-        pts = setup.problem.chain.body_point_numeric(
-            motion.trajectory.q, spiral.body, spiral.point
-        )
+        pts = setup.problem.chain.body_point_numeric(motion.trajectory.q, spiral.body, spiral.point)
         out.metrics["log_spiral_rms_m"] = log_spiral_rms(
             pts, np.asarray(spiral.center), np.asarray(spiral.normal)
         )

@@ -71,9 +71,7 @@ def make_block(name: str, fn: ca.Function, inputs: list, n: int, **kw) -> Block:
             ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
         order = [i for i, x in enumerate(is_x) if x] + [i for i, x in enumerate(is_x) if not x]
         tag = "".join("x" if x else "s" for x in is_x)
-        cache[is_x] = ca.Function(
-            f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins), _CSE
-        )
+        cache[is_x] = ca.Function(f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins), _CSE)
     wrapped = cache[is_x]
     xs = [
         np.asarray(a, int).reshape(-1, n) if np.asarray(a).size else np.zeros((0, n), int)
