@@ -337,6 +337,8 @@ def read_previous_solve(path: Path):
         x=None if solver is None else solver.x,
         lam_x=None if solver is None else solver.lam_x,
         lam_g=None if solver is None else solver.lam_g,
+        activations=stored.activations,
+        excitations=stored.excitations,
     )
 
 

@@ -97,3 +97,27 @@ def test_export_default_path_and_errors(tmp_path, shipped_results):
     bad.write_text("x\nversion=1\n")
     with pytest.raises(ResultError, match="endheader"):
         read_sto(bad)
+
+
+def test_activation_dynamics_exports_excitations_and_activation_states(
+    tmp_path, activation_dynamics_result
+):
+    path = activation_dynamics_result
+    out = export_result(path, "csv", tmp_path / "ad.csv")
+    with out.open(newline="") as fh:
+        rows = list(csv.reader(fh))
+    units = dict(h[:-1].rsplit(" (", 1) for h in rows[0])
+    values = np.array(rows[1:], float)
+    column = {name: values[:, i] for i, name in enumerate(units)}
+    with h5py.File(path, "r") as f:
+        assert len(f["muscles"]) > 0
+        for name, g in f["muscles"].items():
+            e, nodes = g["excitation"][()], g["activation_node"][()]
+            assert units[f"{name}_excitation"] == units[f"{name}_activation_state"] == "1"
+            np.testing.assert_array_equal(column[f"{name}_excitation"], np.r_[e, e[-1]])
+            np.testing.assert_array_equal(column[f"{name}_activation_state"], nodes)
+        n_muscles = len(f["muscles"])
+    header, labels, _ = read_sto(export_result(path, "sto", tmp_path / "ad.sto"))
+    assert "excitations" in header["units"]
+    assert sum(lab.endswith("_excitation") for lab in labels) == n_muscles
+    assert sum(lab.endswith("_activation_state") for lab in labels) == n_muscles

@@ -18,6 +18,11 @@ force on q, N m), so that the file plays back in OpenSim as a motion of the orig
 A spherical joint (an OpenSim BallJoint) exports its OpenSim coordinates, body-fixed X-Y-Z
 angles about OpenSim's axes, converted from biooc's X-Y-Z angles about its own.
 
+With activation dynamics (``model.activation_dynamics``) a muscle also exports its
+excitation ``<muscle>_excitation`` (1, the control, held on each interval like the
+activation) and its activation state ``<muscle>_activation_state`` (1, the node value a_n,
+not held); ``<muscle>_activation`` stays the interval activation that drives the force.
+
 A muscle example result (E1, E2; :mod:`biooc.examples.data`) exports its node values:
 ``muscle_length`` l_m (m), ``muscle_cc_length`` dl_CC (m), ``muscle_force`` F_m (N) and
 ``muscle_activation`` A (1), and for E1 the height ``q`` of the mass (m).
@@ -76,8 +81,9 @@ def example_table(data: ExampleData) -> Table:
 def export_table(data: ResultData | ExampleData) -> Table:
     """The exported columns of a result: ``<joint>_<k>`` angles (rad), ``<joint>_<k>_moment``
     torques (N m; a free joint's first three are forces ``_force`` in N),
-    ``<muscle>_activation`` (1) and ``<muscle>_force`` (N); for a muscle example the columns
-    of :func:`example_table`."""
+    ``<muscle>_activation`` (1) and ``<muscle>_force`` (N), with activation dynamics also
+    ``<muscle>_excitation`` and ``<muscle>_activation_state`` (1); for a muscle example the
+    columns of :func:`example_table`."""
     if isinstance(data, ExampleData):
         return example_table(data)
     n = data.n_nodes
@@ -122,7 +128,14 @@ def export_table(data: ResultData | ExampleData) -> Table:
         labels += [f"{name}_activation", f"{name}_force"]
         units += ["1", "N"]
         cols += [_hold(m.activation, n), _hold(m.force, n)]
+        if m.has_activation_dynamics:
+            labels += [f"{name}_excitation", f"{name}_activation_state"]
+            units += ["1", "1"]
+            cols += [_hold(m.excitation, n), np.asarray(m.activation_node, float)]
     values = np.column_stack(cols) if cols else np.zeros((n, 0))
+    if any(m.has_activation_dynamics for m in data.muscles.values()):
+        note = "SI: s, rad, N m, N; activations and excitations 1"
+        return Table(data.time, labels, units, values, note)
     return Table(data.time, labels, units, values)
 
 

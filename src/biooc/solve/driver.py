@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
@@ -65,7 +65,9 @@ class PreviousSolve:
     """A previous result to start from (``--init``), read by the caller: its configurations
     ``q`` (N+1, n_q), ``time`` (N+1,) s, ``controls`` (N, n_c) or None, and the NLP point
     ``x`` with Ipopt's multipliers ``lam_x``, ``lam_g`` when the file stores them. ``path``
-    names it in messages."""
+    names it in messages. ``activations`` maps a muscle's name to its interval activations
+    (N,) 1; ``excitations`` likewise to its excitations (N,) 1 where the result has
+    activation dynamics."""
 
     path: Path
     q: np.ndarray
@@ -74,6 +76,8 @@ class PreviousSolve:
     x: np.ndarray | None = None
     lam_x: np.ndarray | None = None
     lam_g: np.ndarray | None = None
+    activations: dict[str, np.ndarray] = field(default_factory=dict)
+    excitations: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def initial_guess(setup, tr: Transcription, kind: str, init: PreviousSolve | None = None):
@@ -104,7 +108,13 @@ def warm_start_from_result(tr: Transcription, init: PreviousSolve):
 
 
 def guess_from_result(problem: OptimalControlProblem, tr: Transcription, init: PreviousSolve):
-    """A previous result as the initial guess (resampled in time when N differs)."""
+    """A previous result as the initial guess (resampled in time when N differs).
+
+    The muscles start from the result's interval activations; with activation dynamics
+    from its excitations (from its activations when it has none), the activation states
+    following from them by the midpoint rule, so that the guess satisfies the activation
+    block (and, on the same grid and time constants, equals the stored activations). A
+    muscle the result lacks starts at the default guess (:func:`pack_guess`)."""
     path, q, time, controls = init.path, init.q.copy(), init.time, init.controls
     if q.shape[1] != problem.chain.n_q:
         msg = (
@@ -116,6 +126,7 @@ def guess_from_result(problem: OptimalControlProblem, tr: Transcription, init: P
     dt = (time[-1] - time[0]) / N
     if problem.dt_bounds is not None:
         dt = float(np.clip(dt, *problem.dt_bounds))
+    muscle = _previous_muscle_controls(problem, init)
     if q.shape[0] != N + 1:
         chain = problem.chain
         theta_of, conf = chain.minimal_coordinates_function(), chain.configuration_function()
@@ -130,13 +141,49 @@ def guess_from_result(problem: OptimalControlProblem, tr: Transcription, init: P
         if controls is not None:
             mids_old = (s_old[:-1] + s_old[1:]) / 2
             mids_new = (s_new[:-1] + s_new[1:]) / 2
-            controls = np.array(
-                [np.interp(mids_new, mids_old, controls[:, i]) for i in range(controls.shape[1])]
-            ).T
+            controls = _resample(controls, mids_old, mids_new)
+        if muscle is not None:
+            muscle = _resample(muscle, mids_old, mids_new)
     q[0] = problem.q_init
     if controls is None or controls.shape[1] != problem.n_controls:
         controls = np.zeros((N, problem.n_controls))
-    return pack_guess(problem, tr.layout, q, controls, dt)
+    if problem.has_activation_dynamics:
+        return pack_guess(problem, tr.layout, q, controls, dt, excitations=muscle)
+    return pack_guess(problem, tr.layout, q, controls, dt, activations=muscle)
+
+
+def _resample(values: np.ndarray, s_old: np.ndarray, s_new: np.ndarray) -> np.ndarray:
+    """Columns of ``values`` (len(s_old), k) linearly interpolated at ``s_new``."""
+    return np.array([np.interp(s_new, s_old, values[:, i]) for i in range(values.shape[1])]).T
+
+
+def _previous_muscle_controls(
+    problem: OptimalControlProblem, init: PreviousSolve
+) -> np.ndarray | None:
+    """The previous result's muscle controls for this problem's muscles, (N_old, n_muscles):
+    excitations for a problem with activation dynamics (the activations of a result without
+    them), else the interval activations; None when the result has none of the muscles."""
+    if not problem.n_muscles:
+        return None
+    series = init.activations
+    if problem.has_activation_dynamics and init.excitations:
+        series = init.excitations
+    if not any(m.name in series for m in problem.muscles):
+        return None
+    n_old = init.q.shape[0] - 1
+    lo, hi = problem.activation_bounds
+    default = np.full(n_old, min(max(0.1, lo), hi))
+    columns = []
+    for m in problem.muscles:
+        values = np.asarray(series.get(m.name, default), float)
+        if values.shape != (n_old,):
+            msg = (
+                f"{init.path}: muscle {m.name!r} has {values.size} interval values, "
+                f"its trajectory {n_old} intervals"
+            )
+            raise GuessError(msg)
+        columns.append(values)
+    return np.column_stack(columns)
 
 
 def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):

@@ -142,12 +142,14 @@ def pack_guess(
     dt: float,
     lam: np.ndarray | None = None,
     excitations: np.ndarray | None = None,
+    activations: np.ndarray | None = None,
 ) -> np.ndarray:
     """The decision vector of configurations (N+1, 12K), controls (N, n_c) and dt.
 
-    Muscles start at a constant activation 0.1 (clipped to the bounds); with activation
-    dynamics that is the excitation (or ``excitations``, (N, n_muscles)) and the activations
-    follow from it by the midpoint rule, so the guess satisfies the activation block."""
+    Muscles start at a constant activation 0.1 or at ``activations`` (N, n_muscles), clipped
+    to the bounds; with activation dynamics that is the excitation (or ``excitations``, (N,
+    n_muscles)) and the activations follow from it by the midpoint rule, so the guess
+    satisfies the activation block."""
     B = DecisionBlock
     values = {B.Q: q, B.U: increments_from_configurations(problem, q)}
     if problem.n_controls:
@@ -155,6 +157,8 @@ def pack_guess(
     if problem.n_muscles:
         lo, hi = problem.activation_bounds
         values[B.A] = np.full((problem.n_steps, problem.n_muscles), min(max(0.1, lo), hi))
+        if activations is not None:
+            values[B.A] = np.clip(activations, lo, hi)
         if problem.has_activation_dynamics:
             e = values[B.A] if excitations is None else excitations
             values.update(activation_guess(problem, e, dt))
