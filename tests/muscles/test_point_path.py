@@ -13,7 +13,7 @@ import pytest
 from scipy.optimize import minimize
 
 from biooc.muscles import hill
-from biooc.muscles.point_path import cylinder_excess, sphere_excess
+from biooc.muscles.point_path import cylinder_excess, ellipsoid_excess, sphere_excess
 from biooc.muscles.wrap import cylinder_wrap
 
 RNG = np.random.default_rng(18)
@@ -116,6 +116,91 @@ def test_excess_gradient_is_finite_and_matches_differences():
         b = np.array([-0.04, 0.02, 0.03]) + RNG.normal(0, 0.005, 3)
         _, g = f(a, b)
         x = np.concatenate([a, b])
+        fd = [
+            (float(f(*np.split(x + h * e, 2))[0]) - float(f(*np.split(x - h * e, 2))[0])) / (2 * h)
+            for e in np.eye(6)
+        ]
+        assert np.all(np.isfinite(np.asarray(g)))
+        assert np.asarray(g).ravel() == pytest.approx(fd, abs=1e-6)
+
+
+def _rotation(rng) -> np.ndarray:
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.diag(r))
+
+
+def test_ellipsoid_of_equal_semi_axes_is_the_sphere():
+    c, r = np.array([0.01, -0.02, 0.005]), 0.02
+    frame, wrapped = _rotation(RNG), 0
+    for _ in range(20):
+        p1 = c + RNG.normal(0, 0.04, 3)
+        p2 = c - (p1 - c) * RNG.uniform(0.5, 1.5) + RNG.normal(0, 0.01, 3)
+        sphere = float(sphere_excess(p1, p2, c, r))
+        got = float(ellipsoid_excess(p1, p2, c, frame, [r, r, r]))
+        assert got == pytest.approx(sphere, abs=1e-12)
+        wrapped += sphere > 0
+    assert wrapped >= 3
+
+
+def test_ellipsoid_wrap_is_the_shortest_path_in_the_central_plane():
+    """Tangent points and the Gauss-Legendre arc against a numerical minimum over two points
+    of the section through the centre and both ends (arc length by Simpson's rule)."""
+    from scipy.integrate import simpson
+
+    semi = np.array([0.035, 0.02, 0.02])
+    frame, c, wrapped = _rotation(RNG), np.array([0.0, 0.01, -0.01]), 0
+    for _ in range(8):
+        v1 = RNG.normal(0, 1, 3) * 2 * semi
+        v2 = -v1 * RNG.uniform(0.5, 1.5) + RNG.normal(0, 0.01, 3)
+        p1, p2 = c + frame.T @ v1, c + frame.T @ v2
+        got = _line(p1, p2) + float(ellipsoid_excess(p1, p2, c, frame, semi))
+        if got == _line(p1, p2):
+            continue
+        wrapped += 1
+        q1, q2 = v1 / semi, v2 / semi
+        u = q1 / np.linalg.norm(q1)
+        w = q2 - (q2 @ u) * u
+        w /= np.linalg.norm(w)
+
+        def point(t, u=u, w=w):
+            return semi * (math.cos(t) * u + math.sin(t) * w)
+
+        def length(x, v1=v1, v2=v2, point=point, u=u, w=w):
+            t = np.linspace(x[0], x[1], 801)
+            speed = np.linalg.norm(
+                semi * (-np.sin(t)[:, None] * u + np.cos(t)[:, None] * w), axis=1
+            )
+            return (np.linalg.norm(v1 - point(x[0])) + simpson(speed, x=t)
+                    + np.linalg.norm(v2 - point(x[1])))  # fmt: skip
+
+        phi = math.atan2(np.linalg.norm(np.cross(q1, q2)), q1 @ q2)
+
+        def outward(x, q1=q1, q2=q2, u=u, w=w):  # the straight parts leave the surface
+            s1 = math.cos(x[0]) * u + math.sin(x[0]) * w
+            s2 = math.cos(x[1]) * u + math.sin(x[1]) * w
+            return [(q1 - s1) @ s1, (q2 - s2) @ s2, x[1] - x[0]]
+
+        res = minimize(length, [0.3 * phi, 0.7 * phi], method="SLSQP",
+                       constraints={"type": "ineq", "fun": outward},
+                       options={"ftol": 1e-15, "maxiter": 500})  # fmt: skip
+        assert got == pytest.approx(res.fun, abs=1e-9)
+    assert wrapped >= 4
+
+
+def test_ellipsoid_excess_is_continuous_with_a_gradient_matching_differences():
+    semi, frame = [0.035, 0.02, 0.025], _rotation(RNG)
+    x1, x2 = ca.SX.sym("x1", 3), ca.SX.sym("x2", 3)
+    ex = ellipsoid_excess(x1, x2, np.zeros(3), frame, semi)
+    f = ca.Function("f", [x1, x2], [ex, ca.gradient(ex, ca.vertcat(x1, x2))])
+    ys = np.linspace(-0.08, 0.08, 321)
+    ends = np.stack([np.full_like(ys, 0.1), ys, np.full_like(ys, 0.01)])
+    values = np.asarray(f.map(len(ys))(np.tile([[-0.1], [0.0], [0.0]], len(ys)), ends)[0]).ravel()
+    assert values.max() > 0.001 and values.min() == 0.0
+    assert np.max(np.abs(np.diff(values))) < 2e-4  # no jump on a 0.5 mm grid
+    h = 1e-6
+    for y in (-0.03, -0.01, 0.0, 0.02):
+        x = np.array([-0.1, 0.0, 0.0, 0.1, y, 0.01])
+        _, g = f(*np.split(x, 2))
         fd = [
             (float(f(*np.split(x + h * e, 2))[0]) - float(f(*np.split(x - h * e, 2))[0])) / (2 * h)
             for e in np.eye(6)

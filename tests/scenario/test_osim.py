@@ -22,11 +22,11 @@ ROOT = Path(__file__).resolve().parents[2]
 ARM26 = ROOT / "models" / "arm26.osim"
 REFERENCE = json.loads((ROOT / "tests" / "data" / "arm26_opensim_reference.json").read_text())
 POINTS_AND_CYLINDERS = ("TRIlat", "TRImed", "BICshort", "BRA")
-ELLIPSOID_BOUND = {"TRIlong": (0.0070, 0.0045), "BIClong": (0.0005, 0.0010)}
+ELLIPSOID_BOUND = {"TRIlong": (0.0055, 0.0060), "BIClong": (0.0001, 0.0005)}
 """Worst length and moment arm errors (m) over the table of the muscles that wrap an
-ellipsoid (replaced by its inscribed sphere), measured: TRIlong 6.45 mm / 4.25 mm (shoulder
-126 deg, where OpenSim wraps two objects in sequence on constrained quadrants), BIClong
-0.31 / 0.62 mm."""
+ellipsoid, measured: TRIlong 4.96 mm (shoulder 72 deg) / 5.55 mm (126 deg), where OpenSim
+wraps two objects in sequence on constrained quadrants (inscribed sphere before: 6.45 /
+4.25 mm); BIClong 0.030 / 0.35 mm (before: 0.31 / 0.62 mm)."""
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,14 @@ angle between the end points about the axis or the centre):
 * infinite cylinder (axis ``a``): ``theta = phi - beta_1 - beta_2`` (the short way round);
   if ``theta > 0``, ``l = sqrt((t_1 + r theta + t_2)^2 + dz^2)``, ``dz`` the axial distance:
   unrolled, tangent lines and helix are one straight line;
-* sphere: in the plane through the centre and both points, ``l = t_1 + r theta + t_2``.
+* sphere: in the plane through the centre and both points, ``l = t_1 + r theta + t_2``;
+* ellipsoid (semi-axes ``a`` along the unit axes of its frame): scaled by ``1/a`` in its
+  frame it is the unit sphere, and the scaling keeps lines, planes through the centre and
+  tangency. The path lies in the plane through the centre and both points (OpenSim's wrap is
+  planar too, through a surface point near the line instead of the centre): tangent points
+  from the unit-sphere construction scaled back, the arc of the central section between
+  them, ``int |a * (-sin t u + cos t w)| dt`` over the sphere angle ``t`` (``u, w`` an
+  orthonormal basis of the scaled plane), by :data:`ARC_NODES`-point Gauss-Legendre.
 
 Otherwise (or with an end point inside) the segment is straight. Both are C1 across the
 straight/wrapped transition (the arc has zero length there and the tangents match), and the
@@ -20,9 +27,11 @@ excess is zero on the straight side, so every derivative exists where ``theta !=
 Differences from OpenSim (measured in the arm26 reference table, see the README): the
 cylinder is infinite (OpenSim drops a wrap whose tangent points both lie beyond its length);
 a quadrant (``side``) is not imposed: the path takes the short way round, which is also
-OpenSim's choice for quadrant ``all`` and when the straight line intersects; an ellipsoid is
-replaced by a sphere by the importer; a segment carries the excess of every surface assigned
-to it, where OpenSim inserts the wrap points of one surface before it wraps the next.
+OpenSim's choice for quadrant ``all`` and when the straight line intersects; the ellipsoid's
+plane contains the centre, which is ill-conditioned where the line passes within a fraction
+of a millimetre of the centre (OpenSim's own plane jumps there); a segment carries the excess
+of every surface assigned to it, where OpenSim inserts the wrap points of one surface before
+it wraps the next.
 """
 
 from __future__ import annotations
@@ -41,6 +50,10 @@ from biooc.muscles.wrap import _ca, _safe
 _TINY = 1e-30
 SURFACE_RTOL = 1e-9
 """Relative tolerance on the squared radius within which an end point lies on a surface."""
+ARC_NODES = 16
+"""Gauss-Legendre nodes of an ellipsoid's arc length (exact to round-off for the arm26
+ellipsoids, semi-axes ratio 1.75: the integrand is analytic in the angle)."""
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(ARC_NODES)
 
 
 def _angle(u, v):
@@ -80,6 +93,60 @@ def _excess(p1, p2, c, r, axis=None):
     return ca.if_else(wraps, length - line, 0.0), wraps
 
 
+def _ellipsoid_excess(p1, p2, c, frame, semi):
+    """Excess length (m) of the wrap of segment p1-p2 over an ellipsoid (``frame``: 3 x 3,
+    rows the unit axes in global components; ``semi``: the semi-axes, m), and whether it
+    wraps (CasADi). See the module docstring."""
+    a = ca.DM(np.asarray(semi, float).reshape(3, 1))
+    v1, v2 = ca.mtimes(frame, p1 - c), ca.mtimes(frame, p2 - c)
+    q1, q2 = v1 / a, v2 / a
+    r1_2, r2_2 = ca.dot(q1, q1), ca.dot(q2, q2)
+    outside = ca.logic_and(r1_2 > 1 + SURFACE_RTOL, r2_2 > 1 + SURFACE_RTOL)
+    r1 = ca.sqrt(_safe(r1_2 > _TINY, r1_2, 1.0))
+    u = q1 / r1
+    perp = q2 - ca.dot(q2, u) * u
+    pp = ca.dot(perp, perp)
+    w = perp / ca.sqrt(_safe(pp > _TINY, pp, 1.0))
+    e1, e2 = r1_2 - 1, r2_2 - 1
+    beta1 = ca.atan2(ca.sqrt(_safe(e1 > _TINY, e1)), 1.0)
+    beta2 = ca.atan2(ca.sqrt(_safe(e2 > _TINY, e2)), 1.0)
+    phi = _angle(q1, q2)
+    theta = phi - beta1 - beta2
+    wraps = ca.logic_and(ca.logic_and(outside, theta > 0), pp > _TINY)
+    t0, t1 = beta1, phi - beta2
+    x1 = a * (ca.cos(t0) * u + ca.sin(t0) * w)
+    x2 = a * (ca.cos(t1) * u + ca.sin(t1) * w)
+    arc = 0
+    for xk, wk in zip(_GL_X, _GL_W, strict=True):
+        t = 0.5 * (t0 + t1) + 0.5 * theta * float(xk)
+        tangent = a * (-ca.sin(t) * u + ca.cos(t) * w)
+        arc = arc + float(wk) * ca.sqrt(ca.dot(tangent, tangent))
+    arc = 0.5 * ca.fmax(theta, 0.0) * arc
+    d1, d2 = v1 - x1, v2 - x2
+    l1 = ca.sqrt(_safe(ca.dot(d1, d1) > _TINY, ca.dot(d1, d1), _TINY))
+    l2 = ca.sqrt(_safe(ca.dot(d2, d2) > _TINY, ca.dot(d2, d2), _TINY))
+    d = p2 - p1
+    dd = ca.dot(d, d)
+    line = ca.sqrt(_safe(dd > _TINY, dd, _TINY))
+    return ca.if_else(wraps, l1 + arc + l2 - line, 0.0), wraps
+
+
+def surface_excess(surface: WrapSurface, p1, p2, center, orientation):
+    """Excess (m) of segment p1-p2 over ``surface`` placed at ``center`` with
+    ``orientation`` (a cylinder's axis, an ellipsoid's frame, None for a sphere; global
+    components, as :meth:`WrapSurface.at` gives them), and whether it wraps (CasADi)."""
+    if surface.semi_axes is not None:
+        return _ellipsoid_excess(p1, p2, center, orientation, surface.semi_axes)
+    return _excess(p1, p2, center, surface.radius, orientation)
+
+
+def ellipsoid_excess(p1, p2, center, frame, semi_axes):
+    """Excess (m) of the path from p1 to p2 around an ellipsoid (``frame`` rows: its unit
+    axes; ``semi_axes`` m) over the straight segment (0 if the segment does not enter it);
+    CasADi in and out."""
+    return _ellipsoid_excess(_ca(p1), _ca(p2), _ca(center), ca.DM(frame), semi_axes)[0]
+
+
 def cylinder_excess(p1, p2, center, axis, radius):
     """Excess (m) of the shortest path from p1 to p2 around an infinite cylinder over the
     straight segment (0 if the segment does not enter it); CasADi in and out."""
@@ -108,25 +175,38 @@ class PathPoint:
 
 @dataclass(frozen=True)
 class WrapSurface:
-    """A cylinder (``axis`` set, infinite) or sphere fixed on a body (or ground): centre (m)
-    and axis in the body's directors, radius (m)."""
+    """A cylinder (``axis`` set, infinite), sphere, or ellipsoid (``semi_axes`` and
+    ``frame`` set: the semi-axes, m, along the rows of ``frame``, unit vectors) fixed on a
+    body (or ground): centre (m), axis and frame in the body's directors, radius (m; an
+    ellipsoid's is its largest semi-axis, a bound for the screening)."""
 
     name: str
     body: str
     center: np.ndarray
     radius: float
     axis: np.ndarray | None = None
+    semi_axes: np.ndarray | None = None
+    frame: np.ndarray | None = None
+
+    def local(self):
+        """(centre, orientation) in the body's directors (see :func:`surface_excess`)."""
+        if self.semi_axes is not None:
+            return ca.DM(self.center), ca.DM(self.frame)
+        return ca.DM(self.center), None if self.axis is None else ca.DM(self.axis)
 
     def at(self, chain: Chain, q):
-        """(centre, axis or None) in global components."""
+        """(centre, orientation) in global components: the axis of a cylinder, the frame
+        (rows) of an ellipsoid, None for a sphere."""
         if self.body == "ground":
-            return ca.DM(self.center), None if self.axis is None else ca.DM(self.axis)
+            return self.local()
         qb = chain.body_q(q, self.body)
         c = chain.body_point(q, self.body, self.center)
+        if self.semi_axes is not None:
+            rows = [ca.transpose(body_vector(qb, e)) for e in self.frame]
+            return c, ca.vertcat(*rows)
         if self.axis is None:
             return c, None
-        a = self.axis
-        return c, body_vector(qb, a)
+        return c, body_vector(qb, self.axis)
 
 
 @dataclass(frozen=True)
@@ -158,8 +238,8 @@ class PointPathGeometry:
             length = length + ca.sqrt(ca.dot(d, d))
         flags = []
         for surface, k in self.wraps:
-            c, axis = surface.at(chain, q)
-            ex, wraps = _excess(xs[k], xs[k + 1], c, surface.radius, axis)
+            c, orient = surface.at(chain, q)
+            ex, wraps = surface_excess(surface, xs[k], xs[k + 1], c, orient)
             length = length + ex
             flags.append(wraps)
         return xs, length, flags
@@ -181,8 +261,8 @@ class PointPathGeometry:
             d = b - a
             total = total + ca.sqrt(ca.dot(d, d))
         for surface, k in self.wraps:
-            c, axis = surface.at(chain, q)
-            total = total + _excess(sub[k], sub[k + 1], c, surface.radius, axis)[0]
+            c, orient = surface.at(chain, q)
+            total = total + surface_excess(surface, sub[k], sub[k + 1], c, orient)[0]
         g0 = ca.substitute(-ca.gradient(total, x0), ca.vertcat(x0, xn), ca.vertcat(xs[0], xs[-1]))
         gn = ca.substitute(-ca.gradient(total, xn), ca.vertcat(x0, xn), ca.vertcat(xs[0], xs[-1]))
         return g0, gn

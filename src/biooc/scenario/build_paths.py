@@ -6,7 +6,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from biooc.muscles.point_path import PathPoint, PointPathGeometry, WrapSurface, _excess
+from biooc.muscles.point_path import PathPoint, PointPathGeometry, WrapSurface, surface_excess
 from biooc.scenario.schema import ModelSpec
 
 
@@ -14,8 +14,17 @@ def wrap_surfaces(model: ModelSpec) -> dict[str, WrapSurface]:
     """The model's wrap surfaces by name."""
     out = {}
     for s in model.wrap_surfaces:
+        centre = np.asarray(s.center, float)
+        if s.kind == "ellipsoid":
+            frame = np.asarray(s.axes, float)
+            frame = frame / np.linalg.norm(frame, axis=1, keepdims=True)
+            semi = np.asarray(s.ellipsoid, float)
+            out[s.name] = WrapSurface(
+                s.name, s.body, centre, float(semi.max()), semi_axes=semi, frame=frame
+            )
+            continue
         axis = None if s.axis is None else np.asarray(s.axis, float)
-        out[s.name] = WrapSurface(s.name, s.body, np.asarray(s.center, float), s.radius, axis)
+        out[s.name] = WrapSurface(s.name, s.body, centre, s.radius, axis)
     return out
 
 
@@ -25,8 +34,8 @@ def _fixed_excess(points: list[PathPoint], surface: WrapSurface, k: int) -> floa
     a, b = points[k], points[k + 1]
     if not (a.body == b.body == surface.body):
         return None
-    axis = None if surface.axis is None else ca.DM(surface.axis)
-    ex, _ = _excess(ca.DM(a.point), ca.DM(b.point), ca.DM(surface.center), surface.radius, axis)
+    c, orient = surface.local()
+    ex, _ = surface_excess(surface, ca.DM(a.point), ca.DM(b.point), c, orient)
     return float(ex)
 
 
@@ -81,7 +90,8 @@ def _never_touch(model: ModelSpec, chain_of, points, pairs) -> set[int]:
     root = chain.joints[0].joint_point(None)
     gap, dist = [], [ca.norm_2(x - root) for x in xs]
     for surface, k in pairs:
-        c, axis = surface.at(chain, q)
+        c, orient = surface.at(chain, q)
+        axis = None if surface.semi_axes is not None else orient  # an ellipsoid: its bound
         gap.append(_segment_distance(xs[k], xs[k + 1], c, axis) - surface.radius)
         dist.append(ca.norm_2(c - root))
     # a joint turns points about its own joint point: |x - J| <= |x - root| + |J - root|

@@ -17,7 +17,6 @@ OSIM_TO_BIOOC = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 MUSCLE_TYPES = ("Thelen2003Muscle", "Millard2012EquilibriumMuscle", "DeGrooteFregly2016Muscle")
 JOINT_TYPES = ("WeldJoint", "PinJoint", "UniversalJoint", "BallJoint", "CustomJoint")
 
-ELLIPSOID_RADIUS = "min"
 _DROPPED = {
     "MarkerSet": "markers",
     "ProbeSet": "probes",

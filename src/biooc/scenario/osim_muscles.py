@@ -1,5 +1,5 @@
 """Muscles and wrap objects of an .osim model: Hill parameters, path points, WrapCylinder
-(with its quadrant), WrapSphere and WrapEllipsoid as a sphere (:mod:`biooc.scenario.osim`)."""
+(with its quadrant), WrapSphere and WrapEllipsoid (:mod:`biooc.scenario.osim`)."""
 
 from __future__ import annotations
 
@@ -37,9 +37,13 @@ class OsimMuscles:
                     entry["radius"] = _float(self.path, w, "radius")
                 elif w.tag == "WrapEllipsoid":
                     dims = _floats(self.path, w.find("dimensions"), 3, w)
-                    entry["kind"] = "sphere"
-                    entry["radius"] = float(dims.min())  # ELLIPSOID_RADIUS
+                    if dims.min() <= 0:
+                        raise self.err(w, "an ellipsoid needs positive dimensions")
+                    entry["kind"] = "ellipsoid"
                     entry["ellipsoid"] = [float(x) for x in dims]
+                    entry["axes"] = [
+                        [float(x) for x in self.dir_to_base(b.name, R[:, i])] for i in range(3)
+                    ]
                 else:
                     raise self.err(
                         w,

@@ -14,14 +14,17 @@ from biooc.scenario._base import GROUND, Name, Positive, Spec, Vec3, field_error
 
 class WrapSurfaceSpec(Spec):
     """A surface fixed on a body (or ground) that muscle paths wrap around: an infinite
-    cylinder (``axis``) or a sphere. Centre and axis in the body's directors from its centre
-    of mass (global on ground)."""
+    cylinder (``axis``), a sphere, or an ellipsoid (semi-axes ``ellipsoid`` along ``axes``).
+    Centre, axis and axes in the body's directors from its centre of mass (global on
+    ground)."""
 
     name: Name
-    kind: Literal["cylinder", "sphere"]
+    kind: Literal["cylinder", "sphere", "ellipsoid"]
     body: Name = Field(description="Body name, or 'ground'.")
     center: Vec3 = Field(description="m")
-    radius: Positive = Field(description="m")
+    radius: Positive | None = Field(
+        None, description="m; cylinder and sphere (an ellipsoid's is documentation)."
+    )
     axis: Vec3 | None = Field(None, description="Cylinder only: axis direction, any length.")
     length: Positive | None = Field(
         None, description="Cylinder: OpenSim's length (m), documentation; the wrap is infinite."
@@ -32,12 +35,35 @@ class WrapSurfaceSpec(Spec):
         "short way round.",
     )
     ellipsoid: Vec3 | None = Field(
-        None, description="Semi-axes (m) of the OpenSim ellipsoid this sphere replaces."
+        None,
+        description="Ellipsoid: semi-axes (m) along ``axes``; on a sphere, documentation "
+        "(the OpenSim ellipsoid it replaces).",
+    )
+    axes: tuple[Vec3, Vec3, Vec3] | None = Field(
+        None, description="Ellipsoid: the directions of its three semi-axes (orthogonal)."
     )
 
     @model_validator(mode="after")
     def _check_axis(self) -> WrapSurfaceSpec:
-        if self.kind == "cylinder":
+        if self.kind != "ellipsoid" and self.radius is None:
+            raise field_error(("radius",), f"{self.kind} {self.name!r} needs a radius")
+        if self.kind == "ellipsoid":
+            if self.ellipsoid is None or self.axes is None:
+                msg = f"ellipsoid {self.name!r} needs its semi-axes 'ellipsoid' and 'axes'"
+                raise field_error(("ellipsoid",), msg)
+            if min(self.ellipsoid) <= 0:
+                raise field_error(("ellipsoid",), f"ellipsoid {self.name!r}: semi-axes > 0")
+            g = [[sum(x * y for x, y in zip(u, v, strict=True)) for v in self.axes]
+                 for u in self.axes]  # fmt: skip
+            n = [math.sqrt(g[i][i]) for i in range(3)]
+            if min(n) < 1e-12 or any(
+                abs(g[i][j]) > 1e-9 * n[i] * n[j] for i in range(3) for j in range(i)
+            ):
+                msg = f"ellipsoid {self.name!r}: the axes must be non-zero and orthogonal"
+                raise field_error(("axes",), msg)
+            if self.axis is not None:
+                raise field_error(("axis",), f"an ellipsoid has no axis; {self.name!r}")
+        elif self.kind == "cylinder":
             if self.axis is None:
                 raise field_error(("axis",), f"cylinder {self.name!r} needs an axis")
             if math.sqrt(sum(c * c for c in self.axis)) < 1e-12:
