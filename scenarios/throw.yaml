@@ -92,6 +92,9 @@ problem:
     throw_distance: {weight: 1.0, body: hand, point: [0, 0, 0], direction: [0, 1, 1]}
 solver:
   tol: 1.0e-8
+  # 2 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
+  # (results/starts_bench.json, `python -m biooc.bench --starts-table 16`)
+  starts: 2
 variants:
   # The same task on a mesh four times finer (N = 60 over the same range of durations) with
   # the joint speed bound at 2571 deg/s (11.25 deg per 4.4-5.6 ms step, i.e. 45 deg per step
@@ -109,3 +112,12 @@ variants:
   fine_activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
     problem: {steps: 60, dt_range: [0.004375, 0.005625], max_increment_deg: 11.25}
+  # Halfway to `fine` (issue 17): N = 30 over the same range of durations with the joint speed
+  # bound at 22.5 deg per 8.75-11.25 ms step (45 deg per step of the N = 15 mesh, as `fine`).
+  refined:
+    problem: {steps: 30, dt_range: [0.00875, 0.01125], max_increment_deg: 22.5}
+  # Start it from the `refined` result (`biooc solve ... --init refined.h5`): from it a few
+  # hundred iterations, from the plain guess over a thousand (README "Activation dynamics").
+  refined_activation_dynamics:
+    model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
+    problem: {steps: 30, dt_range: [0.00875, 0.01125], max_increment_deg: 22.5}
