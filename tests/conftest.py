@@ -55,7 +55,8 @@ def shipped_results(tmp_path_factory) -> dict[str, Path]:
             run_simulation(scenario, output=out, duration=0.5, quiet=True)
         else:
             steps = _TEST_STEPS.get(scenario.stem, _DEFAULT_STEPS)
-            run_solve(scenario, output=out, nodes=steps, quiet=True)
+            # one start: the scenarios' solver.starts multiply a solve's time
+            run_solve(scenario, output=out, nodes=steps, starts=1, quiet=True)
         results[scenario.stem] = out
     return results
 
@@ -69,7 +70,7 @@ def activation_dynamics_result(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("activation") / "arm_lift_activation_dynamics.h5"
     run_solve(
         SCENARIOS / "arm_lift.yaml", output=out, nodes=_DEFAULT_STEPS,
-        variant="activation_dynamics", quiet=True,
+        variant="activation_dynamics", starts=1, quiet=True,
     )  # fmt: skip
     return out
 

@@ -1,6 +1,7 @@
 """Every page of the report loads in headless Chromium (installed from Debian when missing)
 from a file:// URL, without network, without any console error, exception or failed load;
-figures are decoded and the 3D view draws and animates. A deliberately broken page proves
+figures are decoded and the 3D view draws and animates (one page of every kind by default,
+every page in `make bench`). A deliberately broken page proves
 that the check fails when it should.
 """
 
@@ -35,9 +36,49 @@ def _show_frame(browser: Browser, k: str) -> None:
     )
 
 
+# One page of every kind the site has (a chromium page load with Plotly takes 5-15 s on 2
+# cores, so the default suite loads these; `make bench` loads every page): the index, a
+# torque-driven optimum, a muscle-driven one with and one without activation dynamics, an
+# OpenSim model's, a simulation, the muscle examples, each kind of comparison, and the page
+# whose scenario strings hold HTML.
+ONE_OF_EACH_KIND = (
+    "index.html",
+    "reach.html",
+    "arm_lift.html",
+    "arm_lift_activation_dynamics.html",
+    "arm26_reach.html",
+    "pendulum3.html",
+    "e1a.html",
+    "e2a.html",
+    "compare-finger_grasp.html",
+    "compare-e1a.html",
+    "compare-arm_lift.html",
+    "evil.html",
+)
+
+
+def test_one_page_of_each_kind_loads_and_draws(
+    browser, report_site, example_results, activation_dynamics_result
+):
+    site = report_site[0]
+    pages = sorted(p.name for p in site.directory.glob("*.html"))
+    assert set(ONE_OF_EACH_KIND) <= set(pages)
+    check_pages(browser, report_site, example_results, activation_dynamics_result,
+                ONE_OF_EACH_KIND)  # fmt: skip
+
+
+@pytest.mark.slow
 def test_every_page_loads_and_draws(
     browser, report_site, example_results, activation_dynamics_result
 ):
+    site, _, _ = report_site
+    pages = sorted(p.name for p in site.directory.glob("*.html"))
+    check_pages(browser, report_site, example_results, activation_dynamics_result, pages)
+
+
+def check_pages(browser, report_site, example_results, activation_dynamics_result, chosen):
+    """Load each page of ``chosen``: no console error, exception, failed load or dialog;
+    figures decoded; the 3D view draws, has its traces and frames, and animates."""
     site, paths, _ = report_site
     pages = sorted(p.name for p in site.directory.glob("*.html"))
     # index, one per result, comparisons of finger_grasp (criteria), e1a (integrators) and
@@ -49,7 +90,7 @@ def test_every_page_loads_and_draws(
     examples = {f"{stem}.html" for stem in example_results} | {"compare-e1a.html"}
     assert examples <= set(pages)
     dialogs = []
-    for name in pages:
+    for name in chosen:
         page = site.directory / name
         browser.load(file_url(page))
         html = page.read_text()

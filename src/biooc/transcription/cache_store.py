@@ -111,9 +111,10 @@ def _nonzeros(expr: ca.SX) -> ca.SX:
     return ca.vertcat(*expr.nonzeros()) if expr.nnz() else ca.SX(0, 1)
 
 
-_CSE = {"cse": True}
-
-
+# No common-subexpression elimination on the derivatives: the node functions they are taken
+# from are already eliminated, so it removes only ~3 % of the instructions of a wrapped path's
+# Hessian (906,661 -> 874,818 for arm_lift's DEL block) for 20 times the construction time
+# (44 s instead of 2.2 s); the values are the same to the bit.
 def build_derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
     """The exact derivative functions of the SX node function ``fn`` (symbolic work)."""
     ins = fn.sx_in()
@@ -124,13 +125,13 @@ def build_derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
     jac = ca.jacobian(out, z)
     hess = ca.hessian(ca.dot(mu, out), z)[0]
     name = fn.name()
-    jac_fn = ca.Function(f"{name}_jac", [*z_parts, *shared], [_nonzeros(jac)], _CSE)
-    hess_fn = ca.Function(f"{name}_hess", [*z_parts, *shared, mu], [_nonzeros(hess)], _CSE)
+    jac_fn = ca.Function(f"{name}_jac", [*z_parts, *shared], [_nonzeros(jac)])
+    hess_fn = ca.Function(f"{name}_hess", [*z_parts, *shared, mu], [_nonzeros(hess)])
     grad_fn, grad_sp = None, None
     if out.shape[0] == 1:
         grad = ca.gradient(out, z)
         grad_sp = grad.sparsity()
-        grad_fn = ca.Function(f"{name}_grad", [*z_parts, *shared], [_nonzeros(grad)], _CSE)
+        grad_fn = ca.Function(f"{name}_grad", [*z_parts, *shared], [_nonzeros(grad)])
     return NodeDerivatives(fn, jac_fn, hess_fn, grad_fn, jac.sparsity(), hess.sparsity(), grad_sp)
 
 
