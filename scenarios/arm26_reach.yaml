@@ -30,3 +30,6 @@ problem:
   criteria: {effort: 2.0, activation: 2.0}
 solver:
   tol: 1.0e-8
+  # 4 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
+  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
+  starts: 4

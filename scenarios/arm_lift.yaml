@@ -77,6 +77,9 @@ problem:
   criteria: {effort: 1.0, activation: 100.0}
 solver:
   tol: 1.0e-8
+  # 2 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
+  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
+  starts: 2
 variants:
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's

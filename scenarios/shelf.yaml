@@ -80,6 +80,9 @@ problem:
   criteria: {effort: 1.0, activation: 100.0}
 solver:
   tol: 1.0e-8
+  # 9 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
+  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
+  starts: 9
 criterion_overrides:
   # (7.7): the change of the activations together with the change of the joint torques
   activation_change: {problem: {criteria: {torque_change: 1.0, activation_change: 100.0}}}

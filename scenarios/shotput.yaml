@@ -86,6 +86,9 @@ problem:
     throw_distance: {weight: 1.0, body: hand, point: [0, 0, 0], direction: [0, 1, 1]}
 solver:
   tol: 1.0e-8
+  # 3 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
+  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
+  starts: 3
 variants:
   # The same task on a mesh four times finer (N = 60 over the same range of durations) with
   # the joint speed bound at 2571 deg/s (11.25 deg per 4.4-5.6 ms step, i.e. 45 deg per step

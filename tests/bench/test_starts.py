@@ -62,3 +62,23 @@ def test_the_table_covers_every_shipped_muscle_scenario():
     labels = {label(n, v) for n, v in STARTS_SCENARIOS}
     assert set(MUSCLE_SCENARIOS) <= labels
     assert "weight_lift-mass_10" in labels
+
+
+def test_every_shipped_muscle_scenario_sets_the_measured_k():
+    """Issue 14: each shipped muscle scenario (and variant) sets solver.starts to at least the
+    K of the 16-start table (tests/data/starts_table.json), so that `biooc solve` reaches the
+    16-start best within 0.5 % on the machine that measured it."""
+    import json
+    from pathlib import Path
+
+    from biooc.scenario.load import load_scenario
+
+    root = Path(__file__).resolve().parents[2]
+    table = json.loads((root / "tests/data/starts_table.json").read_text())
+    rows = {r["scenario"]: r for r in table["rows"]}
+    for name, variant in STARTS_SCENARIOS:
+        row = rows[label(name, variant)]
+        assert row["n_starts"] >= 2, row["scenario"]
+        loaded = load_scenario(root / "scenarios" / f"{name}.yaml", variant=variant)
+        assert loaded.spec.solver.starts >= row["k_reproducible"], (
+            row["scenario"], loaded.spec.solver.starts, row["k_reproducible"])  # fmt: skip

@@ -54,7 +54,7 @@ def test_muscles_of_a_model_without_muscles_is_an_input_error(tmp_path):
 @pytest.fixture(scope="module")
 def arm_lift_file(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("solve") / "arm_lift.h5"
-    proc = biooc_cli("solve", ARM_LIFT, "--nodes", NODES, "-o", out)
+    proc = biooc_cli("solve", ARM_LIFT, "--nodes", NODES, "--starts", "1", "-o", out)
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     return out

@@ -123,8 +123,9 @@ def test_sigint_with_keep_partial_writes_a_clearly_named_partial_file(tmp_path):
 def test_sigint_before_ipopt_starts_stops_at_once(tmp_path):
     """Ctrl-C while the transcription is built: no wait for Ipopt, nothing written, 130."""
     out = tmp_path / "r.h5"
+    args = ["solve", str(WEIGHT_LIFT), "--nodes", "10", "--starts", "1", "-o", out]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "biooc", "solve", str(WEIGHT_LIFT), "--nodes", "10", "-o", out],
+        [sys.executable, "-m", "biooc", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -44,7 +44,9 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
         with tempfile.TemporaryDirectory(prefix="biooc-cache-bench-") as tmp:
             out = Path(tmp) / "r.h5"
             scenario = str(SCENARIOS / f"{name}.yaml")
+            # one start: a scenario's solver.starts would time K solves
             cmd = [sys.executable, "-m", "biooc", "solve", scenario, "-o", str(out)]
+            cmd += ["--starts", "1"]
             if steps and name in steps:
                 cmd += ["--nodes", str(steps[name])]
             runs = (
