@@ -110,8 +110,9 @@ variants:
   # bound at 22.5 deg per 8.75-11.25 ms step (45 deg per step of the N = 15 mesh, as `fine`).
   refined:
     problem: {steps: 30, dt_range: [0.00875, 0.01125], max_increment_deg: 22.5}
-  # Start it from the `refined` result (`biooc solve ... --init refined.h5`): from it a few
-  # hundred iterations, from the plain guess over a thousand (README "Activation dynamics").
+  # Start it from the `refined` result (`biooc solve ... --starts 1 --init REFINED.h5`):
+  # from it 213 (shot put) to 290 (throw) iterations; from the plain guess the throw takes
+  # 1588 to a slower optimum (README "Activation dynamics").
   refined_activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
     problem: {steps: 30, dt_range: [0.00875, 0.01125], max_increment_deg: 22.5}

@@ -25,8 +25,9 @@ MUSCLE_SCENARIOS = ["arm_lift", "weight_lift", "shelf", "throw", "shotput"]
 @pytest.mark.parametrize("name", MUSCLE_SCENARIOS)
 def test_activation_dynamics_variant_solves(name, tmp_path):
     out = tmp_path / f"{name}.h5"
+    # one start: the scenarios' solver.starts multiply a solve's time
     _, motion = run_solve(
-        SCENARIOS / f"{name}.yaml", output=out, variant="activation_dynamics", quiet=True
+        SCENARIOS / f"{name}.yaml", output=out, variant="activation_dynamics", starts=1, quiet=True
     )
     res = motion.result
     print(f"\n{name} activation_dynamics: {res.status}, {res.iterations} iterations, "
@@ -44,3 +45,42 @@ def test_activation_dynamics_variant_solves(name, tmp_path):
         # at most the global optimum without activation dynamics (best known 13.46 / 5.76 m/s)
         best, _ = BEST_KNOWN[name]
         assert -res.objective <= -best * 1.05
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(BEST_KNOWN))
+def test_refined_activation_dynamics_from_the_refined_optimum(name, tmp_path):
+    """The N = 30 variants (README "Activation dynamics"): ``refined``, then
+    ``refined_activation_dynamics`` started from it (``--init``). Measured on 2026-12-17:
+    throw 18.51 m/s, with the dynamics 17.97 m/s (290 iterations); shot 6.57 and 6.46 m/s
+    (213 iterations). The bounds hold on these and on the throw's optimum from the plain guess
+    (16.71 m/s, 1588 iterations): faster than every N = 15 optimum found without the dynamics
+    (BEST_KNOWN) and, the activations of the midpoint rule being a subset of the free ones,
+    at most a little faster than the problem without them from the same guess."""
+    scenario = SCENARIOS / f"{name}.yaml"
+    free, free_motion = run_solve(
+        scenario, output=tmp_path / "refined.h5", variant="refined", starts=1, quiet=True
+    )
+    assert free_motion.result.status == "Solve_Succeeded"
+    out, motion = run_solve(
+        scenario,
+        output=tmp_path / "refined_ad.h5",
+        variant="refined_activation_dynamics",
+        init=free,
+        starts=1,
+        quiet=True,
+    )
+    res = motion.result
+    print(f"\n{name} refined: {-free_motion.result.objective:.4g} m/s; with activation dynamics "
+          f"{res.status}, {res.iterations} iterations, {-res.objective:.4g} m/s")  # fmt: skip
+    assert res.status == "Solve_Succeeded"
+    assert motion.guess.startswith("result ")
+    assert_first_order_conditions(motion, name)
+    report = check_result(out)
+    assert report.sound, report.problems
+    problem = motion.problem
+    nodes = np.column_stack([motion.muscles[m.name]["activation_node"] for m in problem.muscles])
+    excess = deactivation_excess(nodes, motion.trajectory.dt, problem.activation_dynamics.tau_deact)
+    assert excess.max() <= TOL_DEACTIVATION
+    best, _ = BEST_KNOWN[name]
+    assert -best < -res.objective <= -free_motion.result.objective * 1.05
