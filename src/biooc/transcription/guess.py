@@ -164,7 +164,7 @@ def pack_guess(
             values.update(activation_guess(problem, e, dt))
     if layout.has_multipliers:
         if lam is None:
-            lam = interior_multipliers(problem, q, controls, dt)
+            lam = interior_multipliers(problem, q, controls, dt, values.get(B.A))
         values[B.LAM] = lam
     if layout.free_time:
         values[B.DT] = dt
@@ -185,9 +185,14 @@ def activation_guess(
 
 
 def interior_multipliers(
-    problem: OptimalControlProblem, q: np.ndarray, controls: np.ndarray, dt: float
+    problem: OptimalControlProblem,
+    q: np.ndarray,
+    controls: np.ndarray,
+    dt: float,
+    activations: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Multipliers (5.40) at the interior nodes of a configuration sequence, (N-1, m)."""
+    """Multipliers (5.40) at the interior nodes of a configuration sequence, (N-1, m), with
+    the muscles at the interval ``activations`` (N, n_muscles; default 0.1 in the bounds)."""
     from biooc.mechanics.discrete import node_multipliers
 
     dm = DiscreteMechanics(problem.chain)
@@ -199,6 +204,8 @@ def interior_multipliers(
 
         lo, hi = problem.activation_bounds
         act = np.full((q.shape[0] - 1, problem.n_muscles), min(max(0.1, lo), hi))
+        if activations is not None:
+            act = activations
         extra = muscle_states(problem.chain, problem.muscles, q, act, dt)[1]
     lam, _ = node_multipliers(dm, q, tau, dt, p0, extra=extra)
     return lam[1:-1]
