@@ -19,12 +19,12 @@ from biooc.scenario.load import load_scenario
 from tests.scenario.test_osim import ARM26, POINTS_AND_CYLINDERS, _renamed
 
 ROOT = Path(__file__).resolve().parents[2]
-PLAYBACK_BOUND = {"BIClong": 1e-3, "TRIlong": 2.5e-3}
-"""m: along the reach (r_shoulder_elev 0 to 45 deg) BIClong follows OpenSim's ellipsoid wrap
-(arm26_reach at N = 40: 0.032 mm; 1.15 mm with the inscribed sphere before); TRIlong is exact
-up to OpenSim's own step of +1.95 mm at 41.61 deg (TRIlongglen starts to wrap there,
-models/README.md) and 1.92 mm longer in OpenSim beyond it. Rows next to a jump of OpenSim's
-length are left out."""
+PLAYBACK_BOUND = {"BIClong": 2.5e-3, "TRIlong": 9e-3}
+"""m: along a motion the ellipsoid muscles (imported as inscribed spheres) differ from OpenSim
+by their table error plus OpenSim's own steps on the way (BIClong -1.7 mm at r_shoulder_elev
+31.27 deg, TRIlong +1.95 mm at 41.61 deg, models/README.md); arm26_reach at N = 40 measured
+1.15 and 1.92 mm (with ``kind: ellipsoid``, BIClong 0.032 mm). Rows next to a jump of
+OpenSim's length are left out."""
 ARM26_REACH = ROOT / "scenarios" / "arm26_reach.yaml"
 
 

@@ -209,6 +209,22 @@ def test_ellipsoid_excess_is_continuous_with_a_gradient_matching_differences():
         assert np.asarray(g).ravel() == pytest.approx(fd, abs=1e-6)
 
 
+def test_ellipsoid_excess_fades_out_continuously_as_an_end_enters_the_surface():
+    """OpenSim drops the wrap when an end point is inside; biooc's excess reaches 0 there
+    without a jump (smootherstep over INSIDE_BAND of the scaled squared distance)."""
+    semi, frame = np.array([0.025, 0.02, 0.02]), np.eye(3)
+    x1 = ca.SX.sym("x1", 3)
+    f = ca.Function("f", [x1], [ellipsoid_excess(x1, [0.05, 0.01, 0.0], np.zeros(3), frame, semi)])
+    steps = []
+    for n in (301, 3001):  # across the band and the surface (at x = -0.0245 m)
+        xs = np.linspace(-0.0300, -0.0240, n)
+        ends = np.stack([xs, np.full_like(xs, -0.004), np.zeros_like(xs)])
+        values = np.asarray(f.map(n)(ends)).ravel()
+        assert values[0] > 1e-3 and values[-1] == 0.0
+        steps.append(np.max(np.abs(np.diff(values))))
+    assert steps[1] < 0.15 * steps[0]  # the steps shrink with the grid: no jump
+
+
 def test_rigid_tendon_fibre_kinematics():
     p = hill.MuscleParameters(name="m", l_opt=0.1, F_max=500.0, tendon_slack_length=0.2,
                               pennation_at_optimal=0.3)  # fmt: skip

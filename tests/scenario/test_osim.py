@@ -22,16 +22,18 @@ ROOT = Path(__file__).resolve().parents[2]
 ARM26 = ROOT / "models" / "arm26.osim"
 REFERENCE = json.loads((ROOT / "tests" / "data" / "arm26_opensim_reference.json").read_text())
 POINTS_AND_CYLINDERS = ("TRIlat", "TRImed", "BICshort", "BRA")
-ELLIPSOID_BOUND = {"TRIlong": (0.0055, 0.0060), "BIClong": (0.0001, 0.0005)}
+ELLIPSOID_BOUND = {"TRIlong": (0.0070, 0.0045), "BIClong": (0.0005, 0.0010)}
 """Worst length and moment arm errors (m) over the table of the muscles that wrap an
-ellipsoid, measured: TRIlong 4.96 mm (shoulder 72 deg) / 5.55 mm (126 deg), where OpenSim
-wraps two objects in sequence on constrained quadrants (inscribed sphere before: 6.45 /
-4.25 mm); BIClong 0.030 / 0.35 mm (before: 0.31 / 0.62 mm)."""
+ellipsoid (imported as its inscribed sphere), measured: TRIlong 6.45 mm / 4.25 mm (shoulder
+126 deg, where OpenSim wraps two objects in sequence on constrained quadrants), BIClong
+0.31 / 0.62 mm."""
+AS_ELLIPSOID_BOUND = {"TRIlong": (0.0055, 0.0060), "BIClong": (0.0001, 0.0005)}
+"""The same with ``kind: ellipsoid`` (the ellipsoids themselves), measured: TRIlong 4.96 mm
+(72 deg) / 5.55 mm (126 deg), BIClong 0.030 / 0.35 mm."""
 
 
-@pytest.fixture(scope="module")
-def arm26():
-    spec = ModelSpec.model_validate(import_osim(ARM26).model)
+def _arm26(model: dict):
+    spec = ModelSpec.model_validate(model)
     chain = build_chain(spec)
     muscles = build_muscles(spec)
     theta = ca.SX.sym("theta", chain.n_dof)
@@ -40,6 +42,11 @@ def arm26():
     coms = ca.vertcat(*[q[12 * i : 12 * i + 3] for i in range(len(chain.bodies))])
     f = ca.Function("arm26", [theta], [lengths, -ca.jacobian(lengths, theta), coms])
     return spec, chain, [m.name for m in muscles], f
+
+
+@pytest.fixture(scope="module")
+def arm26():
+    return _arm26(import_osim(ARM26).model)
 
 
 def test_shipped_model_is_the_shared_one():
@@ -90,6 +97,19 @@ def test_ellipsoid_paths_stay_within_their_stated_error(arm26):
     worst = _errors(arm26)
     for n, (dl, dr) in ELLIPSOID_BOUND.items():
         assert worst[n][0] < dl and worst[n][1] < dr, (n, worst[n])
+
+
+def test_ellipsoids_as_themselves_follow_opensim_closer():
+    """``kind: ellipsoid`` on the imported entries (semi-axes and axes are imported) wraps
+    the ellipsoids themselves: BIClong within 0.1 mm of OpenSim's table."""
+    model = import_osim(ARM26).model
+    for w in model["wrap_surfaces"]:
+        if w.get("axes") is not None:
+            w["kind"] = "ellipsoid"
+    worst = _errors(_arm26(model))
+    for n, (dl, dr) in AS_ELLIPSOID_BOUND.items():
+        assert worst[n][0] < dl and worst[n][1] < dr, (n, worst[n])
+    assert worst["BIClong"][0] < ELLIPSOID_BOUND["BIClong"][0] / 4
 
 
 def test_moment_arm_is_minus_the_length_derivative(arm26):

@@ -18,7 +18,9 @@ angle between the end points about the axis or the centre):
   planar too, through a surface point near the line instead of the centre): tangent points
   from the unit-sphere construction scaled back, the arc of the central section between
   them, ``int |a * (-sin t u + cos t w)| dt`` over the sphere angle ``t`` (``u, w`` an
-  orthonormal basis of the scaled plane), by :data:`ARC_NODES`-point Gauss-Legendre.
+  orthonormal basis of the scaled plane), by :data:`ARC_NODES`-point Gauss-Legendre. Its
+  excess is C2: it rises from the onset over :data:`ONSET_RAD` and fades out as an end point
+  reaches the surface (:data:`INSIDE_BAND`), where OpenSim drops the wrap at once.
 
 Otherwise (or with an end point inside) the segment is straight. Both are C1 across the
 straight/wrapped transition (the arc has zero length there and the tangents match), and the
@@ -54,6 +56,14 @@ ARC_NODES = 16
 """Gauss-Legendre nodes of an ellipsoid's arc length (exact to round-off for the arm26
 ellipsoids, semi-axes ratio 1.75: the integrand is analytic in the angle)."""
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(ARC_NODES)
+ONSET_RAD = 0.05
+"""rad: an ellipsoid's excess rises from 0 over this wrap angle (in the scaled sphere) times
+a smootherstep, so that the length is C2 where the wrap starts (the Hessian Ipopt uses stays
+continuous); the excess there is below 0.01 mm for arm26's ellipsoids."""
+INSIDE_BAND = 0.02
+"""An ellipsoid's excess fades out (smootherstep) as an end point's scaled squared distance
+from the centre falls from 1 + INSIDE_BAND to 1 (the surface), where OpenSim drops the wrap
+at once: arm26's BIClong over r_shoulder_elev 29.2 to 31.27 deg (OpenSim's -1.7 mm step)."""
 
 
 def _angle(u, v):
@@ -128,7 +138,17 @@ def _ellipsoid_excess(p1, p2, c, frame, semi):
     d = p2 - p1
     dd = ca.dot(d, d)
     line = ca.sqrt(_safe(dd > _TINY, dd, _TINY))
-    return ca.if_else(wraps, l1 + arc + l2 - line, 0.0), wraps
+    # C2 where the wrap starts (theta = 0) and where an end point reaches the surface (OpenSim
+    # drops the wrap there, a jump): the excess times smootherstep ramps
+    ramp = _smootherstep(theta / ONSET_RAD) * _smootherstep(e1 / INSIDE_BAND)
+    ramp = ramp * _smootherstep(e2 / INSIDE_BAND)
+    return ca.if_else(wraps, (l1 + arc + l2 - line) * ramp, 0.0), wraps
+
+
+def _smootherstep(x):
+    """0 for x <= 0, 1 for x >= 1, C2 between (6 s^5 - 15 s^4 + 10 s^3)."""
+    s = ca.fmin(ca.fmax(x, 0.0), 1.0)
+    return s * s * s * (10 - 15 * s + 6 * s * s)
 
 
 def surface_excess(surface: WrapSurface, p1, p2, center, orientation):

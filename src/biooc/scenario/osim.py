@@ -14,7 +14,8 @@ which do not change the mechanics, are dropped with one warning):
   biooc's Hill model with a rigid tendon: ``max_isometric_force``, ``optimal_fiber_length``,
   ``tendon_slack_length``, ``pennation_angle_at_optimal``, ``max_contraction_velocity``;
 * paths of fixed PathPoints with the wrap objects WrapCylinder (with its quadrant),
-  WrapSphere and WrapEllipsoid (:mod:`biooc.muscles.point_path`).
+  WrapSphere and WrapEllipsoid (as its inscribed sphere, or itself with ``kind: ellipsoid``,
+  :data:`~biooc.scenario.osim_base.ELLIPSOID_KIND`).
 
 Frames. OpenSim's ground has x forward, y up, z to the right; biooc's global frame is
 ``e1 = z, e2 = x, e3 = y`` (:data:`OSIM_TO_BIOOC`, a rotation, same origin). A body's

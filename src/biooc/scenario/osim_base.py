@@ -16,6 +16,11 @@ from biooc.scenario.osim_xml import XmlElement
 OSIM_TO_BIOOC = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 MUSCLE_TYPES = ("Thelen2003Muscle", "Millard2012EquilibriumMuscle", "DeGrooteFregly2016Muscle")
 JOINT_TYPES = ("WeldJoint", "PinJoint", "UniversalJoint", "BallJoint", "CustomJoint")
+ELLIPSOID_KIND = "sphere"
+"""The wrap kind an imported WrapEllipsoid gets: its inscribed sphere (radius the smallest
+semi-axis). The entry also carries the semi-axes and their directions, so ``kind:
+ellipsoid`` in the model section makes it the ellipsoid itself (closer to OpenSim's lengths,
+harder for Ipopt where OpenSim drops the wrap; see the README, "OpenSim models")."""
 
 _DROPPED = {
     "MarkerSet": "markers",

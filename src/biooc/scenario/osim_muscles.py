@@ -1,9 +1,11 @@
 """Muscles and wrap objects of an .osim model: Hill parameters, path points, WrapCylinder
-(with its quadrant), WrapSphere and WrapEllipsoid (:mod:`biooc.scenario.osim`)."""
+(with its quadrant), WrapSphere and WrapEllipsoid (as its inscribed sphere by default,
+:data:`biooc.scenario.osim_base.ELLIPSOID_KIND`) (:mod:`biooc.scenario.osim`)."""
 
 from __future__ import annotations
 
 from biooc.scenario.osim_base import (
+    ELLIPSOID_KIND,
     MUSCLE_TYPES,
     _bool,
     _float,
@@ -39,7 +41,10 @@ class OsimMuscles:
                     dims = _floats(self.path, w.find("dimensions"), 3, w)
                     if dims.min() <= 0:
                         raise self.err(w, "an ellipsoid needs positive dimensions")
-                    entry["kind"] = "ellipsoid"
+                    # as its inscribed sphere (ELLIPSOID_KIND); the semi-axes and their
+                    # directions make it an ellipsoid with kind: ellipsoid
+                    entry["kind"] = ELLIPSOID_KIND
+                    entry["radius"] = float(dims.min())
                     entry["ellipsoid"] = [float(x) for x in dims]
                     entry["axes"] = [
                         [float(x) for x in self.dir_to_base(b.name, R[:, i])] for i in range(3)

@@ -19,9 +19,9 @@ _HEADER = """\
 # axes z, x, y at its mass centre, so points are (z, x, y) of the OpenSim location minus the
 # mass centre, in m. Joint angle theta = scale q + offset for each OpenSim coordinate q.
 # Muscles: biooc's Hill model with a rigid tendon (f_max = max_isometric_force, l_opt =
-# optimal_fiber_length, v_max = -max_contraction_velocity l_opt); an ellipsoid's semi-axes
-# lie along its axes, in the body's directors. Each comment names the element the numbers
-# come from.
+# optimal_fiber_length, v_max = -max_contraction_velocity l_opt); ellipsoids become spheres
+# (radius: the smallest semi-axis; kind: ellipsoid wraps the ellipsoid, its semi-axes along
+# its axes in the body's directors). Each comment names the element the numbers come from.
 """
 
 

@@ -37,7 +37,7 @@ class WrapSurfaceSpec(Spec):
     ellipsoid: Vec3 | None = Field(
         None,
         description="Ellipsoid: semi-axes (m) along ``axes``; on a sphere, documentation "
-        "(the OpenSim ellipsoid it replaces).",
+        "(the OpenSim ellipsoid it replaces, kind: ellipsoid wraps it).",
     )
     axes: tuple[Vec3, Vec3, Vec3] | None = Field(
         None, description="Ellipsoid: the directions of its three semi-axes (orthogonal)."
