@@ -112,6 +112,23 @@ def test_ellipsoids_as_themselves_follow_opensim_closer():
     assert worst["BIClong"][0] < ELLIPSOID_BOUND["BIClong"][0] / 4
 
 
+@pytest.mark.parametrize(("key", "value", "message"), [
+    ("axes", None, "needs its semi-axes"),
+    ("axes", "parallel", "non-zero and orthogonal"),
+    ("ellipsoid", [0.02, 0.0, 0.02], "semi-axes > 0"),
+])  # fmt: skip
+def test_ellipsoid_entry_errors_name_the_surface(key, value, message):
+    from pydantic import ValidationError
+
+    model = import_osim(ARM26).model
+    w = next(x for x in model["wrap_surfaces"] if x["name"] == "BIClonghh")
+    w["kind"] = "ellipsoid"
+    w[key] = [w["axes"][0]] * 3 if value == "parallel" else value
+    with pytest.raises(ValidationError, match=message) as info:
+        ModelSpec.model_validate(model)
+    assert "BIClonghh" in str(info.value)
+
+
 def test_moment_arm_is_minus_the_length_derivative(arm26):
     _, _, _, f = arm26
     h = 1e-6
