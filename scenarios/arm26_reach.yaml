@@ -33,3 +33,15 @@ solver:
   # 4 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
   # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
   starts: 4
+variants:
+  # Excitation-driven muscles (issue 17): the excitations are the controls and the
+  # activations follow first-order dynamics with the time constants of OpenSim Moco's
+  # DeGroote-Fregly muscle, as in every muscle scenario (arm26.osim gives its Thelen2003 muscles
+  # 10 ms and 40 ms, not used: biooc reads no activation dynamics from a model), from
+  # the lower activation bound (README "Activation dynamics"). From the plain guess its
+  # starts end at poor optima (objectives 1.3-4.5, some Solved_To_Acceptable_Level); started
+  # from the result without the dynamics (`biooc solve scenarios/arm26_reach.yaml --starts 1
+  # -o base.h5`, then this variant with `--starts 1 --init base.h5`): Solve_Succeeded after
+  # 497 iterations, objective 0.862536.
+  activation_dynamics:
+    model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
