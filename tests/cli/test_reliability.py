@@ -49,10 +49,11 @@ def _verbose_copy(tmp_path: Path, scenario: Path) -> Path:
 def _interrupt_mid_solve(
     scenario: Path, *args: str | Path, sig: int = signal.SIGINT
 ) -> tuple[subprocess.Popen, str]:
-    """Start ``biooc solve``, wait until Ipopt has done three iterations, send ``sig``
-    (SIGINT); returns the finished process and its stderr."""
+    """Start ``biooc solve`` (one start: the muscle scenarios set solver.starts), wait until
+    Ipopt has done three iterations, send ``sig`` (SIGINT); returns the finished process and
+    its stderr."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "biooc", "solve", str(scenario), *map(str, args)],
+        [sys.executable, "-m", "biooc", "solve", str(scenario), "--starts", "1", *map(str, args)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
