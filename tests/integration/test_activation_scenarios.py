@@ -21,6 +21,19 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 MUSCLE_SCENARIOS = ["arm_lift", "weight_lift", "shelf", "throw", "shotput"]
 
 
+def assert_sound_activation_optimum(motion, out, name) -> None:
+    """Solve_Succeeded, the first-order conditions, `biooc check` sound on the written file,
+    and no activation falling faster than the deactivation time constant allows."""
+    assert motion.result.status == "Solve_Succeeded"
+    assert_first_order_conditions(motion, name)
+    report = check_result(out)
+    assert report.sound, report.problems
+    problem = motion.problem
+    nodes = np.column_stack([motion.muscles[m.name]["activation_node"] for m in problem.muscles])
+    excess = deactivation_excess(nodes, motion.trajectory.dt, problem.activation_dynamics.tau_deact)
+    assert excess.max() <= TOL_DEACTIVATION
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", MUSCLE_SCENARIOS)
 def test_activation_dynamics_variant_solves(name, tmp_path):
@@ -32,14 +45,7 @@ def test_activation_dynamics_variant_solves(name, tmp_path):
     res = motion.result
     print(f"\n{name} activation_dynamics: {res.status}, {res.iterations} iterations, "
           f"{res.wall_time_s:.0f} s, objective {res.objective:.6g}")  # fmt: skip
-    assert res.status == "Solve_Succeeded"
-    assert_first_order_conditions(motion, name)
-    report = check_result(out)
-    assert report.sound, report.problems
-    problem = motion.problem
-    nodes = np.column_stack([motion.muscles[m.name]["activation_node"] for m in problem.muscles])
-    excess = deactivation_excess(nodes, motion.trajectory.dt, problem.activation_dynamics.tau_deact)
-    assert excess.max() <= TOL_DEACTIVATION
+    assert_sound_activation_optimum(motion, out, name)
     if name in BEST_KNOWN:
         # the activations of the midpoint rule are a subset of the free ones, so the speed is
         # at most the global optimum without activation dynamics (best known 13.46 / 5.76 m/s)
@@ -73,14 +79,7 @@ def test_refined_activation_dynamics_from_the_refined_optimum(name, tmp_path):
     res = motion.result
     print(f"\n{name} refined: {-free_motion.result.objective:.4g} m/s; with activation dynamics "
           f"{res.status}, {res.iterations} iterations, {-res.objective:.4g} m/s")  # fmt: skip
-    assert res.status == "Solve_Succeeded"
     assert motion.guess.startswith("result ")
-    assert_first_order_conditions(motion, name)
-    report = check_result(out)
-    assert report.sound, report.problems
-    problem = motion.problem
-    nodes = np.column_stack([motion.muscles[m.name]["activation_node"] for m in problem.muscles])
-    excess = deactivation_excess(nodes, motion.trajectory.dt, problem.activation_dynamics.tau_deact)
-    assert excess.max() <= TOL_DEACTIVATION
+    assert_sound_activation_optimum(motion, out, name)
     best, _ = BEST_KNOWN[name]
     assert -best < -res.objective <= -free_motion.result.objective * 1.05

@@ -60,9 +60,6 @@ ONE_OF_EACH_KIND = (
 def test_one_page_of_each_kind_loads_and_draws(
     browser, report_site, example_results, activation_dynamics_result
 ):
-    site = report_site[0]
-    pages = sorted(p.name for p in site.directory.glob("*.html"))
-    assert set(ONE_OF_EACH_KIND) <= set(pages)
     check_pages(browser, report_site, example_results, activation_dynamics_result,
                 ONE_OF_EACH_KIND)  # fmt: skip
 
@@ -71,16 +68,17 @@ def test_one_page_of_each_kind_loads_and_draws(
 def test_every_page_loads_and_draws(
     browser, report_site, example_results, activation_dynamics_result
 ):
-    site, _, _ = report_site
-    pages = sorted(p.name for p in site.directory.glob("*.html"))
-    check_pages(browser, report_site, example_results, activation_dynamics_result, pages)
+    check_pages(browser, report_site, example_results, activation_dynamics_result, None)
 
 
 def check_pages(browser, report_site, example_results, activation_dynamics_result, chosen):
-    """Load each page of ``chosen``: no console error, exception, failed load or dialog;
-    figures decoded; the 3D view draws, has its traces and frames, and animates."""
+    """Load each page of ``chosen`` (None: every page), which must all exist: no console
+    error, exception, failed load or dialog; figures decoded; the 3D view draws, has its
+    traces and frames, and animates."""
     site, paths, _ = report_site
     pages = sorted(p.name for p in site.directory.glob("*.html"))
+    chosen = pages if chosen is None else chosen
+    assert set(chosen) <= set(pages)
     # index, one per result, comparisons of finger_grasp (criteria), e1a (integrators) and
     # arm_lift (with and without activation dynamics)
     assert len(pages) == len(paths) + 4
