@@ -38,10 +38,10 @@ variants:
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
   # DeGroote-Fregly muscle, as in every muscle scenario (arm26.osim gives its Thelen2003 muscles
   # 10 ms and 40 ms, not used: biooc reads no activation dynamics from a model), from
-  # the lower activation bound (README "Activation dynamics"). From the plain guess its
-  # starts end at poor optima (objectives 1.3-4.5, some Solved_To_Acceptable_Level); started
-  # from the result without the dynamics (`biooc solve scenarios/arm26_reach.yaml --starts 1
-  # -o base.h5`, then this variant with `--starts 1 --init base.h5`): Solve_Succeeded after
-  # 497 iterations, objective 0.862536.
+  # the lower activation bound (README "Activation dynamics"). Solved by continuation: from
+  # the plain guess its starts end at poor optima (objectives 1.3-4.8, some
+  # Solved_To_Acceptable_Level), so each start first solves the problem without the dynamics
+  # and then this one from that optimum.
   activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
+    solver: {continuation: activation_dynamics}

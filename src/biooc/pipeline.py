@@ -194,18 +194,54 @@ class Pipeline:
             union = sorted([*problem.criteria, *extra], key=lambda c: c.name)
             both = dataclasses.replace(problem, criteria=union)
             solve_setup = dataclasses.replace(setup, problem=both)
+        options = solver_options(loaded.spec)
+        previous = None if init is None else read_previous_solve(init)
+        first = None
+        if (
+            previous is None
+            and loaded.spec.solver.continuation == "activation_dynamics"
+            and problem.has_activation_dynamics
+        ):
+            # continuation: the start solves the problem without the dynamics first, and the
+            # problem with them starts from that optimum (README "Activation dynamics")
+            relaxed = dataclasses.replace(
+                solve_setup, problem=without_activation_dynamics(solve_setup.problem)
+            )
+            tr_first, built_first = self.transcription(relaxed.problem)
+            first = solve_problem(
+                relaxed,
+                options,
+                guess=loaded.spec.solver.initial_guess,
+                feasibility_first=loaded.spec.solver.feasibility_first,
+                report=report,
+                perturb_seed=seed,
+                perturbation=perturbation,
+                transcription=tr_first,
+            )
+            previous = _previous_from_motion(first)
+            seed = None  # the perturbation went into the first solve
         tr, built = self.transcription(solve_setup.problem)
         motion = solve_problem(
             solve_setup,
-            solver_options(loaded.spec),
+            options,
             guess=loaded.spec.solver.initial_guess,
-            init=None if init is None else read_previous_solve(init),
+            init=previous,
             feasibility_first=loaded.spec.solver.feasibility_first,
             report=report,
             perturb_seed=seed,
             perturbation=perturbation,
             transcription=tr,
         )
+        if first is not None:
+            r = first.result
+            motion.guess = (
+                f"{first.guess}; solved without activation dynamics ({r.status}, "
+                f"{r.iterations} iterations, {r.wall_time_s:.1f} s, objective "
+                f"{r.objective:.6g}), then with them from that optimum"
+            )
+            motion.result.wall_time_s += r.wall_time_s
+            motion.trajectory.wall_time_s = motion.result.wall_time_s
+            built = built or built_first
         if solve_setup is not setup:
             motion.problem = problem
             motion.result.terms = {
@@ -247,6 +283,40 @@ class Pipeline:
             actuated=set(setup.problem.actuated),
             extra=optimal_control_writer(motion, provenance or {}),
         )
+
+
+EXCITATION_CRITERIA = {"excitation": "activation", "excitation_change": "activation_change"}
+"""The criterion on activations that each criterion on excitations becomes without the
+activation dynamics, where excitations and activations are one control."""
+
+
+def without_activation_dynamics(problem):
+    """``problem`` with the activations as controls: its activation dynamics dropped and its
+    criteria on excitations acting on the activations (same weights and options; equal
+    criteria merged, their weights added)."""
+    merged: dict = {}
+    for c in problem.criteria:
+        c = dataclasses.replace(c, name=EXCITATION_CRITERIA.get(c.name, c.name))
+        key = (c.name, repr(sorted(c.options.items())))
+        if key in merged:
+            c = dataclasses.replace(c, weight=merged[key].weight + c.weight)
+        merged[key] = c
+    return dataclasses.replace(problem, activation_dynamics=None, criteria=list(merged.values()))
+
+
+def _previous_from_motion(motion):
+    """A solved motion as the start of the next solve of a continuation (its configurations,
+    times, joint controls and interval activations; no NLP point: the NLPs differ)."""
+    from biooc.solve.driver import PreviousSolve
+
+    muscles = motion.muscles or {}
+    return PreviousSolve(
+        path=Path("the solve without activation dynamics"),
+        q=motion.trajectory.q,
+        time=motion.trajectory.time,
+        controls=motion.controls,
+        activations={name: np.asarray(m["activation"]) for name, m in muscles.items()},
+    )
 
 
 def _without_criteria_key(problem) -> str:

@@ -265,6 +265,13 @@ class SolverSpec(Spec):
         False, description="First solve with objective 0 (feasibility), then optimise."
     )
     initial_guess: Literal["interpolation", "simulation"] = "interpolation"
+    continuation: Literal["none", "activation_dynamics"] = Field(
+        "none",
+        description="activation_dynamics: each start first solves the problem without the "
+        "activation dynamics (activations as controls, excitation criteria as activation "
+        "criteria), then the problem with them from that optimum. Needs "
+        "model.activation_dynamics; --init replaces the first solve.",
+    )
     print_level: int = Field(0, ge=0, le=12)
     starts: int = Field(
         1,

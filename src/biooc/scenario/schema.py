@@ -30,6 +30,7 @@ from biooc.scenario._base import (
     Name,
     Spec,
     Vec3,
+    field_error,
     field_path,
 )
 from biooc.scenario.loads import ConstantLoad, HarmonicLoad, LoadSpec, TableLoad
@@ -136,6 +137,15 @@ class Scenario(Spec):
         check_scenario_references(
             self.model, self.problem, self.simulation, self.criterion_overrides
         )
+        return self
+
+    @model_validator(mode="after")
+    def _check_continuation(self) -> Scenario:
+        if self.solver.continuation == "activation_dynamics" and (
+            self.model.activation_dynamics is None
+        ):
+            msg = "activation_dynamics needs model.activation_dynamics, which this model lacks"
+            raise field_error(("solver", "continuation"), msg)
         return self
 
     @model_validator(mode="after")
