@@ -98,33 +98,34 @@ def _assembly(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray, uppe
     """Sparsity of the global matrix with entries at (rows, cols) (duplicates summed) and the
     0/1 matrix that maps the local values to its nonzeros; entries below the diagonal are
     dropped when ``upper``."""
-    keep = np.ones(rows.size, bool) if not upper else rows <= cols
-    r, c = rows[keep], cols[keep]
-    local = np.flatnonzero(keep)
-    order = np.lexsort((r, c))  # column-major: by column, then row
-    rc = np.stack([c[order], r[order]])
-    new = np.r_[True, np.any(rc[:, 1:] != rc[:, :-1], axis=0)] if rc.shape[1] else np.zeros(0, bool)
-    slot = np.cumsum(new) - 1
-    n_nz = int(new.sum())
-    u_c, u_r = rc[0, new], rc[1, new]
-    sparsity = ca.Sparsity.triplet(n_rows, n_cols, u_r.tolist(), u_c.tolist())
-    return sparsity, _ones_dm(n_nz, rows.size, slot, local[order])
-
-
-def _ones_dm(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray) -> ca.DM:
-    """The sparse 0/1 matrix with ones at the distinct (rows, cols) (no scipy: importing
-    scipy.sparse costs a solve 0.15-0.5 s)."""
     rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
-    order = np.lexsort((rows, cols))  # column-major
-    r, c = rows[order], cols[order]
-    indptr = np.searchsorted(c, np.arange(n_cols + 1))
-    sp = ca.Sparsity(n_rows, n_cols, indptr.tolist(), r.tolist())
-    return ca.DM(sp, np.ones(r.size).tolist())
+    keep = np.ones(rows.size, bool) if not upper else rows <= cols
+    key = cols * n_rows + rows  # column-major position of each local entry
+    unique, slot = np.unique(key[keep], return_inverse=True)
+    u_c, u_r = np.divmod(unique, n_rows)
+    indptr = np.searchsorted(u_c, np.arange(n_cols + 1))
+    sparsity = ca.Sparsity(n_rows, n_cols, indptr.tolist(), u_r.tolist())
+    return sparsity, _ones_dm(unique.size, keep, slot)
+
+
+def _ones_dm(n_rows: int, keep: np.ndarray, slot: np.ndarray) -> ca.DM:
+    """The sparse 0/1 matrix (n_rows, keep.size) with a one in every kept column, at row
+    ``slot`` (the kept columns in order); built column-compressed directly, without sorting
+    (and without scipy: importing scipy.sparse costs a solve 0.15-0.5 s)."""
+    indptr = np.r_[0, np.cumsum(keep)]
+    sp = ca.Sparsity(n_rows, keep.size, indptr.tolist(), np.asarray(slot, np.int64).tolist())
+    return ca.DM(sp, 1.0)
 
 
 def _mask_factor(mask: np.ndarray, factor) -> ca.MX:
-    """Per entry: ``factor`` where ``mask`` is set, 1 elsewhere."""
-    return ca.DM(mask.astype(float)) * factor + ca.DM((~mask).astype(float))
+    """Per entry: ``factor`` where ``mask`` is set, 1 elsewhere (``mask * factor + (1 -
+    mask)`` with both 0/1 vectors sparse, so that each entry is exactly one of the two)."""
+
+    def ones(where: np.ndarray) -> ca.DM:
+        idx = np.flatnonzero(where)
+        return ca.DM(ca.Sparsity(where.size, 1, [0, idx.size], idx.tolist()), 1.0)
+
+    return ca.densify(ones(mask) * factor + ones(~mask))
 
 
 class SeparableNLP:
@@ -148,6 +149,7 @@ class SeparableNLP:
         dynamic_factor: ca.MX,
     ) -> None:
         self.x, self.p, self.n_g = x, p, n_g
+        self._block_args: dict[int, tuple[Block, list]] = {}
         self.constraints, self.term_blocks = constraints, terms
         self.weights, self.objective_scale = weights, objective_scale
         values, g_rows = [], []
@@ -158,7 +160,7 @@ class SeparableNLP:
             if blk.dynamic:
                 dyn_rows[blk.rows.ravel()] = True
         rows = np.concatenate(g_rows)
-        A_g = _ones_dm(n_g, rows.size, rows, np.arange(rows.size))
+        A_g = _ones_dm(n_g, np.ones(rows.size, bool), rows)
         self.g = ca.mtimes(A_g, ca.vertcat(*values))
         self.dynamic_rows = dyn_rows
         self.factor = _mask_factor(dyn_rows, dynamic_factor)
@@ -178,6 +180,11 @@ class SeparableNLP:
         self.derivative_sources: dict[str, NodeDerivatives] = {}
 
     def _args(self, blk: Block) -> list:
+        """The block's inputs (its x-parts gathered from x, then the shared inputs), built once
+        per block: the values and the derivative functions apply to the same ones."""
+        kept = self._block_args.get(id(blk))
+        if kept is not None and kept[0] is blk:
+            return kept[1]
         x = self.x
         xs = [
             ca.reshape(x[ix.ravel(order="F").tolist()], ix.shape[0], ix.shape[1])
@@ -185,7 +192,9 @@ class SeparableNLP:
             else ca.MX(0, ix.shape[1])
             for ix in blk.x_index
         ]
-        return xs + list(blk.shared)
+        args = xs + list(blk.shared)
+        self._block_args[id(blk)] = (blk, args)
+        return args
 
     def functions(self) -> dict[str, ca.Function]:
         """The functions Ipopt needs (CasADi's ``nlpsol`` option names): ``grad_f``,
