@@ -41,7 +41,8 @@ variants:
   # the lower activation bound (README "Activation dynamics"). Solved by continuation: from
   # the plain guess its starts end at poor optima (objectives 1.3-4.8, some
   # Solved_To_Acceptable_Level), so each start first solves the problem without the dynamics
-  # and then this one from that optimum.
+  # and then this one from that optimum (not yet robust: where the second solve ends depends
+  # on round-off, 0.862536 Solve_Succeeded or 3.45421 acceptable from the same first optimum).
   activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
     solver: {continuation: activation_dynamics}

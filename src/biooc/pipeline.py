@@ -85,7 +85,8 @@ def structure_key(problem, nodes) -> str:
 
 def _fields_repr(problem, skip: tuple[str, ...]) -> str:
     """The problem's fields but the model (in the node functions), ``skip`` and the NLP
-    parameters' values (criterion weights, final-point targets, a fixed dt's value)."""
+    parameters' values (criterion weights, final-point targets, a fixed dt's value, the
+    activation time constants)."""
     data = {}
     for f in dataclasses.fields(problem):
         if f.name in ("chain", "muscles", *skip):
@@ -97,6 +98,8 @@ def _fields_repr(problem, skip: tuple[str, ...]) -> str:
             value = [(fp.body, _canonical(fp.point)) for fp in value]
         elif f.name == "dt":
             value = value is not None
+        elif f.name == "activation_dynamics" and value is not None:
+            value = value.initial  # the time constants are NLP parameters
         data[f.name] = _canonical(value)
     return repr(sorted(data.items()))
 

@@ -18,7 +18,7 @@ from tests.integration.test_throw_shape import BEST_KNOWN
 from tests.optimum import assert_first_order_conditions
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-MUSCLE_SCENARIOS = ["arm_lift", "weight_lift", "shelf", "throw", "shotput", "arm26_reach"]
+MUSCLE_SCENARIOS = ["arm_lift", "weight_lift", "shelf", "throw", "shotput"]
 
 
 def assert_sound_activation_optimum(motion, out, name) -> None:

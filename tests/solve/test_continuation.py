@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from biooc.errors import ScenarioError
@@ -58,3 +59,27 @@ def test_a_continuation_solves_twice_and_ends_at_an_optimum_of_the_dynamics():
     assert motion.problem.has_activation_dynamics
     assert motion.recovered_violations["activation"] < 1e-10
     assert_first_order_conditions(motion, "arm_lift activation_dynamics by continuation")
+
+
+def test_the_time_constants_reuse_the_build():
+    """tau_act and tau_deact are NLP parameters: a problem that differs only in them is
+    solved on the kept transcription, with its own values in p."""
+    loaded = load_scenario(SCENARIOS / "arm_lift.yaml", variant="activation_dynamics", steps=4)
+    pipe = Pipeline()
+    problem = pipe.build(loaded).problem
+    dyn = problem.activation_dynamics
+    slower = dataclasses.replace(dyn, tau_act=2 * dyn.tau_act, tau_deact=2 * dyn.tau_deact)
+    first, built_first = pipe.transcription(problem)
+    second, built_second = pipe.transcription(
+        dataclasses.replace(problem, activation_dynamics=slower)
+    )
+    assert built_first and not built_second
+    assert second.g is first.g
+    np.testing.assert_array_equal(
+        second.p_value[second.params.slice("tau_deact")], slower.tau_deact
+    )
+    other_start = dataclasses.replace(dyn, initial=dyn.initial + 0.1)
+    _, built_third = pipe.transcription(
+        dataclasses.replace(problem, activation_dynamics=other_start)
+    )
+    assert built_third  # the initial activation is a bound of the NLP, not a parameter
