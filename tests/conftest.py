@@ -15,6 +15,8 @@ import pytest
 _CACHE = tempfile.mkdtemp(prefix="biooc-test-cache-")
 os.environ["BIOOC_CACHE_DIR"] = _CACHE
 os.environ["BIOOC_COMPILE"] = "off"
+# one BLAS/OpenMP thread, as every biooc command and worker runs (before numpy loads)
+import biooc._threads  # noqa: E402, F401
 
 
 def pytest_sessionfinish(session, exitstatus):

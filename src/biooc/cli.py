@@ -14,6 +14,7 @@ from typing import Annotated, Optional
 
 import typer
 
+import biooc._threads  # noqa: F401  (before numpy and CasADi load)
 from biooc import __version__
 from biooc.errors import BioocError, InterruptError
 from biooc.mechanics.integrators import Integrator

@@ -160,7 +160,9 @@ def init_worker() -> None:
     the client, which stops the pool."""
     import signal
 
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    from biooc._threads import THREAD_VARIABLES
+
+    for var in THREAD_VARIABLES:
         os.environ.setdefault(var, "1")
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
