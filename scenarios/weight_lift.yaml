@@ -87,8 +87,8 @@ variants:
     model: {bodies: [{name: upper_arm, bone_radius: 0.012, shape: {kind: cylinder, length: 0.30, radius: 0.045}},
                       {name: forearm, bone_radius: 0.009, shape: {kind: cylinder, length: 0.26, radius: 0.035}},
                       {name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}, payload: 10.0}]}
-    # 7 starts: seed 6 is the best of the seeds measured (tests/data/starts_table.json:
-    # 9 of 16 finished, each of them 2-39 min)
+    # 7 starts: seed 6 is the best of 16 (tests/data/starts_table.json; 15 succeeded,
+    # each start 0.5-39 min; seed 15 is next, 1.4 % above it)
     solver: {starts: 7}
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
