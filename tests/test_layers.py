@@ -21,9 +21,10 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 
 #: The layers, lowest first. A module belongs to the layer of its first name below ``biooc``;
 #: ``examples`` and ``report`` share a layer (the report draws the examples' pages), as do
-#: ``errors`` and ``interrupts`` (the signal handling every long computation shares).
+#: ``errors``, ``interrupts`` (the signal handling every long computation shares) and
+#: ``_threads`` (the thread settings, imported before anything loads numpy).
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "interrupts"),
+    ("errors", "interrupts", "_threads"),
     ("mechanics",),
     ("muscles",),
     ("transcription",),
