@@ -13,6 +13,9 @@ scenario through the pipeline, a scenario's row of figures, and the table and JS
 
 from __future__ import annotations
 
+import biooc._threads  # noqa: F401  (one BLAS/OpenMP thread, before numpy loads)
+
+# isort: split
 import json
 import time
 from pathlib import Path
