@@ -119,19 +119,10 @@ def example_data(stored: StoredResult) -> ExampleData:
     ResultError
         If the stored resolved scenario does not parse or is not a mapping.
     """
-    resolved = stored.scenario.resolved_mapping(stored.path)
     d = stored.diagnostics
     return ExampleData(
-        path=stored.path,
-        name=stored.provenance.scenario_name,
-        kind=str(stored.kind),
+        **stored.header_fields(),
         example=stored.provenance.example,
-        integrator=stored.provenance.integrator,
-        created=stored.provenance.created,
-        description=str(resolved.get("description", "") or "").strip(),
-        scenario_text=stored.scenario.text,
-        resolved=resolved,
-        time=stored.time,
         coordinates=stored.coordinates,
         muscle=stored.muscle,
         energy_total=d.energy_total,

@@ -144,7 +144,7 @@ def result_data(stored: StoredResult) -> ResultData:
     KeyError
         If a diagnostic or muscle series the report needs is missing.
     """
-    resolved = stored.scenario.resolved_mapping(stored.path)
+    header = stored.header_fields()
     model = stored.model
     angles, torques, force, torque = {}, {}, {}, {}
     for j in model.joints:
@@ -161,15 +161,7 @@ def result_data(stored: StoredResult) -> ResultData:
     if solver is not None and solver.has_starts:
         starts, starts_summary = solver.start_rows, solver.starts_summary
     return ResultData(
-        path=stored.path,
-        name=stored.provenance.scenario_name,
-        kind=str(stored.kind),
-        integrator=stored.provenance.integrator,
-        created=stored.provenance.created,
-        description=str(resolved.get("description", "") or ""),
-        scenario_text=stored.scenario.text,
-        resolved=resolved,
-        time=stored.time,
+        **header,
         q=stored.q,
         bodies=model.bodies,
         mass=model.mass,

@@ -347,6 +347,30 @@ class StoredResult:
     coordinates: np.ndarray | None = None
     muscle: StoredExampleMuscle | None = None
 
+    def header_fields(self) -> dict:
+        """The fields every report view of a result starts with: ``path``, ``name`` (the
+        scenario's), ``kind``, ``integrator``, ``created``, ``description`` (stripped),
+        ``scenario_text``, ``resolved`` (the stored resolved scenario as a mapping) and
+        ``time`` (N+1,) s.
+
+        Raises
+        ------
+        ResultError
+            If the stored resolved scenario does not parse or is not a mapping.
+        """
+        resolved = self.scenario.resolved_mapping(self.path)
+        return {
+            "path": self.path,
+            "name": self.provenance.scenario_name,
+            "kind": str(self.kind),
+            "integrator": self.provenance.integrator,
+            "created": self.provenance.created,
+            "description": str(resolved.get("description", "") or "").strip(),
+            "scenario_text": self.scenario.text,
+            "resolved": resolved,
+            "time": self.time,
+        }
+
     @property
     def n_steps(self) -> int:
         return len(self.time) - 1
