@@ -74,7 +74,10 @@ class InterruptError(BioocError):
 
 def with_file(exc: BioocError, file: object) -> BioocError:
     """``exc`` (a field-level error found while building, ``path`` like ``simulation.dt``)
-    with the scenario file named in front of its path; unchanged when it names the file."""
+    with the scenario file named in front of its path; unchanged when it names the file, and
+    an interruption unchanged (it is not about the file: ``error: interrupted (SIGINT)``)."""
+    if isinstance(exc, InterruptError):
+        return exc
     if exc.path is not None and str(exc.path).startswith(str(file)):
         return exc
     detail = str(exc)[len(f"{exc.path}: ") :] if exc.path is not None else str(exc)
