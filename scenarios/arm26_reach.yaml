@@ -30,9 +30,10 @@ problem:
   criteria: {effort: 2.0, activation: 2.0}
 solver:
   tol: 1.0e-8
-  # 4 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
-  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
-  starts: 4
+  # 12 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
+  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`): 14 of 16
+  # succeed, 10 at 0.540167 or 0.531548 (1.6 % apart), the lower one first at seed 11
+  starts: 12
 variants:
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
@@ -42,7 +43,8 @@ variants:
   # the plain guess its starts end at poor optima (objectives 1.3-4.8, some
   # Solved_To_Acceptable_Level), so each start first solves the problem without the dynamics
   # and then this one from that optimum (not yet robust: where the second solve ends depends
-  # on round-off, 0.862536 Solve_Succeeded or 3.45421 acceptable from the same first optimum).
+  # on round-off: before the antipodal floor of the wrap angle, 0.862536 Solve_Succeeded
+  # or 3.45421 acceptable from the same first optimum).
   activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
     solver: {continuation: activation_dynamics}

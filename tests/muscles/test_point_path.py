@@ -13,7 +13,13 @@ import pytest
 from scipy.optimize import minimize
 
 from biooc.muscles import hill
-from biooc.muscles.point_path import cylinder_excess, ellipsoid_excess, sphere_excess
+from biooc.muscles.point_path import (
+    ANTIPODAL_BAND,
+    ANTIPODAL_FLOOR,
+    cylinder_excess,
+    ellipsoid_excess,
+    sphere_excess,
+)
 from biooc.muscles.wrap import cylinder_wrap
 
 RNG = np.random.default_rng(18)
@@ -78,7 +84,9 @@ def test_cylinder_between_free_points_is_the_shortest_path_around_it():
         wrapped += 1
         numeric = _numeric_cylinder(p1, p2, r)
         assert got <= numeric + 1e-10  # no feasible path is shorter
-        assert got == pytest.approx(numeric, abs=1e-8)
+        # exact but within the antipodal band, where the floor on sin shortens it by < r f
+        tol = 1e-8 if math.cos(ang) > -(1 - ANTIPODAL_BAND) else 1e-8 + r * ANTIPODAL_FLOOR
+        assert got == pytest.approx(numeric, abs=tol)
     assert wrapped >= 4
 
 
@@ -98,12 +106,32 @@ def test_excess_vanishes_where_the_line_misses_and_grows_continuously():
 
 def test_sphere_wrap_of_a_planar_case_is_tangents_plus_arc():
     r, d = 0.02, 0.05
-    p1, p2 = np.array([-d, 0.0, 0.0]), np.array([d, 0.0, 0.0])  # through the centre
-    t = math.sqrt(d * d - r * r)
-    arc = r * (math.pi - 2 * math.acos(r / d))
-    assert _line(p1, p2) + float(sphere_excess(p1, p2, np.zeros(3), r)) == pytest.approx(
-        2 * t + arc, abs=1e-14
-    )
+    for y in (0.0, 0.004):  # through the centre (the antipode), and 4 mm off it
+        p1, p2 = np.array([-d, y, 0.0]), np.array([d, y, 0.0])
+        rho = math.hypot(d, y)
+        t = math.sqrt(rho * rho - r * r)
+        phi = math.pi - 2 * math.atan2(y, d)
+        arc = r * (phi - 2 * math.acos(r / rho))
+        exact = 2 * t + arc
+        wrapped = _line(p1, p2) + float(sphere_excess(p1, p2, np.zeros(3), r))
+        # the floor on sin(phi) shortens the antipode's arc by at most r f
+        tol = r * ANTIPODAL_FLOOR if y == 0 else 1e-9
+        assert wrapped == pytest.approx(exact, abs=tol)
+        assert wrapped <= exact + 1e-15
+
+
+def test_the_hessian_stays_bounded_where_the_line_passes_through_the_centre():
+    """Without the floor the second derivatives grow like 1/(distance of the line from the
+    centre) at the antipode (a conical point of the length): 1e15 and more in Ipopt."""
+    x1, x2 = ca.SX.sym("x1", 3), ca.SX.sym("x2", 3)
+    ex = sphere_excess(x1, x2, np.zeros(3), 0.02)
+    hess = ca.Function("h", [x1, x2], [ca.hessian(ex, ca.vertcat(x1, x2))[0]])
+    worst = 0.0
+    for y in (1e-3, 1e-5, 1e-7, 1e-9, 0.0):
+        h = np.asarray(hess([-0.05, y, 0.0], [0.05, y, 0.0]))
+        assert np.all(np.isfinite(h))
+        worst = max(worst, float(np.abs(h).max()))
+    assert worst < 1e5  # 1/m; r / (|v|^2 f) = 8e3 for this geometry
 
 
 def test_excess_gradient_is_finite_and_matches_differences():
@@ -137,7 +165,11 @@ def test_ellipsoid_of_equal_semi_axes_is_the_sphere():
         p2 = c - (p1 - c) * RNG.uniform(0.5, 1.5) + RNG.normal(0, 0.01, 3)
         sphere = float(sphere_excess(p1, p2, c, r))
         got = float(ellipsoid_excess(p1, p2, c, frame, [r, r, r]))
-        assert got == pytest.approx(sphere, abs=1e-12)
+        u, v = p1 - c, p2 - c
+        cos = u @ v / np.linalg.norm(u) / np.linalg.norm(v)
+        # both floor sin near the antipode, each by at most r f (arc and tangent points differ)
+        tol = 1e-12 if cos > -(1 - ANTIPODAL_BAND) else r * ANTIPODAL_FLOOR
+        assert got == pytest.approx(sphere, abs=tol)
         wrapped += sphere > 0
     assert wrapped >= 3
 

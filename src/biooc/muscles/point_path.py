@@ -31,7 +31,8 @@ cylinder is infinite (OpenSim drops a wrap whose tangent points both lie beyond 
 a quadrant (``side``) is not imposed: the path takes the short way round, which is also
 OpenSim's choice for quadrant ``all`` and when the straight line intersects; the ellipsoid's
 plane contains the centre, which is ill-conditioned where the line passes within a fraction
-of a millimetre of the centre (OpenSim's own plane jumps there); a segment carries the excess
+of a millimetre of the centre (OpenSim's own plane jumps there); near the antipode the wrap
+angle's sin is floored (:data:`ANTIPODAL_FLOOR`); a segment carries the excess
 of every surface assigned to it, where OpenSim inserts the wrap points of one surface before
 it wraps the next.
 """
@@ -66,11 +67,32 @@ from the centre falls from 1 + INSIDE_BAND to 1 (the surface), where OpenSim dro
 at once: arm26's BIClong over r_shoulder_elev 29.2 to 31.27 deg (OpenSim's -1.7 mm step)."""
 
 
-def _angle(u, v):
-    """Angle in [0, pi] between two vectors (atan2 form, accurate near 0 and pi)."""
+ANTIPODAL_FLOOR = 1e-3
+"""Floor on sin(angle) (relative) in the wrap angle between the end points about a sphere's
+centre or a cylinder's axis, near the antipode. Where the end points lie opposite each other
+(angle pi) the shortest path is not unique and its length has a conical point: ``sin`` falls
+to 0 with the distance of the line from the centre, and the exact Hessian grows without bound
+(Ipopt regularised it by up to 1e15 in arm26_reach). With the floor the angle is
+``atan2(sqrt(s^2 + f^2 w |u|^2 |v|^2), u.v)``, ``w`` a smootherstep from 0 at ``cos = -(1 -
+ANTIPODAL_BAND)`` to 1 at ``cos = -1``: exact outside the band (within 8.1 deg of pi), at most
+``f`` rad (``r f``, 0.02 mm for arm26's 20 mm humeral head) short at the antipode, smooth,
+and the Hessian bounded (about ``r / (|v|^2 f)``)."""
+ANTIPODAL_BAND = 0.01
+"""Width (in cos) of the band below the antipode where :data:`ANTIPODAL_FLOOR` acts."""
+
+
+def _angle(u, v, floor: float = 0.0):
+    """Angle in [0, pi] between two vectors (atan2 form, accurate near 0 and pi), with
+    ``sin`` floored at ``floor`` (relative) near pi (see :data:`ANTIPODAL_FLOOR`)."""
     c = ca.cross(u, v)
     s2 = ca.dot(c, c)
-    return ca.atan2(ca.sqrt(_safe(s2 > _TINY, s2, _TINY)), ca.dot(u, v))
+    dot = ca.dot(u, v)
+    if floor:
+        uv2 = ca.dot(u, u) * ca.dot(v, v)
+        cos = dot / ca.sqrt(_safe(uv2 > _TINY, uv2, 1.0))
+        near = _smootherstep((-cos - (1 - ANTIPODAL_BAND)) / ANTIPODAL_BAND)
+        s2 = s2 + floor * floor * uv2 * near
+    return ca.atan2(ca.sqrt(_safe(s2 > _TINY, s2, _TINY)), dot)
 
 
 def _excess(p1, p2, c, r, axis=None):
@@ -93,7 +115,7 @@ def _excess(p1, p2, c, r, axis=None):
     t2 = ca.if_else(e2 > _TINY, ca.sqrt(_safe(e2 > _TINY, e2)), 0.0)
     beta1 = ca.atan2(t1, r)
     beta2 = ca.atan2(t2, r)
-    theta = _angle(v1, v2) - beta1 - beta2
+    theta = _angle(v1, v2, ANTIPODAL_FLOOR) - beta1 - beta2
     wraps = ca.logic_and(outside, theta > 0)
     th = ca.fmax(theta, 0.0)
     h = t1 + t2 + r * th
@@ -120,7 +142,7 @@ def _ellipsoid_excess(p1, p2, c, frame, semi):
     e1, e2 = r1_2 - 1, r2_2 - 1
     beta1 = ca.atan2(ca.sqrt(_safe(e1 > _TINY, e1)), 1.0)
     beta2 = ca.atan2(ca.sqrt(_safe(e2 > _TINY, e2)), 1.0)
-    phi = _angle(q1, q2)
+    phi = _angle(q1, q2, ANTIPODAL_FLOOR)
     theta = phi - beta1 - beta2
     wraps = ca.logic_and(ca.logic_and(outside, theta > 0), pp > _TINY)
     t0, t1 = beta1, phi - beta2
