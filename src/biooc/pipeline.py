@@ -197,44 +197,37 @@ class Pipeline:
             union = sorted([*problem.criteria, *extra], key=lambda c: c.name)
             both = dataclasses.replace(problem, criteria=union)
             solve_setup = dataclasses.replace(setup, problem=both)
-        options = solver_options(loaded.spec)
+        spec = loaded.spec.solver
+
+        def run(this_setup, start, start_seed):
+            tr, built = self.transcription(this_setup.problem)
+            motion = solve_problem(
+                this_setup,
+                solver_options(loaded.spec),
+                guess=spec.initial_guess,
+                init=start,
+                feasibility_first=spec.feasibility_first,
+                report=report,
+                perturb_seed=start_seed,
+                perturbation=perturbation,
+                transcription=tr,
+            )
+            return motion, built
+
         previous = None if init is None else read_previous_solve(init)
         first = None
         if (
             previous is None
-            and loaded.spec.solver.continuation == "activation_dynamics"
+            and spec.continuation == "activation_dynamics"
             and problem.has_activation_dynamics
         ):
             # continuation: the start solves the problem without the dynamics first, and the
-            # problem with them starts from that optimum (README "Activation dynamics")
-            relaxed = dataclasses.replace(
-                solve_setup, problem=without_activation_dynamics(solve_setup.problem)
-            )
-            tr_first, built_first = self.transcription(relaxed.problem)
-            first = solve_problem(
-                relaxed,
-                options,
-                guess=loaded.spec.solver.initial_guess,
-                feasibility_first=loaded.spec.solver.feasibility_first,
-                report=report,
-                perturb_seed=seed,
-                perturbation=perturbation,
-                transcription=tr_first,
-            )
-            previous = _previous_from_motion(first)
-            seed = None  # the perturbation went into the first solve
-        tr, built = self.transcription(solve_setup.problem)
-        motion = solve_problem(
-            solve_setup,
-            options,
-            guess=loaded.spec.solver.initial_guess,
-            init=previous,
-            feasibility_first=loaded.spec.solver.feasibility_first,
-            report=report,
-            perturb_seed=seed,
-            perturbation=perturbation,
-            transcription=tr,
-        )
+            # problem with them starts from that optimum (README "Activation dynamics"); the
+            # perturbation goes into the first solve
+            relaxed = without_activation_dynamics(solve_setup.problem)
+            first, built_first = run(dataclasses.replace(solve_setup, problem=relaxed), None, seed)
+            previous, seed = _previous_from_motion(first), None
+        motion, built = run(solve_setup, previous, seed)
         if first is not None:
             r = first.result
             motion.guess = (

@@ -81,17 +81,15 @@ ANTIPODAL_BAND = 0.01
 """Width (in cos) of the band below the antipode where :data:`ANTIPODAL_FLOOR` acts."""
 
 
-def _angle(u, v, floor: float = 0.0):
+def _angle(u, v):
     """Angle in [0, pi] between two vectors (atan2 form, accurate near 0 and pi), with
-    ``sin`` floored at ``floor`` (relative) near pi (see :data:`ANTIPODAL_FLOOR`)."""
+    ``sin`` floored near pi (see :data:`ANTIPODAL_FLOOR`)."""
     c = ca.cross(u, v)
-    s2 = ca.dot(c, c)
     dot = ca.dot(u, v)
-    if floor:
-        uv2 = ca.dot(u, u) * ca.dot(v, v)
-        cos = dot / ca.sqrt(_safe(uv2 > _TINY, uv2, 1.0))
-        near = _smootherstep((-cos - (1 - ANTIPODAL_BAND)) / ANTIPODAL_BAND)
-        s2 = s2 + floor * floor * uv2 * near
+    uv2 = ca.dot(u, u) * ca.dot(v, v)
+    cos = dot / ca.sqrt(_safe(uv2 > _TINY, uv2, 1.0))
+    near = _smootherstep((-cos - (1 - ANTIPODAL_BAND)) / ANTIPODAL_BAND)
+    s2 = ca.dot(c, c) + ANTIPODAL_FLOOR * ANTIPODAL_FLOOR * uv2 * near
     return ca.atan2(ca.sqrt(_safe(s2 > _TINY, s2, _TINY)), dot)
 
 
@@ -115,7 +113,7 @@ def _excess(p1, p2, c, r, axis=None):
     t2 = ca.if_else(e2 > _TINY, ca.sqrt(_safe(e2 > _TINY, e2)), 0.0)
     beta1 = ca.atan2(t1, r)
     beta2 = ca.atan2(t2, r)
-    theta = _angle(v1, v2, ANTIPODAL_FLOOR) - beta1 - beta2
+    theta = _angle(v1, v2) - beta1 - beta2
     wraps = ca.logic_and(outside, theta > 0)
     th = ca.fmax(theta, 0.0)
     h = t1 + t2 + r * th
@@ -142,7 +140,7 @@ def _ellipsoid_excess(p1, p2, c, frame, semi):
     e1, e2 = r1_2 - 1, r2_2 - 1
     beta1 = ca.atan2(ca.sqrt(_safe(e1 > _TINY, e1)), 1.0)
     beta2 = ca.atan2(ca.sqrt(_safe(e2 > _TINY, e2)), 1.0)
-    phi = _angle(q1, q2, ANTIPODAL_FLOOR)
+    phi = _angle(q1, q2)
     theta = phi - beta1 - beta2
     wraps = ca.logic_and(ca.logic_and(outside, theta > 0), pp > _TINY)
     t0, t1 = beta1, phi - beta2

@@ -160,10 +160,8 @@ def init_worker() -> None:
     the client, which stops the pool."""
     import signal
 
-    from biooc._threads import THREAD_VARIABLES
+    import biooc._threads  # noqa: F401  (sets the thread variables, before numpy loads)
 
-    for var in THREAD_VARIABLES:
-        os.environ.setdefault(var, "1")
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 

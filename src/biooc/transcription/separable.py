@@ -149,8 +149,9 @@ class SeparableNLP:
         dynamic_factor: ca.MX,
     ) -> None:
         self.x, self.p, self.n_g = x, p, n_g
-        self._block_args: dict[int, tuple[Block, list]] = {}
         self.constraints, self.term_blocks = constraints, terms
+        # each block's inputs, gathered once: the values and the derivatives apply to them
+        self._block_args = {id(b): self._gather(b) for b in [*constraints, *terms]}
         self.weights, self.objective_scale = weights, objective_scale
         values, g_rows = [], []
         dyn_rows = np.zeros(n_g, bool)
@@ -180,11 +181,11 @@ class SeparableNLP:
         self.derivative_sources: dict[str, NodeDerivatives] = {}
 
     def _args(self, blk: Block) -> list:
-        """The block's inputs (its x-parts gathered from x, then the shared inputs), built once
-        per block: the values and the derivative functions apply to the same ones."""
-        kept = self._block_args.get(id(blk))
-        if kept is not None and kept[0] is blk:
-            return kept[1]
+        """The inputs of one of this NLP's blocks (see :meth:`_gather`)."""
+        return self._block_args[id(blk)]
+
+    def _gather(self, blk: Block) -> list:
+        """The block's inputs: its x-parts gathered from x, then the shared inputs."""
         x = self.x
         xs = [
             ca.reshape(x[ix.ravel(order="F").tolist()], ix.shape[0], ix.shape[1])
@@ -192,9 +193,7 @@ class SeparableNLP:
             else ca.MX(0, ix.shape[1])
             for ix in blk.x_index
         ]
-        args = xs + list(blk.shared)
-        self._block_args[id(blk)] = (blk, args)
-        return args
+        return xs + list(blk.shared)
 
     def functions(self) -> dict[str, ca.Function]:
         """The functions Ipopt needs (CasADi's ``nlpsol`` option names): ``grad_f``,
