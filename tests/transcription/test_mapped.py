@@ -1,5 +1,5 @@
 """The derivatives handed to Ipopt (grad_f, jac_g and hess_lag of the scaled NLP, assembled
-by hand from per-node Jacobians and Hessians with constant sparse matrices) equal CasADi's
+by hand from per-node Jacobians and Hessians with constant gathers) equal CasADi's
 algorithmic differentiation of the mapped objective and constraints, at random points and
 multipliers, to 1e-12 relative. (At 8cf5843 the mapped transcription was checked the same way
 against the flat SX transcription it replaced, to 1e-12; the flat one is gone.)"""
@@ -93,3 +93,24 @@ def test_construction_does_not_grow_with_the_number_of_nodes():
         times[steps] = time.perf_counter() - start
     # generous: index arrays and the sparse assembly are linear in N but cheap
     assert times[200] <= 3.0 * times[25] + 0.5, times
+
+
+@pytest.mark.parametrize("upper", [False, True])
+def test_placement_sums_every_local_entry_into_its_slot(upper):
+    """The assembly's gathers place and sum local values as the 0/1 matrix product would:
+    up to 10 entries in one slot, and the lower triangle dropped."""
+    from biooc.transcription.separable import _assembly
+
+    rng = np.random.default_rng(7)
+    n, size = 9, 400
+    rows, cols = rng.integers(0, n, size), rng.integers(0, n, size)
+    sp, row_of_nz, place = _assembly(n, n, rows, cols, upper=upper)
+    v = rng.standard_normal(size)
+    keep = rows <= cols if upper else np.ones(size, bool)
+    expected = np.zeros((n, n))
+    np.add.at(expected, (rows[keep], cols[keep]), v[keep])
+    vs = ca.MX.sym("v", size)
+    got = ca.Function("placed", [vs], [ca.MX(sp, place(vs))])(v)
+    assert np.abs(_dense(got) - expected).max() <= 1e-14
+    assert (np.asarray(sp.get_triplet()[0]) == row_of_nz).all()
+    assert max((r.size for r, _ in place.ranks), default=0) > 0  # shared entries occurred

@@ -9,8 +9,11 @@ function of the decision variables of a few neighbouring nodes, applied to many 
 - the Hessian of the Lagrangian (upper triangle) is ``A_H vec(d^2 (mu_bk . phi_b) / dz^2)``
   with ``mu_bk`` the multipliers of the rows of instance k (the objective weight for terms),
 
-where the ``A`` are constant sparse 0/1 matrices computed once from the index arrays (they
-place, and where an entry of x occurs in several instances, sum, the local values). The
+where the ``A`` are constant 0/1 matrices computed once from the index arrays (they
+place, and where an entry of x occurs in several instances, sum, the local values), applied
+as gathers (:class:`Placement`: one gather per rank of shared entries, never a sparse
+product: for reach at N = 208 the product with the 227,331 Jacobian entries alone took
+68 ms to construct). The
 derivative functions of each node function are built once and applied to all instances with
 ``Function.map``, so construction time and memory do not grow with the number of nodes, and
 the result is the exact Hessian with the banded structure of the transcription.
@@ -94,27 +97,60 @@ def _mapped(fn: ca.Function, n: int, args: list):
     return out[0] if isinstance(out, (list, tuple)) else out
 
 
+def _sparsity(n_rows: int, n_cols: int, indptr: np.ndarray, rows: np.ndarray) -> ca.Sparsity:
+    """A column-compressed sparsity from numpy arrays; ``Sparsity.compressed`` of one list
+    converts three times faster than the four-argument constructor."""
+    return ca.Sparsity.compressed(np.r_[n_rows, n_cols, indptr, rows].astype(np.int64).tolist())
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where local values go in a global vector: ``out[j] = sum of v[i] over slot[i] = j``,
+    evaluated as one gather of each slot's first contribution and, for every further rank of
+    contributions (entries that several instances share), one gather and one addition on
+    those slots only. ``first`` (n_out,) and ``ranks`` [(slots, sources)] index into v."""
+
+    n_out: int
+    first: np.ndarray
+    ranks: tuple[tuple[np.ndarray, np.ndarray], ...]
+
+    def __call__(self, v: ca.MX) -> ca.MX:
+        """The global vector (n_out, 1) of the local values v; the sums run in increasing
+        order of the local index, as the product with a 0/1 matrix would."""
+        if self.n_out == 0:
+            return ca.MX(0, 1)
+        out = v.nz[self.first.tolist()]
+        for slots, sources in self.ranks:
+            s = slots.tolist()
+            out.nz[s] = out.nz[s] + v.nz[sources.tolist()]
+        return out
+
+
+def _placement(key: np.ndarray, keep: np.ndarray | None = None):
+    """The distinct values of ``key`` (sorted) and the :class:`Placement` of the local
+    entries on them (entries where ``keep`` is False dropped), from one stable sort."""
+    src = np.arange(key.size) if keep is None else np.flatnonzero(keep)
+    order = np.argsort(key[src], kind="stable")  # sources in increasing order within a key
+    src = src[order]
+    sk = key[src]
+    new = np.r_[True, sk[1:] != sk[:-1]] if sk.size else np.zeros(0, bool)
+    start = np.flatnonzero(new)
+    slot = np.cumsum(new) - 1
+    rank = np.arange(sk.size) - start[slot]
+    ranks = tuple((slot[rank == r], src[rank == r]) for r in range(1, int(rank.max(initial=0)) + 1))
+    return sk[start], Placement(start.size, src[start], ranks)
+
+
 def _assembly(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray, upper=False):
-    """Sparsity of the global matrix with entries at (rows, cols) (duplicates summed) and the
-    0/1 matrix that maps the local values to its nonzeros; entries below the diagonal are
-    dropped when ``upper``."""
+    """Sparsity of the global matrix with entries at (rows, cols) (duplicates summed), the row
+    of each of its nonzeros and the :class:`Placement` of the local values in its nonzeros;
+    entries below the diagonal are dropped when ``upper``."""
     rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
-    keep = np.ones(rows.size, bool) if not upper else rows <= cols
     key = cols * n_rows + rows  # column-major position of each local entry
-    unique, slot = np.unique(key[keep], return_inverse=True)
+    unique, place = _placement(key, rows <= cols if upper else None)
     u_c, u_r = np.divmod(unique, n_rows)
     indptr = np.searchsorted(u_c, np.arange(n_cols + 1))
-    sparsity = ca.Sparsity(n_rows, n_cols, indptr.tolist(), u_r.tolist())
-    return sparsity, _ones_dm(unique.size, keep, slot)
-
-
-def _ones_dm(n_rows: int, keep: np.ndarray, slot: np.ndarray) -> ca.DM:
-    """The sparse 0/1 matrix (n_rows, keep.size) with a one in every kept column, at row
-    ``slot`` (the kept columns in order); built column-compressed directly, without sorting
-    (and without scipy: importing scipy.sparse costs a solve 0.15-0.5 s)."""
-    indptr = np.r_[0, np.cumsum(keep)]
-    sp = ca.Sparsity(n_rows, keep.size, indptr.tolist(), np.asarray(slot, np.int64).tolist())
-    return ca.DM(sp, 1.0)
+    return _sparsity(n_rows, n_cols, indptr, u_r), u_r, place
 
 
 def _mask_factor(mask: np.ndarray, factor) -> ca.MX:
@@ -123,7 +159,7 @@ def _mask_factor(mask: np.ndarray, factor) -> ca.MX:
 
     def ones(where: np.ndarray) -> ca.DM:
         idx = np.flatnonzero(where)
-        return ca.DM(ca.Sparsity(where.size, 1, [0, idx.size], idx.tolist()), 1.0)
+        return ca.DM(_sparsity(where.size, 1, np.array([0, idx.size]), idx), 1.0)
 
     return ca.densify(ones(mask) * factor + ones(~mask))
 
@@ -160,9 +196,10 @@ class SeparableNLP:
             g_rows.append(blk.rows.ravel(order="F"))
             if blk.dynamic:
                 dyn_rows[blk.rows.ravel()] = True
-        rows = np.concatenate(g_rows)
-        A_g = _ones_dm(n_g, np.ones(rows.size, bool), rows)
-        self.g = ca.mtimes(A_g, ca.vertcat(*values))
+        g_slots, place_g = _placement(np.concatenate(g_rows))
+        if g_slots.size != n_g or (g_slots != np.arange(n_g)).any():
+            raise ValueError("the constraint blocks do not cover every row of g")
+        self.g = place_g(ca.vertcat(*values))
         self.dynamic_rows = dyn_rows
         self.factor = _mask_factor(dyn_rows, dynamic_factor)
         self._dynamic_factor = dynamic_factor
@@ -249,19 +286,18 @@ class SeparableNLP:
         def cat(parts):
             return np.concatenate(parts) if parts else np.zeros(0, int)
 
-        jac_sp, A_J = _assembly(n_g, n_x, cat(j_rows), cat(j_cols))
-        jac_nz = ca.mtimes(A_J, ca.vertcat(*jac_vals)) if jac_vals else ca.MX(0, 1)
-        row_of_nz = np.array(jac_sp.get_triplet()[0], int)
+        jac_sp, row_of_nz, place_J = _assembly(n_g, n_x, cat(j_rows), cat(j_cols))
+        jac_nz = place_J(ca.vertcat(*jac_vals)) if jac_vals else ca.MX(0, 1)
         dyn_nz = self.dynamic_rows[row_of_nz] if row_of_nz.size else np.zeros(0, bool)
         nz_factor = _mask_factor(dyn_nz, self._dynamic_factor)
         jac = ca.MX(jac_sp, jac_nz * nz_factor)
         gc = cat(grad_cols)
-        grad_sp, A_grad = _assembly(n_x, 1, gc, np.zeros(gc.size, int))
-        grad_nz = ca.mtimes(A_grad, ca.vertcat(*grad_vals)) if grad_vals else ca.MX(0, 1)
+        grad_sp, _, place_grad = _assembly(n_x, 1, gc, np.zeros(gc.size, int))
+        grad_nz = place_grad(ca.vertcat(*grad_vals)) if grad_vals else ca.MX(0, 1)
         grad = ca.densify(ca.MX(grad_sp, grad_nz))
         # local Hessians are full (symmetric): keep the global upper triangle
-        hess_sp, A_H = _assembly(n_x, n_x, cat(h_rows), cat(h_cols), upper=True)
-        h_nz = ca.mtimes(A_H, ca.vertcat(*h_vals)) if h_vals else ca.MX(0, 1)
+        hess_sp, _, place_H = _assembly(n_x, n_x, cat(h_rows), cat(h_cols), upper=True)
+        h_nz = place_H(ca.vertcat(*h_vals)) if h_vals else ca.MX(0, 1)
         hess = ca.Function("hess_unscaled", [x, p, lam_f, lam_g], [ca.MX(hess_sp, h_nz)])
         lam_s = ca.MX.sym("lam_g", n_g)
         return {
