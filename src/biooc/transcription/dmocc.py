@@ -18,7 +18,9 @@ block               nodes         size       equation
                     (opt.)                   act_n - abar_n = 0, abar_n = (a_n + a_n+1)/2:
                                              the implicit midpoint rule of the activation
                                              dynamics (:mod:`biooc.muscles.activation`)
-``final_point``     N             3 each     x_body(q_N) - x_target = 0, (A.18)
+``final_point``     N             3 each     x_body(q_N) - x_target = 0, (A.18); with more
+                                  (n_dof)    equations than coordinates, their normal
+                                             equations (J P)^T (x_body - x_target) = 0
 ``joint_limit``     1..N          r_J each   lower <= angles(q_n) <= upper (from directors)
 ``circle``          1..N          2 each     plane and radius of a body point
 ``half_space``      selected      1 each     normal . x >= offset
@@ -280,10 +282,23 @@ def transcribe(problem: OptimalControlProblem, nodes: NodeFunctions | None = Non
         inputs = [nodes_a(range(N)), nodes_a(all_nodes), a(range(N)), b.idx(B.E, range(N))]
         b.add("activation", f_act, [*inputs, *taus, b.dt(N)], N, 0, 0, 0)
     targets = b.ps[pl.slice("targets")]
-    for k, fp in enumerate(problem.final_points):
-        f_point = b.cached(f"final_point:{fp.body}", lambda fp=fp: _offset(fn.point[fp.body]))
-        inputs = [q([N]), as_dm(fp.point), targets[3 * k : 3 * k + 3]]
-        b.add("final_point", f_point, inputs, 1, 0, 0, N)
+    points = problem.final_points
+    if 3 * len(points) > problem.chain.n_dof:
+        # more target equations than coordinates (a 3-D point on a 2-dof arm): their Jacobian
+        # has rank n_dof at most, so their multipliers are not unique and Ipopt's grow without
+        # bound (1e18 in arm26_reach); the normal equations say the same near the target
+        bodies = ",".join(fp.body for fp in points)
+        f_points = b.cached(
+            f"final_points_normal:{bodies}",
+            lambda: _normal_offsets(problem.chain, [fn.point[fp.body] for fp in points]),
+        )
+        inputs = [q([N]), *[as_dm(fp.point) for fp in points], targets]
+        b.add("final_point", f_points, inputs, 1, 0, 0, N)
+    else:
+        for k, fp in enumerate(points):
+            f_point = b.cached(f"final_point:{fp.body}", lambda fp=fp: _offset(fn.point[fp.body]))
+            inputs = [q([N]), as_dm(fp.point), targets[3 * k : 3 * k + 3]]
+            b.add("final_point", f_point, inputs, 1, 0, 0, N)
     for lim in problem.joint_limits:
         lo = np.where(np.isnan(lim.lower), -np.inf, lim.lower)
         hi = np.where(np.isnan(lim.upper), np.inf, lim.upper)
@@ -362,6 +377,19 @@ def transcribe(problem: OptimalControlProblem, nodes: NodeFunctions | None = Non
 def _offset(point: ca.Function) -> ca.Function:
     q, rho, target = ca.SX.sym("q", point.size1_in(0)), ca.SX.sym("rho", 3), ca.SX.sym("target", 3)
     return ca.Function(f"{point.name()}_error", [q, rho, target], [point(q, rho) - target])
+
+
+def _normal_offsets(chain, points: list[ca.Function]) -> ca.Function:
+    """The final points' normal equations ``(J P(q))^T e(q) = 0`` (n_dof rows), ``e`` the
+    stacked offsets x_body(q) - x_target and ``J P`` their Jacobian in the minimal velocities:
+    where the targets are reachable, equivalent near the target posture to ``e = 0`` (with
+    ``J P`` of full column rank), but with a Jacobian of full row rank."""
+    q = ca.SX.sym("q", chain.n_q)
+    rhos = [ca.SX.sym(f"rho{k}", 3) for k in range(len(points))]
+    target = ca.SX.sym("target", 3 * len(points))
+    e = ca.vertcat(*[pt(q, rho) for pt, rho in zip(points, rhos, strict=True)]) - target
+    JP = ca.mtimes(ca.jacobian(e, q), chain.null_space(q))
+    return ca.Function("final_points_normal", [q, *rhos, target], [ca.mtimes(JP.T, e)])
 
 
 def _circle(point: ca.Function) -> ca.Function:
