@@ -31,20 +31,17 @@ problem:
 solver:
   tol: 1.0e-8
   # 12 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
-  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`): 14 of 16
-  # succeed, 10 at 0.540167 or 0.531548 (1.6 % apart), the lower one first at seed 11
+  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`): all 16
+  # succeed, 15 at 0.540167 and seed 11 at 0.531548 (1.6 % lower)
   starts: 12
 variants:
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
   # DeGroote-Fregly muscle, as in every muscle scenario (arm26.osim gives its Thelen2003 muscles
   # 10 ms and 40 ms, not used: biooc reads no activation dynamics from a model), from
-  # the lower activation bound (README "Activation dynamics"). Solved by continuation: from
-  # the plain guess its starts end at poor optima (objectives 1.3-4.8, some
-  # Solved_To_Acceptable_Level), so each start first solves the problem without the dynamics
-  # and then this one from that optimum (not yet robust: where the second solve ends depends
-  # on round-off: before the antipodal floor of the wrap angle, 0.862536 Solve_Succeeded
-  # or 3.45421 acceptable from the same first optimum).
+  # the lower activation bound (README "Activation dynamics"). Solved by continuation: each
+  # start first solves the problem without the dynamics, then this one from that optimum
+  # (seeds 0-10: 0.862536, seed 11: 0.848468, all Solve_Succeeded).
   activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
     solver: {continuation: activation_dynamics}

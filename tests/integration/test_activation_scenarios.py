@@ -18,7 +18,10 @@ from tests.integration.test_throw_shape import BEST_KNOWN
 from tests.optimum import assert_first_order_conditions
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
-MUSCLE_SCENARIOS = ["arm_lift", "weight_lift", "shelf", "throw", "shotput"]
+MUSCLE_SCENARIOS = ["arm_lift", "weight_lift", "shelf", "throw", "shotput", "arm26_reach"]
+ARM26_AD_BEST_KNOWN = 0.848468
+"""arm26_reach's variant (by continuation) on 2026-12-23, one thread: seeds 0-10 all
+Solve_Succeeded at 0.862536, seed 11 at 0.848468 (README "Activation dynamics")."""
 
 
 def assert_sound_activation_optimum(motion, out, name) -> None:
@@ -51,6 +54,8 @@ def test_activation_dynamics_variant_solves(name, tmp_path):
         # at most the global optimum without activation dynamics (best known 13.46 / 5.76 m/s)
         best, _ = BEST_KNOWN[name]
         assert -res.objective <= -best * 1.05
+    if name == "arm26_reach":
+        assert res.objective <= ARM26_AD_BEST_KNOWN * 1.05
 
 
 @pytest.mark.slow

@@ -71,8 +71,8 @@ ANTIPODAL_FLOOR = 1e-3
 """Floor on sin(angle) (relative) in the wrap angle between the end points about a sphere's
 centre or a cylinder's axis, near the antipode. Where the end points lie opposite each other
 (angle pi) the shortest path is not unique and its length has a conical point: ``sin`` falls
-to 0 with the distance of the line from the centre, and the exact Hessian grows without bound
-(Ipopt regularised it by up to 1e15 in arm26_reach). With the floor the angle is
+to 0 with the distance of the line from the centre, and the exact Hessian grows without bound.
+With the floor the angle is
 ``atan2(sqrt(s^2 + f^2 w |u|^2 |v|^2), u.v)``, ``w`` a smootherstep from 0 at ``cos = -(1 -
 ANTIPODAL_BAND)`` to 1 at ``cos = -1``: exact outside the band (within 8.1 deg of pi), at most
 ``f`` rad (``r f``, 0.02 mm for arm26's 20 mm humeral head) short at the antipode, smooth,
