@@ -26,9 +26,8 @@ def pytest_sessionfinish(session, exitstatus):
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 # Time steps per solve: coarse enough to keep the suite fast, fine enough that every scenario
-# stays feasible (shotput's 20 degree per-step bound needs its 15 steps) and converges:
-# arm26_reach at N = 10 ends at Ipopt's acceptable level (462 iterations), at N = 20 it
-# succeeds in about 110 iterations, 17 s.
+# stays feasible (shotput's 20 degree per-step bound needs its 15 steps) and converges;
+# arm26_reach at N = 20 (26 iterations, 4 s), the N its OpenSim playback bounds were measured at.
 _TEST_STEPS = {"shotput": 15, "throw": 15, "arm26_reach": 20}
 _DEFAULT_STEPS = 10
 
