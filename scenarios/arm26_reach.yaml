@@ -39,9 +39,8 @@ variants:
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
   # DeGroote-Fregly muscle, as in every muscle scenario (arm26.osim gives its Thelen2003 muscles
   # 10 ms and 40 ms, not used: biooc reads no activation dynamics from a model), from
-  # the lower activation bound (README "Activation dynamics"). Solved by continuation: each
-  # start first solves the problem without the dynamics, then this one from that optimum
-  # (seeds 0-10: 0.862536, seed 11: 0.848468, all Solve_Succeeded).
+  # the lower activation bound (README "Activation dynamics"). From the plain guess, as every
+  # muscle scenario: seeds 0-3 all Solve_Succeeded at 0.848468, where a continuation
+  # (solver.continuation: activation_dynamics) ends at 0.862536 from 11 of 12 seeds.
   activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
-    solver: {continuation: activation_dynamics}

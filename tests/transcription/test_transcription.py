@@ -184,3 +184,36 @@ def test_unknown_criterion_in_the_scenario_loader_names_the_known_ones():
     assert "nonsense" in message
     for name in CRITERIA:
         assert name in message
+
+
+def test_final_point_of_a_two_dof_arm_enters_as_full_rank_normal_equations():
+    """arm26 (2 dof) and a 3-D target: the three equations x(q_N) = target have a Jacobian
+    of rank 2 in the minimal velocities, so the block holds their 2 normal equations instead.
+    They vanish where the target is reached (the inverse kinematics' posture), their Jacobian
+    there has full row rank, and away from it they are no longer zero."""
+    _, setup = setup_of("arm26_reach", nodes=4)
+    problem = setup.problem
+    tr = transcribe(problem)
+    (block,) = [b for b in tr.blocks if b.name == "final_point"]
+    assert block.size == problem.chain.n_dof == 2
+    x0, _ = initial_guess(setup, tr, "interpolation")
+    rows = slice(block.start, block.start + block.size)
+    g = np.asarray(tr.function("g", [tr.g])(x0, tr.p_value)).ravel()
+    assert np.abs(g[rows]).max() < 1e-12
+    chain, fp = problem.chain, problem.final_points[0]
+    q_n = np.asarray(x0[tr.layout.slice("q", problem.n_steps)]).ravel()
+    assert np.abs(chain.body_point_numeric(q_n, fp.body, fp.point) - fp.target).max() < 1e-9
+    th = ca.SX.sym("theta", chain.n_dof)
+    offsets = chain.body_point(chain.configuration(th), fp.body, fp.point) - fp.target
+    theta_n = np.asarray(chain.minimal_coordinates_function()(q_n)).ravel()
+    J = ca.Function("J", [th], [ca.jacobian(offsets, th)])
+    assert np.linalg.matrix_rank(np.asarray(J(theta_n)), tol=1e-9) == 2  # 3 rows, rank 2
+    jac_fn = ca.Function("final_rows_jacobian", [tr.x, tr.p], [ca.jacobian(tr.g[rows], tr.x)])
+    jac = jac_fn(x0, tr.p_value)
+    assert np.linalg.matrix_rank(np.asarray(ca.DM(jac).full()), tol=1e-9) == 2
+    x1 = np.array(x0, float).ravel()
+    x1[tr.layout.slice("q", problem.n_steps)] = np.asarray(
+        chain.configuration_function()(theta_n + np.array([0.1, -0.2]))
+    ).ravel()
+    g1 = np.asarray(tr.function("g", [tr.g])(x1, tr.p_value)).ravel()
+    assert np.abs(g1[rows]).max() > 1e-4
