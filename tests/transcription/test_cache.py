@@ -120,7 +120,7 @@ def test_two_processes_filling_the_cache_at_once_both_succeed(root):
 
 
 @pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
-def test_compiled_entry_matches_and_is_used(root):
+def test_compiled_entry_matches_and_is_used(root, monkeypatch):
     fn = _node_function()
     built = cache.derivatives(fn, 2)
     assert cache_compile.compile_entry(root, cache_store.entry_key(fn, 2))
@@ -128,6 +128,9 @@ def test_compiled_entry_matches_and_is_used(root):
     assert compiled.source == "compiled"
     _same(built, compiled)
     assert cache_store.entries(root)[0].compiled
+    with monkeypatch.context() as m:  # a compiled entry loads without unpacking the SX
+        m.setattr(cache_store.ca, "StringDeserializer", None)
+        _same(built, cache.derivatives(fn, 2))
     assert cache_store.clear(root) == 1 and cache_store.entries(root) == []
 
 

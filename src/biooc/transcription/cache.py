@@ -55,6 +55,7 @@ from biooc.transcription.cache_store import (
     enabled,
     entry_key,
     load_compiled,
+    load_compiled_only,
     load_serialized,
     store_serialized,
 )
@@ -67,6 +68,9 @@ def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
     if not enabled():
         return build_derivatives(fn, n_parts)
     root, key = cache_dir(), entry_key(fn, n_parts)
+    compiled = load_compiled_only(root, key, fn)
+    if compiled is not None:
+        return compiled
     found = load_serialized(root, key)
     if found is None:
         found = build_derivatives(fn, n_parts)

@@ -135,7 +135,9 @@ def build_derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
     return NodeDerivatives(fn, jac_fn, hess_fn, grad_fn, jac.sparsity(), hess.sparsity(), grad_sp)
 
 
-def _read_meta(entry: Path, key: str, kind: str) -> dict | None:
+def _read_meta(entry: Path, key: str, kind: str, payload: bool = True) -> dict | None:
+    """The entry's meta.json when its key, format and kind match and (``payload``) the
+    payload's SHA-256 does too; else None."""
     try:
         meta = json.loads((entry / "meta.json").read_text())
     except (OSError, ValueError):
@@ -150,9 +152,10 @@ def _read_meta(entry: Path, key: str, kind: str) -> dict | None:
     )
     if not ok:
         return None
-    payload = entry / meta["file"]
+    if not payload:
+        return meta
     try:
-        if _sha256(payload) != meta["sha256"]:
+        if _sha256(entry / meta["file"]) != meta["sha256"]:
             return None
     except OSError:
         return None
@@ -191,6 +194,35 @@ def load_serialized(root: Path, key: str) -> NodeDerivatives | None:
     return NodeDerivatives(
         fns["value"], fns["jac"], fns["hess"], fns.get("grad"),
         patterns["jac"], patterns["hess"], patterns.get("grad"), source="cache",
+    )  # fmt: skip
+
+
+def load_compiled_only(root: Path, key: str, fn: ca.Function) -> NodeDerivatives | None:
+    """The compiled entry of node function ``fn`` without unpacking the serialised functions
+    (for a muscle model's DEL that is most of a warm solve's set-up): their names follow from
+    fn's (:func:`build_derivatives`) and their patterns are in the serialised entry's meta,
+    whose payload is not needed. None where either entry is missing or does not check out
+    (then :func:`load_serialized` and :func:`load_compiled` decide)."""
+    entry = root / f"{key}.compiled"
+    if not entry.is_dir():
+        return None
+    meta = _read_meta(root / key, key, "serialized", payload=False)
+    compiled = _read_meta(entry, key, "compiled")
+    if meta is None or compiled is None:
+        return None
+    name = fn.name()
+    names = {"value": name, "jac": f"{name}_jac", "hess": f"{name}_hess", "grad": f"{name}_grad"}
+    lib = str(entry / compiled["file"])
+    try:
+        ext = {role: ca.external(names[role], lib) for role in meta["roles"]}
+        patterns = {k: _sparsity_from_json(v) for k, v in meta["patterns"].items()}
+    except Exception:  # anything unreadable: the slow path checks and rebuilds
+        return None
+    with contextlib.suppress(OSError):
+        os.utime(root / key / "meta.json")  # recently used: kept by evict()
+    return NodeDerivatives(
+        ext["value"], ext["jac"], ext["hess"], ext.get("grad"),
+        patterns["jac"], patterns["hess"], patterns.get("grad"), source="compiled",
     )  # fmt: skip
 
 
