@@ -24,6 +24,7 @@ import dataclasses
 import hashlib
 import os
 import platform
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -200,7 +201,11 @@ class Pipeline:
         spec = loaded.spec.solver
 
         def run(this_setup, start, start_seed):
+            from biooc.transcription.cache import COMPILE_SECONDS
+
+            began, compiled = time.perf_counter(), COMPILE_SECONDS[0]
             tr, built = self.transcription(this_setup.problem)
+            transcribed = time.perf_counter() - began
             motion = solve_problem(
                 this_setup,
                 solver_options(loaded.spec),
@@ -212,6 +217,9 @@ class Pipeline:
                 perturbation=perturbation,
                 transcription=tr,
             )
+            res = motion.result
+            res.compilation_time_s = COMPILE_SECONDS[0] - compiled
+            res.construction_time_s = transcribed + res.build_time_s - res.compilation_time_s
             return motion, built
 
         previous = None if init is None else read_previous_solve(init)
@@ -236,6 +244,8 @@ class Pipeline:
                 f"{r.objective:.6g}), then with them from that optimum"
             )
             motion.result.wall_time_s += r.wall_time_s
+            motion.result.construction_time_s += r.construction_time_s
+            motion.result.compilation_time_s += r.compilation_time_s
             motion.trajectory.wall_time_s = motion.result.wall_time_s
             built = built or built_first
         if solve_setup is not setup:

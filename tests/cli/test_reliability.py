@@ -32,7 +32,7 @@ WEIGHT_LIFT = SCENARIOS / "weight_lift.yaml"
 TIMING_ATTRIBUTES = {
     "/": {"created"},
     "/diagnostics": {"wall_time_s", "steps_per_second"},
-    "/solver": {"wall_time_s", "nlp_function_time_s"},
+    "/solver": {"wall_time_s", "nlp_function_time_s", "construction_time_s", "compilation_time_s"},
 }
 
 

@@ -82,7 +82,8 @@ def main(argv: list[str] | None = None) -> None:
         names = args.problems.split(",") if args.problems else list(CACHE_SCENARIOS)
         rows = cache_table(names)
         cols = ("scenario", "run", "status", "iterations", "objective", "whole_command_s",
-                "ipopt_s", "construction_s", "peak_memory_MB")  # fmt: skip
+                "construction_s", "compilation_s", "ipopt_s", "rest_s",
+                "peak_memory_MB")  # fmt: skip
         for r in rows:
             for c in cols:
                 r.setdefault(c, "-")

@@ -30,9 +30,10 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
     """Whole ``biooc solve`` commands per scenario, each in a fresh process: without the cache
     (everything built), cold (an empty cache: built, then compiled before the solve,
     ``BIOOC_COMPILE=wait``) and warm (the compiled cache filled by the cold run). Per run:
-    the whole command, Ipopt's wall time, construction = the rest (imports included),
-    iterations, objective and peak memory of the solve process (the compiler's not
-    counted)."""
+    the whole command; from the result file construction (the transcription, its derivatives
+    and the Ipopt solver: in a warm run the cached start), compilation and Ipopt's wall time;
+    the rest (imports, loading, the guess, checks, writing); iterations, objective and peak
+    memory of the solve process (the compiler's not counted)."""
     import os
     import sys
     import tempfile
@@ -62,8 +63,12 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
                 if out.is_file():
                     s = read_result(out, arrays=False).solver
                     row.update(status=s.status, iterations=s.iterations, objective=s.objective,
-                               ipopt_s=s.wall_time_s)  # fmt: skip
-                    row["construction_s"] = wall - row["ipopt_s"]
+                               ipopt_s=s.wall_time_s,
+                               construction_s=float(s.attrs["construction_time_s"]),
+                               compilation_s=float(s.attrs["compilation_time_s"]))  # fmt: skip
+                    # imports, loading, the guess, checks and writing
+                    row["rest_s"] = wall - row["ipopt_s"] - row["construction_s"] - row[
+                        "compilation_s"]  # fmt: skip
                     out.unlink()
                 rows.append(row)
     return rows

@@ -8,8 +8,8 @@ and never destroys an earlier result.
 
 Datasets are deterministic: the same scenario solved twice gives bitwise identical datasets.
 Only these attributes record when and how fast and differ between runs: root ``created``,
-``diagnostics`` ``wall_time_s`` and ``steps_per_second``, ``solver`` ``wall_time_s`` and
-``nlp_function_time_s``.
+``diagnostics`` ``wall_time_s`` and ``steps_per_second``, ``solver`` ``wall_time_s``,
+``nlp_function_time_s``, ``construction_time_s`` and ``compilation_time_s``.
 
 Layout
 ------
@@ -33,7 +33,10 @@ diagnostics/     energy_kinetic, energy_potential, energy_total (N+1,) J; angula
                  attributes max_constraint_residual, max_momentum_residual, wall_time_s,
                  steps_per_second
 optimal control adds controls/tau (N, n_c) N m, time_step s, a solver group (status,
-                 iterations, objective, terms, provenance) and, with muscles,
+                 iterations, objective, terms, provenance; wall_time_s of Ipopt,
+                 construction_time_s of the transcription and its derivatives,
+                 compilation_time_s of cache entries compiled before the solve, all s)
+                 and, with muscles,
                  muscles/<m>/activation, force, velocity, fl, fv (N,), length (N+1,),
                  direction_origin, direction_insertion (N+1, 3), path_kind (N+1,); with
                  activation dynamics also excitation (N,) and activation_node (N+1,)
@@ -233,6 +236,8 @@ def optimal_control_writer(motion, provenance: dict):
         s.attrs["iterations"] = res.iterations
         s.attrs["wall_time_s"] = res.wall_time_s
         s.attrs["nlp_function_time_s"] = res.nlp_function_time_s
+        s.attrs["construction_time_s"] = res.construction_time_s
+        s.attrs["compilation_time_s"] = res.compilation_time_s
         s.attrs["objective"] = res.objective
         s.attrs["criterion"] = " + ".join(f"{c.weight:g}*{c.name}" for c in problem.criteria)
         s.attrs["constraint_violation"] = res.constraint_violation

@@ -381,14 +381,16 @@ def solve_problem(
         x0 = perturb_guess(problem, tr.layout, x0, int(perturb_seed), perturbation)
         duals = None  # the multipliers of an optimum do not fit a perturbed point
         origin += f", perturbed (seed {perturb_seed}, size {perturbation:g})"
-    total_wall = 0.0
+    total_wall, total_build = 0.0, 0.0
     if feasibility_first:
         feasible = solve_nlp(tr, x0, options, feasibility=True, report=report)
         total_wall += feasible.wall_time_s
+        total_build += feasible.build_time_s
         x0 = feasible.x
         origin += ", then a feasibility solve"
     result = solve_nlp(tr, x0, options, report=report, duals=None if feasibility_first else duals)
     result.wall_time_s += total_wall
+    result.build_time_s += total_build
     traj, controls, dm, muscles = recover(problem, tr, result.x)
     traj.wall_time_s = result.wall_time_s
     diag = diagnose(problem.chain, traj, dm)

@@ -141,6 +141,9 @@ class SolverResult:
     g: np.ndarray
     lam_x: np.ndarray | None = None  # Ipopt's bound multipliers at x
     lam_g: np.ndarray | None = None  # Ipopt's constraint multipliers (scaled g)
+    build_time_s: float = 0.0  # building the Ipopt solver and its derivatives (0 when reused)
+    construction_time_s: float = 0.0  # the transcription and build_time_s, without compiling
+    compilation_time_s: float = 0.0  # compiling cache entries before the solve
 
 
 class _IterationCallback(ca.Callback):
@@ -260,7 +263,9 @@ def solve_nlp(
                 "warm_start_slack_bound_push": 1e-12,
             }
         )
+    built = time.perf_counter()
     solver, callback = build_solver(tr, ipopt_opts)
+    build_time = time.perf_counter() - built
     lbg, ubg = tr.lbg / scale, tr.ubg / scale
     callback.start(lbg, ubg, report, objective_scale)
     start = time.perf_counter()
@@ -305,6 +310,7 @@ def solve_nlp(
         iterations=int(stats.get("iter_count", 0)),
         wall_time_s=wall,
         nlp_function_time_s=float(nlp_time),
+        build_time_s=build_time,
         options=used,
         g=g,
         lam_x=np.asarray(sol["lam_x"]).ravel() / objective_scale,

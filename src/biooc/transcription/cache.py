@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 
 import casadi as ca
 
@@ -59,6 +60,10 @@ from biooc.transcription.cache_store import (
     load_serialized,
     store_serialized,
 )
+
+COMPILE_SECONDS = [0.0]
+"""Seconds this process spent compiling cache entries before a solve (``BIOOC_COMPILE=wait``),
+so that a solve's set-up time can be told apart from its compilation."""
 
 
 def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
@@ -84,7 +89,11 @@ def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
     if mode == "off" or compiler() is None:
         return found
     if mode == "wait":
-        compile_entry(root, key)
+        start = time.perf_counter()
+        try:
+            compile_entry(root, key)
+        finally:
+            COMPILE_SECONDS[0] += time.perf_counter() - start
         return load_compiled(root, key, found) or found
     spawn_compiler(root)
     return found
