@@ -203,7 +203,7 @@ class Pipeline:
         def run(this_setup, start, start_seed):
             from biooc.transcription.cache import COMPILE_SECONDS
 
-            began, compiled = time.perf_counter(), COMPILE_SECONDS[0]
+            began, compiling_before = time.perf_counter(), COMPILE_SECONDS[0]
             tr, built = self.transcription(this_setup.problem)
             transcribed = time.perf_counter() - began
             motion = solve_problem(
@@ -218,7 +218,7 @@ class Pipeline:
                 transcription=tr,
             )
             res = motion.result
-            res.compilation_time_s = COMPILE_SECONDS[0] - compiled
+            res.compilation_time_s = COMPILE_SECONDS[0] - compiling_before
             res.construction_time_s = transcribed + res.build_time_s - res.compilation_time_s
             return motion, built
 
