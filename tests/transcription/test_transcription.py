@@ -217,3 +217,31 @@ def test_final_point_of_a_two_dof_arm_enters_as_full_rank_normal_equations():
     ).ravel()
     g1 = np.asarray(tr.function("g", [tr.g])(x1, tr.p_value)).ravel()
     assert np.abs(g1[rows]).max() > 1e-4
+
+
+def test_a_target_off_a_two_dof_arms_reach_ends_final_point_missed():
+    """The normal equations also hold where the hand is nearest to an unreachable target: a
+    target 1 mm off the surface the hand can reach (along its normal at the target posture)
+    is missed by 1 mm, and the solve says Final_Point_Missed instead of success (the guess's
+    inverse kinematics refuses such a target, so the start here is the reachable one's)."""
+    from biooc.solve.driver import FINAL_POINT_MISSED, PreviousSolve, solve_problem, solver_options
+
+    loaded, setup = setup_of("arm26_reach", nodes=10)
+    problem = setup.problem
+    chain, fp = problem.chain, problem.final_points[0]
+    tr = transcribe(problem)
+    x0, _ = initial_guess(setup, tr, "interpolation")
+    q = tr.layout.stack(x0, "q")
+    th = ca.SX.sym("theta", chain.n_dof)
+    J = ca.Function("J", [th], [ca.jacobian(chain.body_point(chain.configuration(th), fp.body,
+                                                              fp.point), th)])  # fmt: skip
+    Jn = np.asarray(J(np.asarray(chain.minimal_coordinates_function()(q[-1])).ravel()))
+    normal = np.cross(Jn[:, 0], Jn[:, 1])
+    moved = replace(fp, target=fp.target + 1e-3 * normal / np.linalg.norm(normal))
+    off = replace(setup, problem=replace(problem, final_points=[moved]))
+    start = PreviousSolve(Path("the reachable guess"), q, problem.dt * np.arange(q.shape[0]))
+    motion = solve_problem(off, solver_options(loaded.spec), init=start)
+    assert motion.result.status == FINAL_POINT_MISSED and not motion.result.success
+    hand = chain.body_point_numeric(motion.trajectory.q[-1], fp.body, fp.point)
+    assert np.linalg.norm(hand - moved.target) == pytest.approx(1e-3, rel=0.02)
+    assert np.abs(hand - fp.target).max() < 1e-4  # the nearest reachable point: the old target

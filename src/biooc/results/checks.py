@@ -30,6 +30,7 @@ from biooc.errors import BioocError, ResultError, SimulationError
 from biooc.results.read import read_result, read_unsound_reasons
 from biooc.results.replay import replay_result
 from biooc.results.stored import Kind, StoredResult
+from biooc.transcription.dmocc import FINAL_POINT_TOL
 
 # relative round-off tolerances of a sound file (the solver holds the scaled equations of
 # motion to 1e-11, the stored trajectory is re-projected so the constraints hold to ~1e-15)
@@ -37,7 +38,7 @@ TOL_CONSTRAINT = 1e-9  # max |g| (m or 1)
 TOL_DYNAMICS = 1e-8  # DEL, initial and final momentum residuals relative to the momentum scale
 TOL_STORED = 1e-9  # stored diagnostics vs recomputed, relative to their scale
 TOL_BOUND = 1e-8  # relative slack on bounds
-TOL_TARGET = 1e-7  # m, final point targets
+TOL_TARGET = FINAL_POINT_TOL  # m, final point targets
 
 
 @dataclass

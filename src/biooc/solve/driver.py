@@ -16,7 +16,12 @@ from biooc.mechanics.integrators import Integrator
 from biooc.mechanics.simulate import Diagnostics, Trajectory, diagnose
 from biooc.muscles.actuation import muscle_states
 from biooc.solve.ipopt import SolverOptions, SolverResult, solve_nlp
-from biooc.transcription.dmocc import Transcription, transcribe
+from biooc.transcription.dmocc import (
+    FINAL_POINT_TOL,
+    Transcription,
+    final_points_as_normal_equations,
+    transcribe,
+)
 from biooc.transcription.guess import (
     activation_guess,
     interpolation_guess,
@@ -78,6 +83,11 @@ class PreviousSolve:
     lam_g: np.ndarray | None = None
     activations: dict[str, np.ndarray] = field(default_factory=dict)
     excitations: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+FINAL_POINT_MISSED = "Final_Point_Missed"
+"""The status of a solve whose final points entered as normal equations and which converged
+to a point that misses a target by more than FINAL_POINT_TOL (m)."""
 
 
 def initial_guess(setup, tr: Transcription, kind: str, init: PreviousSolve | None = None):
@@ -398,6 +408,10 @@ def solve_problem(
     for fp in problem.final_points:
         x_end = problem.chain.body_point_numeric(traj.q[-1], fp.body, fp.point)
         errors.append(float(np.abs(x_end - fp.target).max()))
+    # the normal equations also hold at other stationary points of the distance
+    missed = final_points_as_normal_equations(problem) and max(errors) > FINAL_POINT_TOL
+    if result.success and missed:
+        result.status, result.success = FINAL_POINT_MISSED, False
     qs = ca.SX.sym("q", problem.chain.n_q)
     P = np.asarray(ca.Function("P", [qs], [problem.chain.null_space(qs)])(traj.q[-1]))
     # every constraint re-evaluated on the stored (re-projected) trajectory

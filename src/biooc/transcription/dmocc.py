@@ -45,6 +45,18 @@ from biooc.transcription.nodes import NodeFunctions, as_dm, selected_nodes
 from biooc.transcription.problem import OptimalControlProblem
 from biooc.transcription.separable import Block, SeparableNLP, make_block
 
+FINAL_POINT_TOL = 1e-7
+"""m: how far a final point may miss its target in a sound result (``biooc check``). Where
+the final points enter as normal equations (:func:`final_points_as_normal_equations`), which
+also hold where a point is nearest to an unreachable target or farthest from a reachable
+one, a solve that misses by more ends ``Final_Point_Missed``, not successful."""
+
+
+def final_points_as_normal_equations(problem: OptimalControlProblem) -> bool:
+    """Whether the final points have more equations (3 each) than the model coordinates:
+    then they enter as their normal equations (see the constraint table)."""
+    return 3 * len(problem.final_points) > problem.chain.n_dof
+
 
 class TranscriptionError(BioocError):
     """Raised when a problem cannot be transcribed: unknown criterion or option, a criterion
@@ -283,7 +295,7 @@ def transcribe(problem: OptimalControlProblem, nodes: NodeFunctions | None = Non
         b.add("activation", f_act, [*inputs, *taus, b.dt(N)], N, 0, 0, 0)
     targets = b.ps[pl.slice("targets")]
     points = problem.final_points
-    if 3 * len(points) > problem.chain.n_dof:
+    if final_points_as_normal_equations(problem):
         # more target equations than coordinates (a 3-D point on a 2-dof arm): their Jacobian
         # has rank n_dof at most, so their multipliers are not unique and Ipopt's grow without
         # bound (1e18 in arm26_reach); the normal equations say the same near the target
