@@ -127,8 +127,9 @@ def test_sto_plays_back_in_opensim(tmp_path, shipped_results):
 
 
 ARM26_BEST_KNOWN = 0.531548
-"""Objective of arm26_reach at N = 40 (scenario as shipped, inscribed-sphere ellipsoids):
-Solve_Succeeded after 212 iterations here (`biooc solve scenarios/arm26_reach.yaml`)."""
+"""Objective of arm26_reach at N = 40 (scenario as shipped, inscribed-sphere ellipsoids), the
+best of 16 starts (`python -m biooc.bench --starts-table 16 --problems arm26_reach`,
+2026-12-23): seed 11, Solve_Succeeded after 30 iterations; 15 starts end at 0.540167."""
 
 
 @pytest.mark.slow
