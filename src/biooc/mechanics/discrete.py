@@ -302,9 +302,9 @@ def node_multipliers(
     if N > 1:
         inner = slice(1, N)
         r = d2[inner] + d1[inner] + fp[inner] + fm[inner]
-        lam[inner] = _least_squares(G[inner].transpose(0, 2, 1) * dt, r)
-        Gt_half = G[inner].transpose(0, 2, 1) * (dt / 2)
-        p[inner] = -d1[inner] + (Gt_half @ lam[inner, :, None])[..., 0] - fm[inner]
+        lam[inner] = _least_squares(G[inner], r, dt)
+        Gt_lam = np.einsum("nmi,nm->ni", G[inner], lam[inner])
+        p[inner] = -d1[inner] + (dt / 2) * Gt_lam - fm[inner]
     lam[0] = np.linalg.lstsq(G[0].T * (dt / 2), p0 + d1[0] + fm[0], rcond=None)[0]
     p[0] = p0
     a = d2[N] + fp[N]
@@ -314,19 +314,23 @@ def node_multipliers(
     return lam, p
 
 
-def _least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x_k minimising |A_k x_k - b_k| for a stack of full column rank A_k (n, rows, cols).
+def _least_squares(G: np.ndarray, r: np.ndarray, dt: float) -> np.ndarray:
+    """lam_k minimising |dt G_k^T lam_k - r_k| for a stack of full row rank G_k (n, m, 12K).
 
-    By the normal equations in one batched solve; one ``numpy.linalg.lstsq`` per node costs
-    ten times more. Their cond(A)^2 is harmless here: A = dt G^T of director constraints has
-    cond(A) of order 10 (unit directors, joint points of the bodies' size). A singular
-    A_k^T A_k (a q far from the constraints) falls back to ``lstsq``'s minimum-norm solutions.
+    By the normal equations ``(G G^T) lam = G r / dt`` in one batched solve, formed from G
+    itself (no transposed copies); one ``numpy.linalg.lstsq`` per node costs ten times more.
+    Their cond(G)^2 is harmless here: the director constraints' G has cond(G) of order 10
+    (unit directors, joint points of the bodies' size). A singular G_k G_k^T (a q far from
+    the constraints) falls back to ``lstsq``'s minimum-norm solutions.
     """
-    At = A.transpose(0, 2, 1)
+    GGt = G @ G.transpose(0, 2, 1)
+    Gr = np.einsum("nmi,ni->nm", G, r)
     try:
-        return np.linalg.solve(At @ A, At @ b[..., None])[..., 0]
+        return np.linalg.solve(GGt, Gr[..., None])[..., 0] / dt
     except np.linalg.LinAlgError:
-        return np.array([np.linalg.lstsq(a, r, rcond=None)[0] for a, r in zip(A, b, strict=True)])
+        return np.array(
+            [np.linalg.lstsq(dt * g.T, b, rcond=None)[0] for g, b in zip(G, r, strict=True)]
+        )
 
 
 def hidden_projection(chain: Chain, G: np.ndarray, p: np.ndarray) -> np.ndarray:
