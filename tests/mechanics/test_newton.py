@@ -9,6 +9,7 @@ import threading
 import time
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -18,6 +19,7 @@ from biooc.mechanics.discrete import DiscreteMechanics
 from biooc.mechanics.simulate import diagnose, simulate_variational
 from biooc.scenario.build import build_simulation
 from biooc.scenario.load import load_scenario
+from biooc.transcription import cache_compile, cache_store
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -154,14 +156,13 @@ def test_sigint_stops_the_loop_within_a_second():
     assert latency < 1.0
 
 
-def steps_per_second(setup, repeats: int) -> float:
+def steps_per_second(setup, repeats: int, compile=None) -> float:
     """The best of ``repeats`` runs with functions already built (as in a long session)."""
     dm = DiscreteMechanics(setup.chain)
     args = (setup.chain, setup.q0, setup.nu0, setup.dt, setup.n_steps, setup.torque)
-    simulate_variational(*args, dm=dm)
-    return max(
-        setup.n_steps / simulate_variational(*args, dm=dm).wall_time_s for _ in range(repeats)
-    )
+    simulate_variational(*args, dm=dm, compile=compile)
+    runs = (simulate_variational(*args, dm=dm, compile=compile) for _ in range(repeats))
+    return max(setup.n_steps / r.wall_time_s for r in runs)
 
 
 def test_throughput_is_well_above_the_python_loop():
@@ -171,9 +172,59 @@ def test_throughput_is_well_above_the_python_loop():
     assert rate >= 2500
 
 
+@pytest.fixture
+def cache_root(tmp_path, monkeypatch):
+    monkeypatch.setenv("BIOOC_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("BIOOC_CACHE", "on")
+    monkeypatch.setenv("BIOOC_COMPILE", "background")
+    return tmp_path / "cache"
+
+
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
+def test_compiled_newton_steps_give_the_same_trajectory(cache_root):
+    """``biooc simulate``'s compiled Newton step (compiled once into the cache, then loaded)
+    gives pendulum3's trajectory, momenta and multipliers of the interpreted one exactly."""
+    setup = setup_of("pendulum3.yaml")
+    args = (setup.chain, setup.q0, setup.nu0, setup.dt, 60, setup.torque)
+    plain = simulate_variational(*args, dm=DiscreteMechanics(setup.chain))
+    compiled = simulate_variational(
+        *args, dm=DiscreteMechanics(setup.chain), compile=cache_compile.compiled_function
+    )
+    assert len([e for e in cache_store.entries(cache_root) if e.compiled]) == 2  # start, trial
+    again = simulate_variational(
+        *args, dm=DiscreteMechanics(setup.chain), compile=cache_compile.compiled_function
+    )
+    for traj in (compiled, again):
+        for field in ("q", "p", "lam", "u"):
+            assert np.array_equal(getattr(traj, field), getattr(plain, field)), field
+
+
+def test_compiled_function_falls_back_to_the_function(cache_root, monkeypatch):
+    """Without a compiler ``compiled_function`` gives the function itself; with one, a
+    compiled equal one, stored once (the damaged-entry checks are those of the derivative
+    cache, ``tests/transcription/test_cache.py``)."""
+    x = ca.SX.sym("x", 2)
+    fn = ca.Function("toy_step", [x], [ca.sin(x) * x[0]])
+    with monkeypatch.context() as m:
+        m.setattr(cache_compile, "compiler", lambda: None)
+        assert cache_compile.compiled_function(fn) is fn
+    if cache_compile.compiler() is None:
+        return
+    x0 = [0.3, 2.0]
+    compiled = cache_compile.compiled_function(fn)
+    assert compiled is not fn and np.allclose(compiled(x0).full(), fn(x0).full(), rtol=1e-15)
+    key = cache_compile.function_key(fn)
+    assert (cache_root / key).is_dir() and (cache_root / f"{key}.compiled").is_dir()
+    assert [e.name for e in cache_store.entries(cache_root)] == ["toy_step"]
+
+
 @pytest.mark.slow
-def test_throughput_of_the_pendulum_reaches_ten_thousand_steps_per_second():
-    """The goal of issue 13 on an idle machine: 1e4 steps/s for pendulum3 (dt 1e-2)."""
-    rate = steps_per_second(setup_of("pendulum3.yaml"), repeats=5)
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
+def test_throughput_of_the_pendulum_reaches_ten_thousand_steps_per_second(cache_root):
+    """The goal of issue 13 on an idle machine: 1e4 steps/s for pendulum3 (dt 1e-2), with
+    the compiled Newton step ``biooc simulate`` uses."""
+    rate = steps_per_second(
+        setup_of("pendulum3.yaml"), repeats=5, compile=cache_compile.compiled_function
+    )
     print(f"\npendulum3: {rate:.0f} steps/s")
     assert rate >= 1e4

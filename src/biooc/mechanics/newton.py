@@ -270,10 +270,11 @@ class NewtonChunks:
 
     @classmethod
     def of(cls, dm: DiscreteMechanics, compile: Compile | None = None) -> NewtonChunks:
-        """The chunks of ``dm``, built on first use (``compile`` applies then)."""
-        if dm not in cls._cache:
-            cls._cache[dm] = cls(dm, compile)
-        return cls._cache[dm]
+        """The chunks of ``dm`` with ``compile``, built on first use."""
+        built = cls._cache.setdefault(dm, {})
+        if compile not in built:
+            built[compile] = cls(dm, compile)
+        return built[compile]
 
     def __init__(self, dm: DiscreteMechanics, compile: Compile | None = None) -> None:
         """``compile`` maps an SX function to an equivalent one, e.g. compiled C; it is

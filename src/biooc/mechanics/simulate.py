@@ -16,7 +16,7 @@ from biooc.errors import SimulationError
 from biooc.mechanics.chain import Chain
 from biooc.mechanics.discrete import DiscreteMechanics, hidden_projection, node_multipliers
 from biooc.mechanics.integrators import INTEGRATORS, MINIMAL_INTEGRATORS, Integrator
-from biooc.mechanics.newton import NewtonChunks, newton, residual_levels
+from biooc.mechanics.newton import Compile, NewtonChunks, newton, residual_levels
 
 
 @dataclass
@@ -79,6 +79,7 @@ def simulate_variational(
     dm: DiscreteMechanics | None = None,
     *,
     python_loop: bool = False,
+    compile: Compile | None = None,
 ) -> Trajectory:
     """Integrate with the symplectic-momentum scheme, Maas (2014) eqs. (4.14), (A.12).
 
@@ -94,7 +95,9 @@ def simulate_variational(
     every chunk with the number of steps done. A step that needs damping or many iterations
     is redone by the plain Python loop (:func:`~biooc.mechanics.newton.newton`), which also
     raises the errors. ``python_loop=True`` runs every step in that loop: the reference the
-    chunks are tested against, bit for bit, and many times slower.
+    chunks are tested against, bit for bit, and many times slower. ``compile`` maps the
+    chunks' arithmetic to compiled C (``biooc simulate`` passes
+    :func:`biooc.transcription.cache_compile.compiled_function`).
 
     Raises
     ------
@@ -112,7 +115,9 @@ def simulate_variational(
     q[0] = q0
     # every function built before the loop starts (see NewtonChunks.prepare)
     step, first = dm.function("step"), dm.function("first_step")
-    chunks = None if python_loop or n_steps < 2 else NewtonChunks.of(dm).prepare(n_steps)
+    chunks = None
+    if not python_loop and n_steps >= 2:
+        chunks = NewtonChunks.of(dm, compile).prepare(n_steps)
     if n_steps:
 
         def eval_first(x):
@@ -286,7 +291,7 @@ def simulate(
 ) -> Trajectory:
     """Dispatch to :func:`simulate_variational` or :func:`simulate_minimal`."""
     if integrator == Integrator.VARIATIONAL:
-        kw = {k: v for k, v in kw.items() if k in ("tol", "max_iter", "progress", "dm")}
+        kw = {k: v for k, v in kw.items() if k in ("tol", "max_iter", "progress", "dm", "compile")}
         return simulate_variational(chain, q0, nu0, dt, n_steps, torque, **kw)
     if integrator in MINIMAL_INTEGRATORS:
         kw = {k: v for k, v in kw.items() if k in ("rtol", "atol", "dm")}

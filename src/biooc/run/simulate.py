@@ -35,6 +35,7 @@ def run_simulation(
     from biooc.results.hdf5 import write_result
     from biooc.scenario.build import build_simulation
     from biooc.scenario.load import load_scenario
+    from biooc.transcription.cache_compile import compiled_function
 
     loaded = load_scenario(scenario, variant=variant)
     try:
@@ -58,7 +59,9 @@ def run_simulation(
         disable=quiet or not console.is_terminal,
     ) as bar:
         task = bar.add_task("simulate", total=setup.n_steps)
-        traj = setup.run(dm=dm, progress=lambda n: bar.update(task, completed=n))
+        traj = setup.run(
+            dm=dm, progress=lambda n: bar.update(task, completed=n), compile=compiled_function
+        )
         bar.update(task, completed=setup.n_steps)
     diag = diagnose(setup.chain, traj, dm)
     actuated = {ld.joint for ld in loaded.spec.simulation.loads}

@@ -66,8 +66,9 @@ class SimulationSetup:
     integrator: str
     options: dict
 
-    def run(self, dm=None, progress=None):
-        """Simulate this setup with its integrator and options; returns the Trajectory."""
+    def run(self, dm=None, progress=None, compile=None):
+        """Simulate this setup with its integrator and options; returns the Trajectory.
+        ``compile`` (variational integrator) maps the Newton step's arithmetic to compiled C."""
         from biooc.mechanics.simulate import simulate
 
         return simulate(
@@ -80,6 +81,7 @@ class SimulationSetup:
             integrator=self.integrator,
             dm=dm,
             progress=progress,
+            compile=compile,
             **self.options,
         )
 

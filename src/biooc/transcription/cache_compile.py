@@ -8,6 +8,7 @@ entry, one at a time, at low priority.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import shutil
 import signal
@@ -20,6 +21,11 @@ import casadi as ca
 import numpy as np
 
 from biooc.transcription.cache_store import (
+    FORMAT,
+    _read_meta,
+    cache_dir,
+    discard,
+    enabled,
     install_entry,
     load_compiled,
     load_serialized,
@@ -186,6 +192,94 @@ def _matches(sx: ca.Function, compiled: ca.Function, rng: np.random.Generator) -
         if np.abs(a[fin] - b[fin]).max(initial=0.0) > 1e-9 * scale:
             return False
     return True
+
+
+SMALL_FUNCTION_BYTES = 400_000
+"""C source size (bytes) up to which :func:`compiled_function` compiles a function at once."""
+
+
+def function_key(fn: ca.Function) -> str:
+    """SHA-256 of a function compiled on its own and of how it is stored."""
+    from biooc import __version__
+
+    h = hashlib.sha256()
+    h.update(f"biooc-function/{FORMAT}/{__version__}/{ca.__version__}/".encode())
+    h.update(fn.serialize().encode())
+    return h.hexdigest()
+
+
+def _load_function(root: Path, key: str, name: str) -> ca.Function | None:
+    entry = root / f"{key}.compiled"
+    if not entry.is_dir():
+        return None
+    meta = _read_meta(entry, key, "compiled")
+    if meta is None or meta.get("name") != name:
+        discard(entry)
+        discard(root / key)
+        return None
+    try:
+        return ca.external(name, str(entry / meta["file"]))
+    except Exception:  # a library that does not load is rebuilt
+        discard(entry)
+        return None
+
+
+def compiled_function(fn: ca.Function) -> ca.Function:
+    """``fn`` as compiled C through the cache, for the small functions of a forward simulation
+    (the Newton step's): loaded when compiled before; else, when its C is at most
+    :data:`SMALL_FUNCTION_BYTES`, generated, compiled (``-O1``), checked against ``fn`` at
+    random inputs and installed at once (``<key>/`` names it, ``<key>.compiled/`` holds the
+    library). ``fn`` itself with the cache or compilation off, without a compiler, while
+    another process compiles it, or where compiling failed (remembered until ``biooc cache
+    clear``). Ctrl-C during compilation leaves no partial entry and is raised again."""
+    cc = compiler()
+    if not enabled() or compile_mode() == "off" or cc is None:
+        return fn
+    root, key, name = cache_dir(), function_key(fn), fn.name()
+    found = _load_function(root, key, name)
+    if found is not None or (root / f".failed-{key}").exists():
+        return found or fn
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        lock = _lock(root, key)
+    except OSError:
+        return fn  # a cache that is not writable: uncompiled
+    if lock is None:
+        return fn  # another process compiles it
+    tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-f-", dir=root))
+    plain = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-p-", dir=root))
+    try:
+        cg = ca.CodeGenerator("functions.c", {"with_header": False})
+        cg.add(fn)
+        cg.generate(str(tmp) + os.sep)
+        source, lib = tmp / "functions.c", tmp / "functions.so"
+        ok = source.stat().st_size <= SMALL_FUNCTION_BYTES
+        flags = ["-O1", *COMPILE_FLAGS]
+        if ok:
+            proc = subprocess.run(
+                [cc, *flags, "-o", str(lib), str(source), "-lm"],
+                capture_output=True,
+                preexec_fn=_limit_memory,
+            )
+            ok = proc.returncode == 0
+        ok = ok and _matches(fn, ca.external(name, str(lib)), np.random.default_rng(0))
+        if ok:
+            source.unlink()
+            write_meta(tmp, key, "compiled", "functions.so", flags=flags, compiler=cc, name=name)
+            (plain / "function.casadi").write_text(fn.serialize())
+            write_meta(plain, key, "function", "function.casadi", name=name)
+            install_entry(plain, root / key)
+            install_entry(tmp, root / f"{key}.compiled")
+        else:
+            (root / f".failed-{key}").write_text("compilation failed, refused or too large")
+    except (OSError, RuntimeError):
+        pass
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+        shutil.rmtree(plain, ignore_errors=True)
+        with contextlib.suppress(OSError):
+            lock.unlink()
+    return _load_function(root, key, name) or fn
 
 
 def compile_entry(root: Path, key: str) -> bool:
