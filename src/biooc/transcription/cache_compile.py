@@ -261,6 +261,8 @@ def compiled_function(fn: ca.Function) -> ca.Function:
                 capture_output=True,
                 preexec_fn=_limit_memory,
             )
+            if proc.returncode < 0:  # the compiler was stopped by a signal: not its verdict
+                return fn
             ok = proc.returncode == 0
         ok = ok and _matches(fn, ca.external(name, str(lib)), np.random.default_rng(0))
         if ok:
