@@ -55,6 +55,16 @@ def test_second_lookup_comes_from_the_cache_and_equals_the_build(root):
     assert [e.name for e in cache_store.entries(root)] == ["toy_xxs"]
 
 
+def test_derivatives_too_large_to_be_worth_unpacking_are_not_stored(root, monkeypatch):
+    """Above MAX_STORED_INSTRUCTIONS the derivatives are built every time, never stored."""
+    monkeypatch.setattr(cache_store, "MAX_STORED_INSTRUCTIONS", 5)
+    fn = _node_function()
+    assert cache.derivatives(fn, 2).source == "built"
+    assert cache.derivatives(fn, 2).source == "built"
+    assert cache_store.entries(root) == []
+    assert not [p for p in root.iterdir() if p.name.startswith(".tmp")]
+
+
 def test_the_key_depends_on_the_function_and_the_parts():
     fn = _node_function()
     assert cache_store.entry_key(fn, 2) == cache_store.entry_key(_node_function(), 2)

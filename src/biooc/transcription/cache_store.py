@@ -25,6 +25,15 @@ import casadi as ca
 FORMAT = 1
 """Version of the entry layout; a change makes every older entry foreign."""
 
+MAX_STORED_INSTRUCTIONS = 400_000
+"""Derivatives of more SX instructions than this are not stored. Their C would exceed what is
+compiled (about 21 bytes of C per instruction against
+:data:`~biooc.transcription.cache_compile.MAX_SOURCE_BYTES`, 8 MB), and reading them back
+is slower than building them: arm_lift with wrapped paths has three DEL and momentum blocks
+of about 0.95 million instructions (80 MB serialised each), 17 s to unpack against 4 s to
+build. The straight-path DEL blocks (188,058 to 200,663 instructions) are stored and
+compiled."""
+
 DEFAULT_MAX_BYTES = 2 << 30
 """The cache's size limit (``BIOOC_CACHE_MAX_GB`` changes it): beyond it the least recently
 used entries are deleted."""
@@ -277,6 +286,9 @@ def store_serialized(root: Path, key: str, d: NodeDerivatives) -> None:
     except OSError:
         return  # a cache that cannot be written is skipped, never an error
     try:
+        if sum(f.n_instructions() for f in d.functions().values()) > MAX_STORED_INSTRUCTIONS:
+            shutil.rmtree(tmp, ignore_errors=True)
+            return  # built again each time: faster than unpacking it
         s = ca.StringSerializer()
         roles = list(d.functions())
         for role in roles:
