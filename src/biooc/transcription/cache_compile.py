@@ -22,13 +22,13 @@ import numpy as np
 
 from biooc.transcription.cache_store import (
     FORMAT,
-    _read_meta,
     cache_dir,
     discard,
     enabled,
     install_entry,
     load_compiled,
     load_serialized,
+    read_meta,
     write_meta,
 )
 
@@ -212,7 +212,7 @@ def _load_function(root: Path, key: str, name: str) -> ca.Function | None:
     entry = root / f"{key}.compiled"
     if not entry.is_dir():
         return None
-    meta = _read_meta(entry, key, "compiled")
+    meta = read_meta(entry, key, "compiled")
     if meta is None or meta.get("name") != name:
         discard(entry)
         discard(root / key)

@@ -144,7 +144,7 @@ def build_derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
     return NodeDerivatives(fn, jac_fn, hess_fn, grad_fn, jac.sparsity(), hess.sparsity(), grad_sp)
 
 
-def _read_meta(entry: Path, key: str, kind: str, payload: bool = True) -> dict | None:
+def read_meta(entry: Path, key: str, kind: str, payload: bool = True) -> dict | None:
     """The entry's meta.json when its key, format and kind match and (``payload``) the
     payload's SHA-256 does too; else None."""
     try:
@@ -187,7 +187,7 @@ def load_serialized(root: Path, key: str) -> NodeDerivatives | None:
     entry = root / key
     if not entry.is_dir():
         return None
-    meta = _read_meta(entry, key, "serialized")
+    meta = read_meta(entry, key, "serialized")
     if meta is None:
         discard(entry)
         return None
@@ -215,8 +215,8 @@ def load_compiled_only(root: Path, key: str, fn: ca.Function) -> NodeDerivatives
     entry = root / f"{key}.compiled"
     if not entry.is_dir():
         return None
-    meta = _read_meta(root / key, key, "serialized", payload=False)
-    compiled = _read_meta(entry, key, "compiled")
+    meta = read_meta(root / key, key, "serialized", payload=False)
+    compiled = read_meta(entry, key, "compiled")
     if meta is None or compiled is None:
         return None
     name = fn.name()
@@ -239,7 +239,7 @@ def load_compiled(root: Path, key: str, base: NodeDerivatives) -> NodeDerivative
     entry = root / f"{key}.compiled"
     if not entry.is_dir():
         return None
-    meta = _read_meta(entry, key, "compiled")
+    meta = read_meta(entry, key, "compiled")
     if meta is None:
         discard(entry)
         return None
