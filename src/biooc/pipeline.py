@@ -198,7 +198,7 @@ class Pipeline:
             union = sorted([*problem.criteria, *extra], key=lambda c: c.name)
             both = dataclasses.replace(problem, criteria=union)
             solve_setup = dataclasses.replace(setup, problem=both)
-        spec = loaded.spec.solver
+        spec, options = loaded.spec.solver, solver_options(loaded.spec)
 
         def run(this_setup, start, start_seed):
             from biooc.transcription.cache import COMPILE_SECONDS
@@ -208,7 +208,7 @@ class Pipeline:
             transcribed = time.perf_counter() - began
             motion = solve_problem(
                 this_setup,
-                solver_options(loaded.spec),
+                options,
                 guess=spec.initial_guess,
                 init=start,
                 feasibility_first=spec.feasibility_first,

@@ -56,7 +56,6 @@ from biooc.transcription.cache_store import (
     enabled,
     entry_key,
     load_compiled,
-    load_compiled_only,
     load_serialized,
     store_serialized,
 )
@@ -73,7 +72,7 @@ def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
     if not enabled():
         return build_derivatives(fn, n_parts)
     root, key = cache_dir(), entry_key(fn, n_parts)
-    compiled = load_compiled_only(root, key, fn)
+    compiled = load_compiled(root, key, fn)
     if compiled is not None:
         return compiled
     found = load_serialized(root, key)
@@ -83,7 +82,7 @@ def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
         if not (root / key).is_dir():
             return found  # the cache is not writable: nothing to compile from
     mode = compile_mode()
-    compiled = load_compiled(root, key, found)
+    compiled = load_compiled(root, key, fn)
     if compiled is not None:
         return compiled
     if mode == "off" or compiler() is None:
@@ -94,7 +93,7 @@ def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
             compile_entry(root, key)
         finally:
             COMPILE_SECONDS[0] += time.perf_counter() - start
-        return load_compiled(root, key, found) or found
+        return load_compiled(root, key, fn) or found
     spawn_compiler(root)
     return found
 

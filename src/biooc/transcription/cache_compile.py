@@ -194,6 +194,40 @@ def _matches(sx: ca.Function, compiled: ca.Function, rng: np.random.Generator) -
     return True
 
 
+class CompilerStoppedError(RuntimeError):
+    """The C compiler was stopped by a signal: no verdict on the function."""
+
+
+def _compile_library(tmp: Path, functions: list[ca.Function], cc: str, max_bytes: int):
+    """Generate C for ``functions`` in ``tmp``, compile it to ``tmp/functions.so`` (-O1, -O0
+    above :data:`OPTIMISE_BELOW_BYTES`) and check every function against its SX at random
+    inputs. Returns the flags used, or None where the C exceeds ``max_bytes`` or the compiler
+    or the check fails; raises :class:`CompilerStoppedError` for a compiler stopped by a signal."""
+    cg = ca.CodeGenerator("functions.c", {"with_header": False})
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(tmp) + os.sep)
+    source, lib = tmp / "functions.c", tmp / "functions.so"
+    size = source.stat().st_size
+    if size > max_bytes:
+        return None
+    flags = ["-O1" if size <= OPTIMISE_BELOW_BYTES else "-O0", *COMPILE_FLAGS]
+    proc = subprocess.run(
+        [cc, *flags, "-o", str(lib), str(source), "-lm"],
+        capture_output=True,
+        preexec_fn=_limit_memory,
+    )
+    if proc.returncode < 0:
+        raise CompilerStoppedError(f"{cc} stopped by signal {-proc.returncode}")
+    if proc.returncode != 0:
+        return None
+    source.unlink()
+    rng = np.random.default_rng(0)
+    if not all(_matches(f, ca.external(f.name(), str(lib)), rng) for f in functions):
+        return None
+    return flags
+
+
 SMALL_FUNCTION_BYTES = 400_000
 """C source size (bytes) up to which :func:`compiled_function` compiles a function at once."""
 
@@ -249,24 +283,8 @@ def compiled_function(fn: ca.Function) -> ca.Function:
     tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-f-", dir=root))
     plain = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-p-", dir=root))
     try:
-        cg = ca.CodeGenerator("functions.c", {"with_header": False})
-        cg.add(fn)
-        cg.generate(str(tmp) + os.sep)
-        source, lib = tmp / "functions.c", tmp / "functions.so"
-        ok = source.stat().st_size <= SMALL_FUNCTION_BYTES
-        flags = ["-O1", *COMPILE_FLAGS]
-        if ok:
-            proc = subprocess.run(
-                [cc, *flags, "-o", str(lib), str(source), "-lm"],
-                capture_output=True,
-                preexec_fn=_limit_memory,
-            )
-            if proc.returncode < 0:  # the compiler was stopped by a signal: not its verdict
-                return fn
-            ok = proc.returncode == 0
-        ok = ok and _matches(fn, ca.external(name, str(lib)), np.random.default_rng(0))
-        if ok:
-            source.unlink()
+        flags = _compile_library(tmp, [fn], cc, SMALL_FUNCTION_BYTES)
+        if flags is not None:
             write_meta(tmp, key, "compiled", "functions.so", flags=flags, compiler=cc, name=name)
             (plain / "function.casadi").write_text(fn.serialize())
             write_meta(plain, key, "function", "function.casadi", name=name)
@@ -274,6 +292,8 @@ def compiled_function(fn: ca.Function) -> ca.Function:
             install_entry(tmp, root / f"{key}.compiled")
         else:
             (root / f".failed-{key}").write_text("compilation failed, refused or too large")
+    except CompilerStoppedError:
+        return fn  # no verdict: tried again next time
     except (OSError, RuntimeError):
         pass
     finally:
@@ -292,7 +312,7 @@ def compile_entry(root: Path, key: str) -> bool:
     base = load_serialized(root, key)
     if cc is None or base is None:
         return False
-    if load_compiled(root, key, base) is not None:
+    if load_compiled(root, key, base.value) is not None:
         return True
     lock = _lock(root, key)
     if lock is None:
@@ -307,29 +327,9 @@ def compile_entry(root: Path, key: str) -> bool:
         with contextlib.suppress(ValueError):
             previous[sig] = signal.signal(sig, stop)
     try:
-        cg = ca.CodeGenerator("functions.c", {"with_header": False})
-        for f in base.functions().values():
-            cg.add(f)
-        cg.generate(str(tmp) + os.sep)
-        source = tmp / "functions.c"
-        size = source.stat().st_size
-        if size > MAX_SOURCE_BYTES:
+        flags = _compile_library(tmp, list(base.functions().values()), cc, MAX_SOURCE_BYTES)
+        if flags is None:
             return False
-        level = "-O1" if size <= OPTIMISE_BELOW_BYTES else "-O0"
-        flags = [level, *COMPILE_FLAGS]
-        proc = subprocess.run(
-            [cc, *flags, "-o", str(tmp / "functions.so"), str(source), "-lm"],
-            capture_output=True,
-            preexec_fn=_limit_memory,
-        )
-        if proc.returncode != 0:
-            return False
-        source.unlink()
-        lib = str(tmp / "functions.so")
-        rng = np.random.default_rng(0)
-        for f in base.functions().values():
-            if not _matches(f, ca.external(f.name(), lib), rng):
-                return False
         write_meta(tmp, key, "compiled", "functions.so", flags=flags,
                     compiler=cc, name=base.value.name())  # fmt: skip
         installed = install_entry(tmp, root / f"{key}.compiled")

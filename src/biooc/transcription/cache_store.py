@@ -206,18 +206,22 @@ def load_serialized(root: Path, key: str) -> NodeDerivatives | None:
     )  # fmt: skip
 
 
-def load_compiled_only(root: Path, key: str, fn: ca.Function) -> NodeDerivatives | None:
-    """The compiled entry of node function ``fn`` without unpacking the serialised functions
+def load_compiled(root: Path, key: str, fn: ca.Function) -> NodeDerivatives | None:
+    """The compiled entry of node function ``fn``, without unpacking the serialised functions
     (for a muscle model's DEL that is most of a warm solve's set-up): their names follow from
     fn's (:func:`build_derivatives`) and their patterns are in the serialised entry's meta,
-    whose payload is not needed. None where either entry is missing or does not check out
-    (then :func:`load_serialized` and :func:`load_compiled` decide)."""
+    whose payload is not needed. None where the compiled entry is missing or the serialised
+    entry's meta does not check out (then :func:`load_serialized` decides); a compiled entry
+    that does not check out or load is discarded, rebuilt, never trusted."""
     entry = root / f"{key}.compiled"
     if not entry.is_dir():
         return None
     meta = read_meta(root / key, key, "serialized", payload=False)
+    if meta is None:
+        return None
     compiled = read_meta(entry, key, "compiled")
-    if meta is None or compiled is None:
+    if compiled is None:
+        discard(entry)
         return None
     name = fn.name()
     names = {"value": name, "jac": f"{name}_jac", "hess": f"{name}_hess", "grad": f"{name}_grad"}
@@ -225,33 +229,14 @@ def load_compiled_only(root: Path, key: str, fn: ca.Function) -> NodeDerivatives
     try:
         ext = {role: ca.external(names[role], lib) for role in meta["roles"]}
         patterns = {k: _sparsity_from_json(v) for k, v in meta["patterns"].items()}
-    except Exception:  # anything unreadable: the slow path checks and rebuilds
+    except Exception:  # a library that does not load is rebuilt
+        discard(entry)
         return None
     with contextlib.suppress(OSError):
         os.utime(root / key / "meta.json")  # recently used: kept by evict()
     return NodeDerivatives(
         ext["value"], ext["jac"], ext["hess"], ext.get("grad"),
         patterns["jac"], patterns["hess"], patterns.get("grad"), source="compiled",
-    )  # fmt: skip
-
-
-def load_compiled(root: Path, key: str, base: NodeDerivatives) -> NodeDerivatives | None:
-    entry = root / f"{key}.compiled"
-    if not entry.is_dir():
-        return None
-    meta = read_meta(entry, key, "compiled")
-    if meta is None:
-        discard(entry)
-        return None
-    lib = str(entry / meta["file"])
-    try:
-        ext = {role: ca.external(f.name(), lib) for role, f in base.functions().items()}
-    except Exception:  # a library that does not load is rebuilt
-        discard(entry)
-        return None
-    return NodeDerivatives(
-        ext["value"], ext["jac"], ext["hess"], ext.get("grad"),
-        base.jac_sparsity, base.hess_sparsity, base.grad_sparsity, source="compiled",
     )  # fmt: skip
 
 
