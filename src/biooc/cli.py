@@ -463,14 +463,23 @@ def main() -> None:
     try:
         code = app(standalone_mode=False)
     except (KeyboardInterrupt, InterruptError):
-        name = interrupts.signal_name(interrupts.exit_code() - 128)
-        typer.echo(f"error: interrupted ({name})", err=True)
-        sys.exit(interrupts.exit_code())
+        _interrupted(interrupts)
     except Exception as exc:
+        if interrupts.last_signal() is not None:
+            # the handler's exception, raised inside a library that swallowed it (casadi
+            # while it imports), can leave that library half-initialised: what fails after
+            # an interrupt is the interrupt's doing
+            _interrupted(interrupts)
         if not _is_click_error(exc):
             raise
         sys.exit(_usage_error(exc))
     sys.exit(code if isinstance(code, int) else 0)
+
+
+def _interrupted(interrupts) -> None:
+    name = interrupts.signal_name(interrupts.exit_code() - 128)
+    typer.echo(f"error: interrupted ({name})", err=True)
+    sys.exit(interrupts.exit_code())
 
 
 def _is_click_error(exc: BaseException) -> bool:

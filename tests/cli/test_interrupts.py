@@ -150,3 +150,22 @@ def test_install_is_only_for_the_main_thread():
     t.join()
     assert signal.getsignal(signal.SIGTERM) is before
     assert not interrupts._installed
+
+
+def test_an_error_after_a_swallowed_interrupt_is_the_interrupt(monkeypatch, capsys):
+    """A SIGINT whose exception a library swallowed (casadi while it imports, in a run of
+    test_simulate_stops_within_a_second_at_any_time) leaves that library half-initialised;
+    the error that follows (here an AttributeError) ends the command as interrupted."""
+    from biooc import cli, interrupts
+
+    def app(**kw):
+        interrupts.note(signal.SIGINT)
+        raise AttributeError("module 'casadi' has no attribute 'inf'")
+
+    monkeypatch.setattr(interrupts, "install", lambda: None)
+    monkeypatch.setattr(cli, "app", app)
+    monkeypatch.setattr(interrupts, "_state", interrupts._State())
+    with pytest.raises(SystemExit) as exited:
+        cli.main()
+    assert exited.value.code == 130
+    assert capsys.readouterr().err.strip() == "error: interrupted (SIGINT)"
