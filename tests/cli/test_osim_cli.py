@@ -19,12 +19,14 @@ from biooc.scenario.load import load_scenario
 from tests.scenario.test_osim import ARM26, POINTS_AND_CYLINDERS, _renamed
 
 ROOT = Path(__file__).resolve().parents[2]
-PLAYBACK_BOUND = {"BIClong": 2.5e-3, "TRIlong": 9e-3}
-"""m: along a motion the ellipsoid muscles (imported as inscribed spheres) differ from OpenSim
-by their table error plus OpenSim's own steps on the way (BIClong -1.7 mm at r_shoulder_elev
-31.27 deg, TRIlong +1.95 mm at 41.61 deg, models/README.md); arm26_reach at N = 40 measured
-1.15 and 1.92 mm (with ``kind: ellipsoid``, BIClong 0.032 mm). Rows next to a jump of
-OpenSim's length are left out."""
+PLAYBACK_JUMP_DEG = 2.5
+"""deg: rows within this of a jump of OpenSim's own length (BIClong -1.7 mm at r_shoulder_elev
+31.27 deg, where its scapula point enters BIClonghh; TRIlong +1.9 mm at 41.61 deg, where
+TRIlongglen's tangent points reach its end; models/README.md) are held to
+:data:`NEAR_JUMP_BOUND` only: biooc's paths fade there (over 29.2-31.27 and 41.0-42.2 deg),
+and no continuous path is within 1 mm of a jump on both sides of it."""
+NEAR_JUMP_BOUND = 2.5e-3
+"""m: OpenSim's jump plus 0.5 mm."""
 ARM26_REACH = ROOT / "scenarios" / "arm26_reach.yaml"
 
 
@@ -107,23 +109,28 @@ def test_sto_plays_back_in_opensim(tmp_path, shipped_results):
     out = tmp_path / "arm26.sto"
     assert biooc("export", result, "--format", "sto", "-o", out).returncode == 0
     proc = subprocess.run(
-        [sys.executable, "-m", "biooc.bench.osim", "--model", ARM26, "--playback", out],
+        [sys.executable, "-m", "biooc.bench.osim", "--model", ARM26, "--playback", out,
+         "--jump-deg", str(PLAYBACK_JUMP_DEG)],
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     played = json.loads(proc.stdout.strip().splitlines()[-1])
     assert played["in_degrees"] is False
-    worst = {}
+    worst, near = {}, {}
     with h5py.File(result) as f:
         for name, lengths in played["lengths"].items():
             stored = f["muscles"][name]["length"][()]
             assert len(lengths) == len(stored)
-            ok = [name not in jumps for jumps in played["opensim_discontinuous"]]
-            worst[name] = float(np.abs(np.asarray(lengths) - stored)[ok].max())
+            ok = np.array([name not in jumps for jumps in played["opensim_discontinuous"]])
+            error = np.abs(np.asarray(lengths) - stored)
+            worst[name] = float(error[ok].max())
+            near[name] = float(error[~ok].max(initial=0.0))
+    assert set(worst) == {"TRIlong", "TRIlat", "TRImed", "BIClong", "BICshort", "BRA"}
     for name in POINTS_AND_CYLINDERS:
+        assert near[name] == 0.0, near  # OpenSim's paths of points and cylinders do not jump
+    for name in worst:
         assert worst[name] < 1e-3, worst
-    for name, dl in PLAYBACK_BOUND.items():
-        assert worst[name] < dl, worst
+        assert near[name] < NEAR_JUMP_BOUND, near
 
 
 ARM26_BEST_KNOWN = 0.531548

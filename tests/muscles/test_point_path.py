@@ -16,6 +16,7 @@ from biooc.muscles import hill
 from biooc.muscles.point_path import (
     ANTIPODAL_BAND,
     ANTIPODAL_FLOOR,
+    END_BAND,
     cylinder_excess,
     ellipsoid_excess,
     sphere_excess,
@@ -88,6 +89,92 @@ def test_cylinder_between_free_points_is_the_shortest_path_around_it():
         tol = 1e-8 if math.cos(ang) > -(1 - ANTIPODAL_BAND) else 1e-8 + r * ANTIPODAL_FLOOR
         assert got == pytest.approx(numeric, abs=tol)
     assert wrapped >= 4
+
+
+def _numeric_sided_cylinder(p1, p2, r, starts=16):
+    """Shortest path from p1 to p2 around the cylinder of radius r about the z axis that
+    passes its +x side, for p1 at a positive and p2 at a negative angle about the axis: the
+    helix between surface points at angles a1 in [0, pi] and a2 in [-pi, 0] (the arc between
+    them through angle 0, a1 - a2 long), minimised numerically."""
+    rng = np.random.default_rng(1)
+
+    def points(x):
+        a1, z1, a2, z2 = x
+        return (np.array([r * math.cos(a1), r * math.sin(a1), z1]),
+                np.array([r * math.cos(a2), r * math.sin(a2), z2]))  # fmt: skip
+
+    def length(x):
+        s1, s2 = points(x)
+        return _line(p1, s1) + math.hypot(r * (x[2] - x[0]), x[3] - x[1]) + _line(s2, p2)
+
+    def outward(x):
+        s1, s2 = points(x)
+        return [(p1 - s1)[:2] @ s1[:2] / r, (p2 - s2)[:2] @ s2[:2] / r]
+
+    best = math.inf
+    bounds = [(0.0, math.pi), (-0.1, 0.1), (-math.pi, 0.0), (-0.1, 0.1)]
+    for _ in range(starts):
+        x0 = np.array([rng.uniform(0, 3), rng.uniform(-0.04, 0.04),
+                       rng.uniform(-3, 0), rng.uniform(-0.04, 0.04)])  # fmt: skip
+        res = minimize(length, x0, method="SLSQP", bounds=bounds,
+                       options={"ftol": 1e-14, "maxiter": 500},
+                       constraints={"type": "ineq", "fun": outward})  # fmt: skip
+        if res.success and min(outward(res.x)) > -1e-10:
+            best = min(best, res.fun)
+    return best
+
+
+def test_sided_cylinder_is_the_shortest_path_round_its_side():
+    """OpenSim's quadrant: a line that passes the cylinder on the far side from ``side`` is
+    pulled round the near side (here the long way), one that clears it on that side is not
+    wrapped, and the excess is continuous as the line sweeps across."""
+    r, side, axis = 0.003, [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]
+    checked = 0
+    for _ in range(6):
+        a1, a2 = RNG.uniform(1.8, 2.8), -RNG.uniform(1.8, 2.8)  # both on the -x half
+        p1 = RNG.uniform(0.006, 0.02) * np.array([math.cos(a1), math.sin(a1), 0.0])
+        p2 = RNG.uniform(0.02, 0.1) * np.array([math.cos(a2), math.sin(a2), 0.0])
+        p1[2], p2[2] = RNG.uniform(-0.01, 0.01), RNG.uniform(-0.05, 0.05)
+        got = _line(p1, p2) + float(cylinder_excess(p1, p2, np.zeros(3), axis, r, side=side))
+        numeric = _numeric_sided_cylinder(p1, p2, r)
+        assert got == pytest.approx(numeric, abs=1e-9)
+        # the short way round (through -x) is shorter: the side is what lengthens it
+        assert float(cylinder_excess(p1, p2, np.zeros(3), axis, r)) < got - _line(p1, p2)
+        checked += 1
+    assert checked == 6
+    # a line clear of the cylinder on its +x side: no wrap
+    p1, p2 = np.array([0.01, 0.02, 0.0]), np.array([0.01, -0.03, 0.01])
+    assert float(cylinder_excess(p1, p2, np.zeros(3), axis, r, side=side)) == 0.0
+    # sweep the line across: from +x clear, through the cylinder, to -x clear
+    values = []
+    for x in np.linspace(0.01, -0.01, 401):
+        q1, q2 = np.array([x, 0.02, 0.0]), np.array([x, -0.03, 0.01])
+        values.append(float(cylinder_excess(q1, q2, np.zeros(3), axis, r, side=side)))
+    values = np.array(values)
+    assert values[0] == 0.0 and values[-1] > 0.0
+    assert np.abs(np.diff(values)).max() < 1e-4  # 50 um steps of the line: no jump
+
+
+def test_finite_cylinder_fades_as_its_tangent_points_pass_an_end():
+    """With a length the excess is the infinite cylinder's while a tangent point lies within
+    the ends (less half of END_BAND), zero once both lie beyond (plus half of it), and
+    continuous and monotone between, as the path slides off the end (in z)."""
+    r, length, axis = 0.016, 0.05, [0.0, 0.0, 1.0]
+    p1 = np.array([0.05, 0.0, 0.0])
+    p2 = np.array([-0.05, 0.01, 0.0])
+    infinite = float(cylinder_excess(p1, p2, np.zeros(3), axis, r))
+    assert infinite > 1e-3
+    dz = ca.SX.sym("dz")  # both end points (and the path) shifted by dz
+    shift = ca.vertcat(0.0, 0.0, dz)
+    ex = cylinder_excess(p1 + shift, p2 + shift, np.zeros(3), axis, r, length=length)
+    shifts = np.linspace(0.0, 0.04, 8001)
+    values = np.asarray(ca.Function("ex", [dz], [ex]).map(len(shifts))(shifts)).ravel()
+    assert values[0] == pytest.approx(infinite, abs=1e-15)
+    assert values[-1] == 0.0
+    assert np.all(np.diff(values) <= 1e-15)
+    assert np.abs(np.diff(values)).max() < 0.1 * infinite  # 5 um steps: a fade, not a jump
+    fading = np.flatnonzero((values > 0) & (values < infinite))
+    assert 0 < len(fading) and (fading[-1] - fading[0] + 1) * 5e-6 <= END_BAND + 1e-5
 
 
 def test_excess_vanishes_where_the_line_misses_and_grows_continuously():

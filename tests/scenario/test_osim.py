@@ -22,14 +22,14 @@ ROOT = Path(__file__).resolve().parents[2]
 ARM26 = ROOT / "models" / "arm26.osim"
 REFERENCE = json.loads((ROOT / "tests" / "data" / "arm26_opensim_reference.json").read_text())
 POINTS_AND_CYLINDERS = ("TRIlat", "TRImed", "BICshort", "BRA")
-ELLIPSOID_BOUND = {"TRIlong": (0.0070, 0.0045), "BIClong": (0.0005, 0.0010)}
+ELLIPSOID_BOUND = {"TRIlong": (0.0065, 0.0030), "BIClong": (0.0005, 0.0005)}
 """Worst length and moment arm errors (m) over the table of the muscles that wrap an
-ellipsoid (imported as its inscribed sphere), measured: TRIlong 6.45 mm / 4.25 mm (shoulder
-126 deg, where OpenSim wraps two objects in sequence on constrained quadrants), BIClong
-0.31 / 0.62 mm."""
-AS_ELLIPSOID_BOUND = {"TRIlong": (0.0055, 0.0060), "BIClong": (0.0001, 0.0005)}
-"""The same with ``kind: ellipsoid`` (the ellipsoids themselves), measured: TRIlong 4.96 mm
-(72 deg) / 5.55 mm (126 deg), BIClong 0.030 / 0.35 mm."""
+ellipsoid (imported as its inscribed sphere), measured: TRIlong 5.93 mm (shoulder 126 deg,
+where OpenSim wraps two objects in sequence on constrained quadrants) / 2.52 mm (72 deg),
+BIClong 0.31 / 0.13 mm (18 deg)."""
+AS_ELLIPSOID_BOUND = {"TRIlong": (0.0050, 0.0080), "BIClong": (0.0001, 0.0005)}
+"""The same with ``kind: ellipsoid`` (the ellipsoids themselves), measured: TRIlong 4.18 mm
+/ 7.28 mm (both 126 deg), BIClong 0.030 / 0.35 mm."""
 
 
 def _arm26(model: dict):
@@ -334,16 +334,21 @@ def test_joint_types_and_weld_follow_opensim(tmp_path, shoulder):
 
 
 def test_screened_out_wraps_never_act_within_the_ranges(monkeypatch):
-    """The (surface, segment) pairs left out by the screening change no length at random
-    postures within the coordinate ranges."""
+    """The (surface, segment) pairs left out by the screening, and the finite cylinders it
+    makes infinite, change no length at random postures within the coordinate ranges."""
     from biooc.scenario import build_paths
 
     spec = ModelSpec.model_validate(import_osim(ARM26).model)
     chain = build_chain(spec)
     screened = build_muscles(spec)
     monkeypatch.setattr(build_paths, "_never_touch", lambda *a: set())
+    monkeypatch.setattr(build_paths, "_screen_finite_cylinders", lambda m, c, p, pairs: pairs)
     full = build_muscles(spec)
     assert sum(len(m.geometry.wraps) for m in full) > sum(len(m.geometry.wraps) for m in screened)
+    finite = [s.name for m in full for s, _ in m.geometry.wraps if s.length is not None]
+    assert {s.name for m in screened for s, _ in m.geometry.wraps if s.length is not None} == {
+        "TRIlongglen"
+    } and "TRI" in finite  # TRI's tangent points stay 17 mm within its ends
     theta = ca.SX.sym("theta", chain.n_dof)
     q = chain.configuration(theta)
     f = ca.Function("f", [theta], [

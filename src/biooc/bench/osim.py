@@ -102,11 +102,11 @@ def reference_table(model_path: str | Path) -> dict:
     return table
 
 
-def playback_lengths(model_path: str | Path, sto: str | Path) -> dict:
+def playback_lengths(model_path: str | Path, sto: str | Path, jump_deg: float = JUMP_DEG) -> dict:
     """OpenSim's muscle-tendon lengths (m) of a motion: each row of the .sto file, read by
     OpenSim's own ``TimeSeriesTable``, applied to the model's coordinates (by column name, in
     the units the header declares), and per row the muscles whose OpenSim length jumps within
-    +-:data:`JUMP_DEG` of it (as in the reference table)."""
+    +-``jump_deg`` of it in a coordinate (as in the reference table, :data:`JUMP_DEG`)."""
     osim = _opensim()
 
     model = osim.Model(str(model_path))
@@ -125,7 +125,7 @@ def playback_lengths(model_path: str | Path, sto: str | Path) -> dict:
         model.realizePosition(state)
         return [m.getLength(state) for m in muscles]
 
-    d = math.radians(JUMP_DEG)
+    d = math.radians(jump_deg)
     for i in range(table.getNumRows()):
         row = table.getRowAtIndex(i)
         values = [row[labels.index(c.getName())] for c in coords]
@@ -152,6 +152,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--playback", metavar="STO", help="print OpenSim's muscle lengths of a .sto motion (JSON)"
     )
+    parser.add_argument(
+        "--jump-deg", type=float, default=JUMP_DEG,
+        help="with --playback: flag a row whose OpenSim length jumps within this many degrees",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     try:
         import opensim  # noqa: F401
@@ -162,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 0
     if args.playback:
-        print(json.dumps(playback_lengths(args.model, args.playback)))
+        print(json.dumps(playback_lengths(args.model, args.playback, args.jump_deg)))
         return 0
     table = reference_table(args.model)
     Path(args.out).write_text(json.dumps(table, indent=1) + "\n", encoding="utf-8")

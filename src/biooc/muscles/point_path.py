@@ -79,6 +79,13 @@ ANTIPODAL_BAND)`` to 1 at ``cos = -1``: exact outside the band (within 8.1 deg o
 and the Hessian bounded (about ``r / (|v|^2 f)``)."""
 ANTIPODAL_BAND = 0.01
 """Width (in cos) of the band below the antipode where :data:`ANTIPODAL_FLOOR` acts."""
+END_BAND = 2e-4
+"""m: a cylinder of finite length (OpenSim's ``length``) wraps while one of the two tangent
+points lies within its ends; OpenSim drops the wrap at once when both pass an end (arm26's
+TRIlong: +1.9 mm at r_shoulder_elev 41.61 deg, where TRIlongglen starts to wrap). biooc's
+excess fades out (smootherstep, C2) as the nearer tangent point's axial distance from the
+centre grows from ``length/2 - END_BAND/2`` to ``length/2 + END_BAND/2``: for TRIlongglen,
+whose tangent point moves 0.094 mm per degree of shoulder elevation there, 41.0 to 42.2 deg."""
 
 
 def _angle(u, v):
@@ -93,34 +100,115 @@ def _angle(u, v):
     return ca.atan2(ca.sqrt(_safe(s2 > _TINY, s2, _TINY)), dot)
 
 
-def _excess(p1, p2, c, r, axis=None):
-    """Excess length (m) of the wrap of segment p1-p2 over a sphere (``axis is None``) or an
-    infinite cylinder, and whether it wraps (CasADi)."""
+def _parts(p1, p2, c, r, axis=None, side=None):
+    """The pieces of a wrap of segment p1-p2 over a sphere (``axis is None``) or a cylinder
+    (CasADi): radial parts ``w``, tangent lengths ``t``, tangent angles ``beta``, the angle
+    ``phi`` between the end points (through ``side`` if given) and, for a cylinder, the unit
+    axis ``a``, the axial offset ``dz`` and the in-plane direction ``sd`` from which the end
+    points' ``alphas`` are measured."""
     v1, v2 = p1 - c, p2 - c
-    d = p2 - p1
-    dz = 0.0
+    out = {"v1": v1, "v2": v2, "dz": 0.0}
     if axis is not None:
         a = axis / ca.sqrt(ca.dot(axis, axis))
-        dz = ca.dot(d, a)
-        v1 = v1 - ca.dot(v1, a) * a
-        v2 = v2 - ca.dot(v2, a) * a
-    rho1_2, rho2_2 = ca.dot(v1, v1), ca.dot(v2, v2)
+        out["a"], out["dz"] = a, ca.dot(p2 - p1, a)
+        w1, w2 = v1 - ca.dot(v1, a) * a, v2 - ca.dot(v2, a) * a
+    else:
+        w1, w2 = v1, v2
+    rho1_2, rho2_2 = ca.dot(w1, w1), ca.dot(w2, w2)
     # an end point on the surface (to round-off) counts as outside, with tangent length 0
     r2_in = r * r * (1 - SURFACE_RTOL)
-    outside = ca.logic_and(rho1_2 > r2_in, rho2_2 > r2_in)
+    out["outside"] = ca.logic_and(rho1_2 > r2_in, rho2_2 > r2_in)
     e1, e2 = rho1_2 - r * r, rho2_2 - r * r
     t1 = ca.if_else(e1 > _TINY, ca.sqrt(_safe(e1 > _TINY, e1)), 0.0)
     t2 = ca.if_else(e2 > _TINY, ca.sqrt(_safe(e2 > _TINY, e2)), 0.0)
-    beta1 = ca.atan2(t1, r)
-    beta2 = ca.atan2(t2, r)
-    theta = _angle(v1, v2) - beta1 - beta2
-    wraps = ca.logic_and(outside, theta > 0)
-    th = ca.fmax(theta, 0.0)
-    h = t1 + t2 + r * th
+    out["t"] = (t1, t2)
+    out["beta"] = (ca.atan2(t1, r), ca.atan2(t2, r))
+    if axis is not None:
+        if side is None:  # angles from p1's radial direction: the short way round
+            sd = w1 / ca.sqrt(_safe(rho1_2 > _TINY, rho1_2, 1.0))
+        else:
+            sd = side - ca.dot(side, a) * a
+            sd = sd / ca.sqrt(ca.dot(sd, sd))
+        # the end points' angles about the axis from sd, in (-pi, pi]: the arc between them
+        # through sd spans their difference
+        e = ca.cross(a, sd)
+        out["sd"] = sd
+        out["alphas"] = tuple(ca.atan2(ca.dot(w, e), ca.dot(w, sd)) for w in (w1, w2))
+    if side is None:
+        out["phi"] = _angle(w1, w2)
+    else:
+        out["phi"] = ca.fabs(out["alphas"][1] - out["alphas"][0])
+    return out
+
+
+def _excess(p1, p2, c, r, axis=None, side=None, half_length=None):
+    """Excess length (m) of the wrap of segment p1-p2 over a sphere (``axis is None``) or a
+    cylinder, and whether it wraps (CasADi). A cylinder with a ``side`` (a direction normal to
+    its axis) is wrapped on that side (the angle between the end points measured through it);
+    one with a ``half_length`` fades out as both tangent points pass its ends
+    (:data:`END_BAND`, :func:`_opensim_tangent_z`)."""
+    w = _parts(p1, p2, c, r, axis, side)
+    (t1, t2), (beta1, beta2), dz = w["t"], w["beta"], w["dz"]
+    theta = w["phi"] - beta1 - beta2
+    wraps = ca.logic_and(w["outside"], theta > 0)
+    h = t1 + t2 + r * ca.fmax(theta, 0.0)
     length = h if axis is None else ca.sqrt(h * h + dz * dz)
+    d = p2 - p1
     dd = ca.dot(d, d)
-    line = ca.sqrt(_safe(dd > _TINY, dd, _TINY))
-    return ca.if_else(wraps, length - line, 0.0), wraps
+    excess = length - ca.sqrt(_safe(dd > _TINY, dd, _TINY))
+    if half_length is not None:
+        window = 1.0
+        for z in _opensim_tangent_z(w, r):
+            window = window * (
+                1 - _smootherstep((half_length + END_BAND / 2 - ca.fabs(z)) / END_BAND)
+            )
+        window = 1 - window
+        excess = excess * window
+        wraps = ca.logic_and(wraps, window > 0)
+    return ca.if_else(wraps, excess, 0.0), wraps
+
+
+def cylinder_wrap_terms(p1, p2, center, axis, radius, side=None):
+    """(wrap angle, m, m) of segment p1-p2 about a cylinder: the angle ``phi - beta_1 -
+    beta_2`` of its arc (the path wraps where it is positive) and the smaller and the larger
+    axial distance of OpenSim's two tangent points from the centre
+    (:func:`_opensim_tangent_z`); CasADi."""
+    w = _parts(_ca(p1), _ca(p2), _ca(center), radius, _ca(axis), side)
+    z1, z2 = (ca.fabs(z) for z in _opensim_tangent_z(w, radius))
+    return w["phi"] - w["beta"][0] - w["beta"][1], ca.fmin(z1, z2), ca.fmax(z1, z2)
+
+
+def _opensim_tangent_z(w: dict, r):
+    """Axial positions (m, from the centre) of the tangent points by which OpenSim's
+    ``WrapCylinder::wrapLine`` decides that a cylinder of finite length wraps: the tangent
+    points from each end point in its plane normal to the axis (at angles ``alpha_i -+
+    beta_i`` from ``sd``, on the way from end point 1 to 2), slid along the axis into the plane
+    through both end points and an apex on the cylinder (at the axis point nearest the line
+    point ``p1 + rho_1 / (rho_1 + rho_2) (p2 - p1)``, on the path's side). ``w``: the pieces
+    of :func:`_parts` (CasADi)."""
+    v1, v2, a, sd, alphas, betas = w["v1"], w["v2"], w["a"], w["sd"], w["alphas"], w["beta"]
+    e = ca.cross(a, sd)
+    z1, z2 = ca.dot(v1, a), ca.dot(v2, a)
+    w1, w2 = v1 - z1 * a, v2 - z2 * a
+    way = ca.sign(alphas[1] - alphas[0])
+    taus = (alphas[0] + way * betas[0], alphas[1] - way * betas[1])
+    radial = [ca.cos(t) * sd + ca.sin(t) * e for t in taus]
+    mid = radial[0] + radial[1]
+    rho1, rho2 = ca.sqrt(ca.dot(w1, w1)), ca.sqrt(ca.dot(w2, w2))
+    m = v1 + rho1 / _safe(rho1 + rho2 > _TINY, rho1 + rho2, 1.0) * (v2 - v1)
+    axis_point = ca.dot(m, a) * a
+    n = ca.cross(v1 - axis_point, v2 - axis_point)
+    vert = ca.cross(a, n)
+    vv = ca.dot(vert, vert)
+    vert = vert / ca.sqrt(_safe(vv > _TINY, vv, 1.0))
+    apex = axis_point + r * ca.sign(ca.dot(vert, mid)) * vert
+    normal = ca.cross(v1 - apex, v2 - apex)
+    an = ca.dot(a, normal)
+    an = _safe(ca.fabs(an) > _TINY, an, 1.0)
+    return (
+        z1 + ca.dot(w1 - r * radial[0], normal) / an,
+        z2 + ca.dot(w2 - r * radial[1], normal) / an,
+    )
 
 
 def _ellipsoid_excess(p1, p2, c, frame, semi):
@@ -171,13 +259,23 @@ def _smootherstep(x):
     return s * s * s * (10 - 15 * s + 6 * s * s)
 
 
-def surface_excess(surface: WrapSurface, p1, p2, center, orientation):
+def surface_excess(surface: WrapSurface, p1, p2, center, orientation, side=None):
     """Excess (m) of segment p1-p2 over ``surface`` placed at ``center`` with
-    ``orientation`` (a cylinder's axis, an ellipsoid's frame, None for a sphere; global
-    components, as :meth:`WrapSurface.at` gives them), and whether it wraps (CasADi)."""
+    ``orientation`` (a cylinder's axis, an ellipsoid's frame, None for a sphere) and a
+    cylinder's ``side`` (global components, as :meth:`WrapSurface.at` and
+    :meth:`WrapSurface.side_at` give them), and whether it wraps (CasADi)."""
     if surface.semi_axes is not None:
         return _ellipsoid_excess(p1, p2, center, orientation, surface.semi_axes)
-    return _excess(p1, p2, center, surface.radius, orientation)
+    if surface.axis is None:
+        ex, wraps = _excess(p1, p2, center, surface.radius)
+        if surface.inside_semi_axes is not None:
+            a = ca.DM(np.asarray(surface.inside_semi_axes, float).reshape(3, 1))
+            for p in (p1, p2):
+                u = ca.mtimes(orientation, p - center) / a
+                ex = ex * _smootherstep((ca.dot(u, u) - 1) / INSIDE_BAND)
+        return ex, wraps
+    half = None if surface.length is None else 0.5 * surface.length
+    return _excess(p1, p2, center, surface.radius, orientation, side, half)
 
 
 def ellipsoid_excess(p1, p2, center, frame, semi_axes):
@@ -187,10 +285,13 @@ def ellipsoid_excess(p1, p2, center, frame, semi_axes):
     return _ellipsoid_excess(_ca(p1), _ca(p2), _ca(center), ca.DM(frame), semi_axes)[0]
 
 
-def cylinder_excess(p1, p2, center, axis, radius):
+def cylinder_excess(p1, p2, center, axis, radius, side=None, length=None):
     """Excess (m) of the shortest path from p1 to p2 around an infinite cylinder over the
-    straight segment (0 if the segment does not enter it); CasADi in and out."""
-    return _excess(_ca(p1), _ca(p2), _ca(center), radius, _ca(axis))[0]
+    straight segment (0 if the segment does not enter it), or of the path on ``side`` of it,
+    or around a cylinder of finite ``length`` (m); CasADi in and out."""
+    side = None if side is None else _ca(side)
+    half = None if length is None else 0.5 * length
+    return _excess(_ca(p1), _ca(p2), _ca(center), radius, _ca(axis), side, half)[0]
 
 
 def sphere_excess(p1, p2, center, radius):
@@ -215,10 +316,14 @@ class PathPoint:
 
 @dataclass(frozen=True)
 class WrapSurface:
-    """A cylinder (``axis`` set, infinite), sphere, or ellipsoid (``semi_axes`` and
-    ``frame`` set: the semi-axes, m, along the rows of ``frame``, unit vectors) fixed on a
-    body (or ground): centre (m), axis and frame in the body's directors, radius (m; an
-    ellipsoid's is its largest semi-axis, a bound for the screening)."""
+    """A cylinder (``axis`` set; of finite ``length``, m, if set; wrapped on ``side`` if
+    set, a direction normal to the axis), sphere, or ellipsoid (``semi_axes`` and ``frame``
+    set: the semi-axes, m, along the rows of ``frame``, unit vectors) fixed on a body (or
+    ground): centre (m), axis, side and frame in the body's directors, radius (m; an
+    ellipsoid's is its largest semi-axis, a bound for the screening). A sphere that stands in
+    for an ellipsoid (``inside_semi_axes`` and ``frame``: that ellipsoid) fades its wrap out
+    as an end point enters the ellipsoid, as :func:`_ellipsoid_excess` does
+    (:data:`INSIDE_BAND`), where OpenSim drops the wrap."""
 
     name: str
     body: str
@@ -227,21 +332,32 @@ class WrapSurface:
     axis: np.ndarray | None = None
     semi_axes: np.ndarray | None = None
     frame: np.ndarray | None = None
+    side: np.ndarray | None = None
+    length: float | None = None
+    inside_semi_axes: np.ndarray | None = None
+
+    def side_at(self, chain: Chain, q):
+        """A cylinder's side in global components (None if it has none)."""
+        if self.side is None:
+            return None
+        if self.body == "ground":
+            return ca.DM(self.side)
+        return body_vector(chain.body_q(q, self.body), self.side)
 
     def local(self):
         """(centre, orientation) in the body's directors (see :func:`surface_excess`)."""
-        if self.semi_axes is not None:
+        if self.frame is not None:
             return ca.DM(self.center), ca.DM(self.frame)
         return ca.DM(self.center), None if self.axis is None else ca.DM(self.axis)
 
     def at(self, chain: Chain, q):
         """(centre, orientation) in global components: the axis of a cylinder, the frame
-        (rows) of an ellipsoid, None for a sphere."""
+        (rows) of an ellipsoid or of a sphere's ellipsoid, else None for a sphere."""
         if self.body == "ground":
             return self.local()
         qb = chain.body_q(q, self.body)
         c = chain.body_point(q, self.body, self.center)
-        if self.semi_axes is not None:
+        if self.frame is not None:
             rows = [ca.transpose(body_vector(qb, e)) for e in self.frame]
             return c, ca.vertcat(*rows)
         if self.axis is None:
@@ -279,7 +395,8 @@ class PointPathGeometry:
         flags = []
         for surface, k in self.wraps:
             c, orient = surface.at(chain, q)
-            ex, wraps = surface_excess(surface, xs[k], xs[k + 1], c, orient)
+            side = surface.side_at(chain, q)
+            ex, wraps = surface_excess(surface, xs[k], xs[k + 1], c, orient, side)
             length = length + ex
             flags.append(wraps)
         return xs, length, flags
@@ -302,7 +419,8 @@ class PointPathGeometry:
             total = total + ca.sqrt(ca.dot(d, d))
         for surface, k in self.wraps:
             c, orient = surface.at(chain, q)
-            total = total + surface_excess(surface, sub[k], sub[k + 1], c, orient)[0]
+            side = surface.side_at(chain, q)
+            total = total + surface_excess(surface, sub[k], sub[k + 1], c, orient, side)[0]
         g0 = ca.substitute(-ca.gradient(total, x0), ca.vertcat(x0, xn), ca.vertcat(xs[0], xs[-1]))
         gn = ca.substitute(-ca.gradient(total, xn), ca.vertcat(x0, xn), ca.vertcat(xs[0], xs[-1]))
         return g0, gn

@@ -3,10 +3,19 @@ initial posture of OpenSim coordinates (imported models, :mod:`biooc.scenario.os
 
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 
-from biooc.muscles.point_path import PathPoint, PointPathGeometry, WrapSurface, surface_excess
+from biooc.muscles.point_path import (
+    END_BAND,
+    PathPoint,
+    PointPathGeometry,
+    WrapSurface,
+    cylinder_wrap_terms,
+    surface_excess,
+)
 from biooc.scenario.schema import ModelSpec
 
 
@@ -23,8 +32,21 @@ def wrap_surfaces(model: ModelSpec) -> dict[str, WrapSurface]:
                 s.name, s.body, centre, float(semi.max()), semi_axes=semi, frame=frame
             )
             continue
+        if s.kind == "sphere" and s.ellipsoid is not None and s.axes is not None:
+            # the ellipsoid it stands in for: its interior switches the wrap off
+            frame = np.asarray(s.axes, float)
+            frame = frame / np.linalg.norm(frame, axis=1, keepdims=True)
+            out[s.name] = WrapSurface(
+                s.name, s.body, centre, s.radius, frame=frame,
+                inside_semi_axes=np.asarray(s.ellipsoid, float),
+            )  # fmt: skip
+            continue
         axis = None if s.axis is None else np.asarray(s.axis, float)
-        out[s.name] = WrapSurface(s.name, s.body, centre, s.radius, axis)
+        side = None if s.side is None or axis is None else np.asarray(s.side, float)
+        length = s.length if axis is not None else None
+        out[s.name] = WrapSurface(
+            s.name, s.body, centre, s.radius, axis, side=side, length=length
+        )
     return out
 
 
@@ -35,7 +57,8 @@ def _fixed_excess(points: list[PathPoint], surface: WrapSurface, k: int) -> floa
     if not (a.body == b.body == surface.body):
         return None
     c, orient = surface.local()
-    ex, _ = surface_excess(surface, ca.DM(a.point), ca.DM(b.point), c, orient)
+    side = None if surface.side is None else ca.DM(surface.side)
+    ex, _ = surface_excess(surface, ca.DM(a.point), ca.DM(b.point), c, orient, side)
     return float(ex)
 
 
@@ -91,7 +114,7 @@ def _never_touch(model: ModelSpec, chain_of, points, pairs) -> set[int]:
     gap, dist = [], [ca.norm_2(x - root) for x in xs]
     for surface, k in pairs:
         c, orient = surface.at(chain, q)
-        axis = None if surface.semi_axes is not None else orient  # an ellipsoid: its bound
+        axis = orient if surface.axis is not None else None  # an ellipsoid: its bound
         gap.append(_segment_distance(xs[k], xs[k + 1], c, axis) - surface.radius)
         dist.append(ca.norm_2(c - root))
     # a joint turns points about its own joint point: |x - J| <= |x - root| + |J - root|
@@ -139,9 +162,83 @@ def point_path_geometry(model: ModelSpec, muscle, chain_of) -> PointPathGeometry
             if fixed is not None and fixed == 0.0:
                 continue
             pairs.append((surface, k))
-    clear = _never_touch(model, chain_of, points, pairs)
+    # a surface with a side wraps where the line passes it on the other side, however far:
+    # only the sampled screen below may leave such a pair out
+    plain = [i for i, (surface, _) in enumerate(pairs) if surface.side is None]
+    clear = {plain[i] for i in _never_touch(model, chain_of, points, [pairs[i] for i in plain])}
     pairs = [p for i, p in enumerate(pairs) if i not in clear]
+    pairs = _screen_finite_cylinders(model, chain_of, points, pairs)
     return PointPathGeometry(muscle.name, tuple(points), tuple(pairs))
+
+
+SAMPLED_SAFETY = 2.0
+"""The sampled screen of :func:`_screen_finite_cylinders` needs a criterion's margin at every
+grid posture to exceed this many times its largest change between neighbouring postures."""
+
+
+def _screen_finite_cylinders(model: ModelSpec, chain_of, points, pairs) -> list:
+    """Pairs of a cylinder with a side or a finite length, simplified where the screening grid
+    (:func:`_screen_postures`) shows it cannot matter: a pair that never wraps (its wrap angle
+    stays negative or its tangent points beyond the ends) is left out, and a finite cylinder
+    whose tangent
+    points stay within its ends (minus :data:`~biooc.muscles.point_path.END_BAND`) is made
+    infinite (its fade is 1 throughout, and the cheaper expression the same). A sampled
+    test: the margin must exceed :data:`SAMPLED_SAFETY` times the criterion's largest change
+    between neighbouring grid postures. Models the grid cannot cover keep every pair."""
+    todo = [
+        i for i, (surface, _) in enumerate(pairs)
+        if surface.axis is not None and (surface.side is not None or surface.length is not None)
+    ]  # fmt: skip
+    if not todo:
+        return pairs
+    chain = chain_of()
+    postures = _screen_postures(model, chain)
+    if postures is None:
+        return pairs
+    theta = ca.SX.sym("theta", chain.n_dof)
+    q = chain.configuration(theta)
+    xs = [p.position(chain, q) for p in points]
+    rows = []
+    for i in todo:
+        surface, k = pairs[i]
+        c, axis = surface.at(chain, q)
+        angle, z_near, z_far = cylinder_wrap_terms(
+            xs[k], xs[k + 1], c, axis, surface.radius, surface.side_at(chain, q)
+        )
+        if surface.length is None:
+            rows.append(ca.vertcat(-angle, -1.0))
+            continue
+        half = 0.5 * surface.length
+        # no wrap: the wrap angle is negative, or both tangent points lie beyond the ends
+        # (in radii, to compare with the angle)
+        beyond = (z_near - half - END_BAND / 2) / surface.radius
+        inside = (half - END_BAND / 2 - z_far) / surface.radius
+        rows.append(ca.vertcat(ca.fmax(-angle, beyond), inside))
+    f = ca.Function("screen_cylinders", [theta], [ca.vertcat(*rows)])
+    values = np.asarray(f.map(len(postures))(postures.T)).reshape(len(todo), 2, -1)
+    shape = [SCREEN_POINTS] * chain.n_dof
+    out = list(pairs)
+    for row, i in zip(values, todo, strict=True):
+        clear = [_sampled_clear(v.reshape(shape)) for v in row]
+        surface, k = pairs[i]
+        if clear[0]:
+            out[i] = None
+        elif surface.length is not None and clear[1]:
+            out[i] = (dataclasses.replace(surface, length=None), k)
+    return [p for p in out if p is not None]
+
+
+def _sampled_clear(values: np.ndarray) -> bool:
+    """Whether a criterion sampled on the screening grid (dimensionless: radians or radii)
+    stays positive by more than :data:`SAMPLED_SAFETY` times its largest change between
+    neighbouring postures, both taken of ``arctan`` of it: a criterion far above zero counts
+    as far, however steeply it varies there (OpenSim's tangent points run off to the
+    kilometres where the plane through the end points turns parallel to the axis)."""
+    if not np.all(np.isfinite(values)):
+        return False
+    v = np.arctan(values)
+    step = max(float(np.abs(np.diff(v, axis=a)).max()) for a in range(v.ndim))
+    return bool(v.min() > SAMPLED_SAFETY * step)
 
 
 def coordinate_limits(

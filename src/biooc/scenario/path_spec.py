@@ -27,12 +27,15 @@ class WrapSurfaceSpec(Spec):
     )
     axis: Vec3 | None = Field(None, description="Cylinder only: axis direction, any length.")
     length: Positive | None = Field(
-        None, description="Cylinder: OpenSim's length (m), documentation; the wrap is infinite."
+        None,
+        description="Cylinder: its length (m), OpenSim's: the wrap fades out as both tangent "
+        "points pass its ends; without it the cylinder is infinite.",
     )
     side: Vec3 | None = Field(
         None,
-        description="OpenSim quadrant as a direction (documentation): biooc's path takes the "
-        "short way round.",
+        description="Cylinder: OpenSim's quadrant as a direction normal to the axis: the path "
+        "wraps on that side (without it, the short way round). On a sphere or ellipsoid, "
+        "documentation: the short way round.",
     )
     ellipsoid: Vec3 | None = Field(
         None,
