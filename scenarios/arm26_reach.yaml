@@ -30,10 +30,11 @@ problem:
   criteria: {effort: 2.0, activation: 2.0}
 solver:
   tol: 1.0e-8
-  # 12 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
-  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`): all 16
-  # succeed, 15 at 0.540167 and seed 11 at 0.531548 (1.6 % lower)
-  starts: 12
+  # 4 starts (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`): all 16
+  # succeed, seeds 1, 3 and 12 at the best, 0.531521, 7 at 0.540265 (1.6 % higher), 6 at
+  # 0.80-1.01. K = 2 is the smallest whose best is within 0.5 % of the best of 16; 4 holds
+  # two of the three seeds that reach it, against another machine's round-off
+  starts: 4
 variants:
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's

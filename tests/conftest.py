@@ -27,7 +27,7 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 # Time steps per solve: coarse enough to keep the suite fast, fine enough that every scenario
 # stays feasible (shotput's 20 degree per-step bound needs its 15 steps) and converges;
-# arm26_reach at N = 20 (26 iterations, 4 s), the N its OpenSim playback bounds were measured at.
+# arm26_reach at N = 20 (47 iterations, 7 s), the N its OpenSim playback test runs at.
 _TEST_STEPS = {"shotput": 15, "throw": 15, "arm26_reach": 20}
 _DEFAULT_STEPS = 10
 

@@ -23,7 +23,7 @@ PLAYBACK_JUMP_DEG = 2.5
 """deg: rows within this of a jump of OpenSim's own length (BIClong -1.7 mm at r_shoulder_elev
 31.27 deg, where its scapula point enters BIClonghh; TRIlong +1.9 mm at 41.61 deg, where
 TRIlongglen's tangent points reach its end; models/README.md) are held to
-:data:`NEAR_JUMP_BOUND` only: biooc's paths fade there (over 29.2-31.27 and 41.0-42.2 deg),
+:data:`NEAR_JUMP_BOUND` only: biooc's paths fade there (over 29.2-31.27 and 40.6-42.6 deg),
 and no continuous path is within 1 mm of a jump on both sides of it."""
 NEAR_JUMP_BOUND = 2.5e-3
 """m: OpenSim's jump plus 0.5 mm."""
@@ -133,10 +133,11 @@ def test_sto_plays_back_in_opensim(tmp_path, shipped_results):
         assert near[name] < NEAR_JUMP_BOUND, near
 
 
-ARM26_BEST_KNOWN = 0.531548
-"""Objective of arm26_reach at N = 40 (scenario as shipped, inscribed-sphere ellipsoids), the
-best of 16 starts (`python -m biooc.bench --starts-table 16 --problems arm26_reach`,
-2026-12-23): seed 11, Solve_Succeeded after 30 iterations; 15 starts end at 0.540167."""
+ARM26_BEST_KNOWN = 0.531521
+"""Objective of arm26_reach at N = 40 (scenario as shipped, inscribed-sphere ellipsoids,
+TRIlongglen on its quadrant), the best of 16 starts (`python -m biooc.bench --starts-table
+16 --problems arm26_reach`, 2026-12-23, second session): seeds 1, 3 and 12, Solve_Succeeded
+after 48-65 iterations; 7 starts end at 0.540265."""
 
 
 @pytest.mark.slow

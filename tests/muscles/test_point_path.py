@@ -129,12 +129,13 @@ def test_sided_cylinder_is_the_shortest_path_round_its_side():
     pulled round the near side (here the long way), one that clears it on that side is not
     wrapped, and the excess is continuous as the line sweeps across."""
     r, side, axis = 0.003, [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]
+    rng = np.random.default_rng(19)  # its own: the module's RNG feeds the tests below
     checked = 0
     for _ in range(6):
-        a1, a2 = RNG.uniform(1.8, 2.8), -RNG.uniform(1.8, 2.8)  # both on the -x half
-        p1 = RNG.uniform(0.006, 0.02) * np.array([math.cos(a1), math.sin(a1), 0.0])
-        p2 = RNG.uniform(0.02, 0.1) * np.array([math.cos(a2), math.sin(a2), 0.0])
-        p1[2], p2[2] = RNG.uniform(-0.01, 0.01), RNG.uniform(-0.05, 0.05)
+        a1, a2 = rng.uniform(1.8, 2.8), -rng.uniform(1.8, 2.8)  # both on the -x half
+        p1 = rng.uniform(0.006, 0.02) * np.array([math.cos(a1), math.sin(a1), 0.0])
+        p2 = rng.uniform(0.02, 0.1) * np.array([math.cos(a2), math.sin(a2), 0.0])
+        p1[2], p2[2] = rng.uniform(-0.01, 0.01), rng.uniform(-0.05, 0.05)
         got = _line(p1, p2) + float(cylinder_excess(p1, p2, np.zeros(3), axis, r, side=side))
         numeric = _numeric_sided_cylinder(p1, p2, r)
         assert got == pytest.approx(numeric, abs=1e-9)
@@ -174,7 +175,7 @@ def test_finite_cylinder_fades_as_its_tangent_points_pass_an_end():
     assert np.all(np.diff(values) <= 1e-15)
     assert np.abs(np.diff(values)).max() < 0.1 * infinite  # 5 um steps: a fade, not a jump
     fading = np.flatnonzero((values > 0) & (values < infinite))
-    assert 0 < len(fading) and (fading[-1] - fading[0] + 1) * 5e-6 <= END_BAND + 1e-5
+    assert len(fading) > 0 and (fading[-1] - fading[0] + 1) * 5e-6 <= END_BAND + 1e-5
 
 
 def test_excess_vanishes_where_the_line_misses_and_grows_continuously():

@@ -380,3 +380,76 @@ def test_inverse_kinematics_of_a_point_on_two_coordinates():
     off = dataclasses.replace(target, target=target.target + np.array([0.0, 0.0, 0.002]))
     with pytest.raises(GuessError, match="misses by"):
         inverse_kinematics(problem, setup.theta_start, targets=[off])
+
+
+def _pair_terms(spec, chain, muscle: str, surface: str, segment: int):
+    """(excess, wrap angle, nearer and farther |z| of OpenSim's tangent points) of one
+    (surface, segment) pair of an imported muscle, as a function of the joint angles."""
+    from biooc.muscles.point_path import PathPoint, cylinder_wrap_terms, surface_excess
+    from biooc.scenario.build_paths import wrap_surfaces
+
+    m = next(m for m in spec.muscles if m.name == muscle)
+    ends = [m.origin, *m.via, m.insertion]
+    points = [PathPoint(a.body, np.asarray(a.point, float)) for a in ends]
+    s = wrap_surfaces(spec)[surface]
+    theta = ca.SX.sym("theta", chain.n_dof)
+    q = chain.configuration(theta)
+    p1, p2 = (points[k].position(chain, q) for k in (segment, segment + 1))
+    c, orient = s.at(chain, q)
+    side = s.side_at(chain, q)
+    out = [surface_excess(s, p1, p2, c, orient, side)[0]]
+    if s.axis is not None:
+        out += list(cylinder_wrap_terms(p1, p2, c, orient, s.radius, side))
+    return ca.Function("pair", [theta], out)
+
+
+OPENSIM_TRILONGGLEN_Z = {41.7: (14.99, 16.40), 45.0: (14.68, 15.92)}
+"""mm: axial positions of TRIlong's wrap points on TRIlongglen (elbow 98 and 90 deg), from
+OpenSim 4.6's own path (``GeometryPath.getCurrentPath``, the PathWrapPoints' locations in
+the cylinder's frame), 2026-12-23; rounded to 0.01 mm."""
+
+
+def test_trilongglen_wraps_on_its_quadrant_from_where_opensim_does():
+    """TRIlongglen (quadrant +x, length 30 mm) wraps TRIlong's first segment round its +x side
+    once OpenSim's tangent point passes within 15 mm of its centre (r_shoulder_elev 41.61
+    deg, OpenSim's step of +1.9 mm): biooc's tangent points are OpenSim's, and its excess
+    fades in over END_BAND (40.6-42.6 deg) to the full wrap."""
+    spec = ModelSpec.model_validate(import_osim(ARM26).model)
+    chain = build_chain(spec)
+    f = _pair_terms(spec, chain, "TRIlong", "TRIlongglen", 0)
+    for shoulder, z in OPENSIM_TRILONGGLEN_Z.items():
+        elbow = 98.0 if shoulder < 45 else 90.0
+        _, _, near, far = (float(v) for v in f(np.radians([shoulder, elbow])))
+        assert abs(near * 1e3 - z[0]) < 0.015 and abs(far * 1e3 - z[1]) < 0.015
+    excess = [float(f(np.radians([s, 90.0]))[0]) for s in (30.0, 40.5, 42.7, 45.0)]
+    assert excess[0] == excess[1] == 0.0
+    assert excess[2] == pytest.approx(1.93e-3, abs=0.02e-3)  # OpenSim's step: +1.9 mm
+    assert excess[3] == pytest.approx(1.94e-3, abs=0.02e-3)
+
+
+def test_inscribed_sphere_fades_out_as_an_end_enters_its_ellipsoid():
+    """BIClong's scapula point enters BIClonghh (semi-axes 25, 20, 20 mm) at r_shoulder_elev
+    31.27 deg, where OpenSim drops the wrap: the inscribed sphere's excess is zero beyond, the
+    plain sphere's away from the band, and continuous between."""
+    import dataclasses
+
+    from biooc.scenario import build_paths
+
+    spec = ModelSpec.model_validate(import_osim(ARM26).model)
+    chain = build_chain(spec)
+    [wrap] = next(m for m in spec.muscles if m.name == "BIClong").wraps
+    k = wrap.points[0] - 1  # its PathWrap's range: points 2 to 3, the second segment
+    assert wrap.surface == "BIClonghh" and k == 1
+    f = _pair_terms(spec, chain, "BIClong", "BIClonghh", k)
+    shoulders = np.linspace(25.0, 35.0, 1001)
+    elbow = np.full_like(shoulders, 110.0)
+    faded = np.asarray(f.map(len(shoulders))(np.radians([shoulders, elbow]))).ravel()
+    surfaces = build_paths.wrap_surfaces(spec)
+    plain = dataclasses.replace(surfaces["BIClonghh"], inside_semi_axes=None, frame=None)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(build_paths, "wrap_surfaces", lambda s: {**surfaces, "BIClonghh": plain})
+        g = _pair_terms(spec, chain, "BIClong", "BIClonghh", k)
+    sphere = np.asarray(g.map(len(shoulders))(np.radians([shoulders, elbow]))).ravel()
+    assert np.all(faded[shoulders > 31.3] == 0.0) and np.all(sphere[shoulders > 31.3] > 1e-4)
+    assert np.array_equal(faded[shoulders < 29.0], sphere[shoulders < 29.0])
+    assert np.abs(np.diff(faded)).max() < 0.05e-3  # 0.01 deg steps: a fade, not a jump

@@ -8,7 +8,7 @@ pair. Closed forms (``rho_i`` the distances of the end points from the axis or t
 ``t_i = sqrt(rho_i^2 - r^2)`` the tangent lengths, ``beta_i = arccos(r / rho_i)``, ``phi`` the
 angle between the end points about the axis or the centre):
 
-* infinite cylinder (axis ``a``): ``theta = phi - beta_1 - beta_2`` (the short way round);
+* cylinder (axis ``a``): ``theta = phi - beta_1 - beta_2`` (the short way round);
   if ``theta > 0``, ``l = sqrt((t_1 + r theta + t_2)^2 + dz^2)``, ``dz`` the axial distance:
   unrolled, tangent lines and helix are one straight line;
 * sphere: in the plane through the centre and both points, ``l = t_1 + r theta + t_2``;
@@ -26,15 +26,21 @@ Otherwise (or with an end point inside) the segment is straight. Both are C1 acr
 straight/wrapped transition (the arc has zero length there and the tangents match), and the
 excess is zero on the straight side, so every derivative exists where ``theta != 0``.
 
+A cylinder's ``side`` (OpenSim's quadrant) makes the path go round that side: the angle
+between the end points is measured through it (the long way where the line passes the
+other side), and a cylinder's ``length`` fades its wrap out where OpenSim's tangent points
+(:func:`_opensim_tangent_z`) pass its ends (:data:`END_BAND`; OpenSim drops it at once). A
+sphere standing in for an ellipsoid fades out as an end point enters the ellipsoid
+(:data:`INSIDE_BAND`), as OpenSim drops the ellipsoid's wrap.
+
 Differences from OpenSim (measured in the arm26 reference table, see the README): the
-cylinder is infinite (OpenSim drops a wrap whose tangent points both lie beyond its length);
-a quadrant (``side``) is not imposed: the path takes the short way round, which is also
-OpenSim's choice for quadrant ``all`` and when the straight line intersects; the ellipsoid's
-plane contains the centre, which is ill-conditioned where the line passes within a fraction
-of a millimetre of the centre (OpenSim's own plane jumps there); near the antipode the wrap
-angle's sin is floored (:data:`ANTIPODAL_FLOOR`); a segment carries the excess
-of every surface assigned to it, where OpenSim inserts the wrap points of one surface before
-it wraps the next.
+fades replace OpenSim's jumps; an ellipsoid's quadrant is not imposed: the path takes the
+short way round, which is also OpenSim's choice for quadrant ``all`` and when the straight
+line intersects; the ellipsoid's plane contains the centre, which is ill-conditioned where
+the line passes within a fraction of a millimetre of the centre (OpenSim's own plane jumps
+there); near the antipode the wrap angle's sin is floored (:data:`ANTIPODAL_FLOOR`); a
+segment carries the excess of every surface assigned to it, where OpenSim inserts the wrap
+points of one surface before it wraps the next.
 """
 
 from __future__ import annotations
@@ -85,7 +91,7 @@ points lies within its ends; OpenSim drops the wrap at once when both pass an en
 TRIlong: +1.9 mm at r_shoulder_elev 41.61 deg, where TRIlongglen starts to wrap). biooc's
 excess fades out (smootherstep, C2) as the nearer tangent point's axial distance from the
 centre grows from ``length/2 - END_BAND/2`` to ``length/2 + END_BAND/2``: for TRIlongglen,
-whose tangent point moves 0.094 mm per degree of shoulder elevation there, 41.0 to 42.2 deg."""
+whose tangent point moves 0.094 mm per degree of shoulder elevation there, 40.6 to 42.6 deg."""
 
 
 def _angle(u, v):
