@@ -44,9 +44,7 @@ def wrap_surfaces(model: ModelSpec) -> dict[str, WrapSurface]:
         axis = None if s.axis is None else np.asarray(s.axis, float)
         side = None if s.side is None or axis is None else np.asarray(s.side, float)
         length = s.length if axis is not None else None
-        out[s.name] = WrapSurface(
-            s.name, s.body, centre, s.radius, axis, side=side, length=length
-        )
+        out[s.name] = WrapSurface(s.name, s.body, centre, s.radius, axis, side=side, length=length)
     return out
 
 
