@@ -30,11 +30,14 @@ def _line(p1, p2):
     return float(np.linalg.norm(np.asarray(p2) - np.asarray(p1)))
 
 
-def _numeric_cylinder(p1, p2, r, starts=16):
+def _numeric_cylinder(p1, p2, r, starts=16, sided=False):
     """Shortest path from p1 to p2 around the cylinder of radius r about the z axis,
     minimised numerically over two surface points (angle, height): straight, helix (the
-    surface geodesic), straight, with each straight part leaving the surface outwards."""
-    rng = np.random.default_rng(0)
+    surface geodesic), straight, with each straight part leaving the surface outwards.
+    ``sided``: the path that passes the +x side, for p1 at a positive and p2 at a negative
+    angle about the axis (surface points at angles a1 in [0, pi] and a2 in [-pi, 0], the arc
+    between them through angle 0, a1 - a2 long)."""
+    rng = np.random.default_rng(1 if sided else 0)
 
     def points(x):
         a1, z1, a2, z2 = x
@@ -43,7 +46,7 @@ def _numeric_cylinder(p1, p2, r, starts=16):
 
     def length(x):
         s1, s2 = points(x)
-        d_phi = math.remainder(x[2] - x[0], 2 * math.pi)
+        d_phi = x[2] - x[0] if sided else math.remainder(x[2] - x[0], 2 * math.pi)
         return _line(p1, s1) + math.hypot(r * d_phi, x[3] - x[1]) + _line(s2, p2)
 
     def outward(x):
@@ -51,10 +54,13 @@ def _numeric_cylinder(p1, p2, r, starts=16):
         return [(p1 - s1)[:2] @ s1[:2] / r, (p2 - s2)[:2] @ s2[:2] / r]
 
     best = math.inf
+    lo1, hi1, lo2, hi2 = (0, 3, -3, 0) if sided else (-3, 3, -3, 3)
+    bounds = [(0.0, math.pi), (-0.1, 0.1), (-math.pi, 0.0), (-0.1, 0.1)] if sided else None
     for _ in range(starts):
-        x0 = np.array([rng.uniform(-3, 3), rng.uniform(-0.04, 0.04),
-                       rng.uniform(-3, 3), rng.uniform(-0.04, 0.04)])  # fmt: skip
-        res = minimize(length, x0, method="SLSQP", options={"ftol": 1e-14, "maxiter": 500},
+        x0 = np.array([rng.uniform(lo1, hi1), rng.uniform(-0.04, 0.04),
+                       rng.uniform(lo2, hi2), rng.uniform(-0.04, 0.04)])  # fmt: skip
+        res = minimize(length, x0, method="SLSQP", bounds=bounds,
+                       options={"ftol": 1e-14, "maxiter": 500},
                        constraints={"type": "ineq", "fun": outward})  # fmt: skip
         if res.success and min(outward(res.x)) > -1e-10:
             best = min(best, res.fun)
@@ -91,39 +97,6 @@ def test_cylinder_between_free_points_is_the_shortest_path_around_it():
     assert wrapped >= 4
 
 
-def _numeric_sided_cylinder(p1, p2, r, starts=16):
-    """Shortest path from p1 to p2 around the cylinder of radius r about the z axis that
-    passes its +x side, for p1 at a positive and p2 at a negative angle about the axis: the
-    helix between surface points at angles a1 in [0, pi] and a2 in [-pi, 0] (the arc between
-    them through angle 0, a1 - a2 long), minimised numerically."""
-    rng = np.random.default_rng(1)
-
-    def points(x):
-        a1, z1, a2, z2 = x
-        return (np.array([r * math.cos(a1), r * math.sin(a1), z1]),
-                np.array([r * math.cos(a2), r * math.sin(a2), z2]))  # fmt: skip
-
-    def length(x):
-        s1, s2 = points(x)
-        return _line(p1, s1) + math.hypot(r * (x[2] - x[0]), x[3] - x[1]) + _line(s2, p2)
-
-    def outward(x):
-        s1, s2 = points(x)
-        return [(p1 - s1)[:2] @ s1[:2] / r, (p2 - s2)[:2] @ s2[:2] / r]
-
-    best = math.inf
-    bounds = [(0.0, math.pi), (-0.1, 0.1), (-math.pi, 0.0), (-0.1, 0.1)]
-    for _ in range(starts):
-        x0 = np.array([rng.uniform(0, 3), rng.uniform(-0.04, 0.04),
-                       rng.uniform(-3, 0), rng.uniform(-0.04, 0.04)])  # fmt: skip
-        res = minimize(length, x0, method="SLSQP", bounds=bounds,
-                       options={"ftol": 1e-14, "maxiter": 500},
-                       constraints={"type": "ineq", "fun": outward})  # fmt: skip
-        if res.success and min(outward(res.x)) > -1e-10:
-            best = min(best, res.fun)
-    return best
-
-
 def test_sided_cylinder_is_the_shortest_path_round_its_side():
     """OpenSim's quadrant: a line that passes the cylinder on the far side from ``side`` is
     pulled round the near side (here the long way), one that clears it on that side is not
@@ -137,7 +110,7 @@ def test_sided_cylinder_is_the_shortest_path_round_its_side():
         p2 = rng.uniform(0.02, 0.1) * np.array([math.cos(a2), math.sin(a2), 0.0])
         p1[2], p2[2] = rng.uniform(-0.01, 0.01), rng.uniform(-0.05, 0.05)
         got = _line(p1, p2) + float(cylinder_excess(p1, p2, np.zeros(3), axis, r, side=side))
-        numeric = _numeric_sided_cylinder(p1, p2, r)
+        numeric = _numeric_cylinder(p1, p2, r, sided=True)
         assert got == pytest.approx(numeric, abs=1e-9)
         # the short way round (through -x) is shorter: the side is what lengthens it
         assert float(cylinder_excess(p1, p2, np.zeros(3), axis, r)) < got - _line(p1, p2)
