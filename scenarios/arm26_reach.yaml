@@ -41,7 +41,8 @@ variants:
   # DeGroote-Fregly muscle, as in every muscle scenario (arm26.osim gives its Thelen2003 muscles
   # 10 ms and 40 ms, not used: biooc reads no activation dynamics from a model), from
   # the lower activation bound (README "Activation dynamics"). From the plain guess, as every
-  # muscle scenario: seeds 0-3 all Solve_Succeeded at 0.848468, where a continuation
-  # (solver.continuation: activation_dynamics) ends at 0.862536 from 11 of 12 seeds.
+  # muscle scenario: seeds 0-3 all Solve_Succeeded at 0.846941 (7 of seeds 0-7; seed 4
+  # Restoration_Failed); a continuation (solver.continuation: activation_dynamics) ended
+  # higher before TRIlongglen's quadrant, at 0.862536 from 11 of 12 seeds.
   activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}

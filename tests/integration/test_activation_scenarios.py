@@ -19,9 +19,10 @@ from tests.optimum import assert_first_order_conditions
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 MUSCLE_SCENARIOS = ["arm_lift", "weight_lift", "shelf", "throw", "shotput", "arm26_reach"]
-ARM26_AD_BEST_KNOWN = 0.848468
-"""arm26_reach's variant (by continuation) on 2026-12-23, one thread: seeds 0-10 all
-Solve_Succeeded at 0.862536, seed 11 at 0.848468 (README "Activation dynamics")."""
+ARM26_AD_BEST_KNOWN = 0.846941
+"""arm26_reach's variant from the plain guess on 2026-12-23 (second session, TRIlongglen on
+its quadrant), 8 starts on 2 workers: seeds 0-3 and 5-7 Solve_Succeeded at 0.846941, seed 4
+Restoration_Failed (README "Activation dynamics")."""
 
 
 def assert_sound_activation_optimum(motion, out, name) -> None:
