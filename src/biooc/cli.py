@@ -85,10 +85,17 @@ EXIT_CODES = (0, 1, 2, 130, 143)
 
 
 def _fail(exc: BioocError) -> None:
-    if isinstance(exc, InterruptError):  # exiting now: the interrupt watchdog may stand down
-        from biooc import interrupts
+    from biooc import interrupts
 
+    if isinstance(exc, InterruptError):  # exiting now: the interrupt watchdog may stand down
         interrupts.acknowledge()
+    elif interrupts.last_signal() is not None:
+        # an error after an interrupt that a library caught (casadi's Ipopt, solving the
+        # guess's inverse kinematics, turns it into NonIpopt_Exception_Thrown) is the
+        # interrupt's doing
+        interrupts.acknowledge()
+        typer.echo(_interrupted_line(interrupts), err=True)
+        raise typer.Exit(interrupts.exit_code())
     if _state["debug"]:
         raise exc
     typer.echo(f"error: {exc}", err=True)
@@ -477,9 +484,12 @@ def main() -> None:
 
 
 def _interrupted(interrupts) -> None:
-    name = interrupts.signal_name(interrupts.exit_code() - 128)
-    typer.echo(f"error: interrupted ({name})", err=True)
+    typer.echo(_interrupted_line(interrupts), err=True)
     sys.exit(interrupts.exit_code())
+
+
+def _interrupted_line(interrupts) -> str:
+    return f"error: interrupted ({interrupts.signal_name(interrupts.exit_code() - 128)})"
 
 
 def _is_click_error(exc: BaseException) -> bool:

@@ -169,3 +169,20 @@ def test_an_error_after_a_swallowed_interrupt_is_the_interrupt(monkeypatch, caps
         cli.main()
     assert exited.value.code == 130
     assert capsys.readouterr().err.strip() == "error: interrupted (SIGINT)"
+
+
+def test_a_command_error_after_a_caught_interrupt_is_the_interrupt(monkeypatch, capsys):
+    """A SIGINT during the guess's inverse kinematics, which casadi's Ipopt catches and turns
+    into NonIpopt_Exception_Thrown (a run of test_sigint_before_ipopt_starts_stops_at_once
+    under Prescott), fails the command with a GuessError: it ends as interrupted, 130."""
+    import typer
+
+    from biooc import cli, interrupts
+    from biooc.errors import GuessError
+
+    monkeypatch.setattr(interrupts, "_state", interrupts._State())
+    interrupts.note(signal.SIGINT)
+    with pytest.raises(typer.Exit) as exited:
+        cli._fail(GuessError("inverse kinematics of the target failed: NonIpopt_Exception_Thrown"))
+    assert exited.value.exit_code == 130
+    assert capsys.readouterr().err.strip() == "error: interrupted (SIGINT)"
