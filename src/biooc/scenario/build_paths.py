@@ -178,11 +178,11 @@ def _screen_finite_cylinders(model: ModelSpec, chain_of, points, pairs) -> list:
     """Pairs of a cylinder with a side or a finite length, simplified where the screening grid
     (:func:`_screen_postures`) shows it cannot matter: a pair that never wraps (its wrap angle
     stays negative or its tangent points beyond the ends) is left out, and a finite cylinder
-    whose tangent
-    points stay within its ends (minus :data:`~biooc.muscles.point_path.END_BAND`) is made
-    infinite (its fade is 1 throughout, and the cheaper expression the same). A sampled
-    test: the margin must exceed :data:`SAMPLED_SAFETY` times the criterion's largest change
-    between neighbouring grid postures. Models the grid cannot cover keep every pair."""
+    whose tangent points stay within its ends (minus
+    :data:`~biooc.muscles.point_path.END_BAND`) is made infinite (its fade is 1 throughout,
+    and the cheaper expression the same). A sampled test: the margin must exceed
+    :data:`SAMPLED_SAFETY` times the criterion's largest change between neighbouring grid
+    postures. Models the grid cannot cover keep every pair."""
     todo = [
         i for i, (surface, _) in enumerate(pairs)
         if surface.axis is not None and (surface.side is not None or surface.length is not None)

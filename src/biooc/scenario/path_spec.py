@@ -39,8 +39,9 @@ class WrapSurfaceSpec(Spec):
     )
     ellipsoid: Vec3 | None = Field(
         None,
-        description="Ellipsoid: semi-axes (m) along ``axes``; on a sphere, documentation "
-        "(the OpenSim ellipsoid it replaces, kind: ellipsoid wraps it).",
+        description="Ellipsoid: semi-axes (m) along ``axes``; on a sphere, the OpenSim "
+        "ellipsoid it stands in for (kind: ellipsoid wraps it): the sphere's wrap fades out as "
+        "an end point enters it, where OpenSim drops the ellipsoid's wrap.",
     )
     axes: tuple[Vec3, Vec3, Vec3] | None = Field(
         None, description="Ellipsoid: the directions of its three semi-axes (orthogonal)."
