@@ -68,9 +68,10 @@ SCREEN_POINTS = 121
 """Postures per coordinate of the screening grid (models of at most two coordinates)."""
 
 
-def _screen_postures(model: ModelSpec, chain) -> np.ndarray | None:
-    """Joint angles (n, n_dof) rad covering the coordinate ranges, or None when a joint has
-    no ranges (a spherical joint, a thesis model): then nothing is screened."""
+def _screen_postures(model: ModelSpec, chain, points: int = SCREEN_POINTS) -> np.ndarray | None:
+    """Joint angles (n, n_dof) rad covering the coordinate ranges (``points`` per
+    coordinate), or None when a joint has no ranges (a spherical joint, a thesis model): then
+    nothing is screened."""
     lo, hi = [], []
     for j in model.joints:
         if (
@@ -85,7 +86,7 @@ def _screen_postures(model: ModelSpec, chain) -> np.ndarray | None:
             hi.append(b)
     if len(lo) != chain.n_dof or chain.n_dof > 2:
         return None  # a grid of more coordinates is too large to be a bound: keep every pair
-    axes = [np.linspace(a, b, SCREEN_POINTS) for a, b in zip(lo, hi, strict=True)]
+    axes = [np.linspace(a, b, points) for a, b in zip(lo, hi, strict=True)]
     return np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
 
 
@@ -172,6 +173,9 @@ def point_path_geometry(model: ModelSpec, muscle, chain_of) -> PointPathGeometry
 SAMPLED_SAFETY = 2.0
 """The sampled screen of :func:`_screen_finite_cylinders` needs a criterion's margin at every
 grid posture to exceed this many times its largest change between neighbouring postures."""
+SAMPLED_POINTS = 61
+"""Postures per coordinate of the sampled screen's grid (its safety factor measures the grid's
+own steps, so a coarser grid only asks for a larger margin)."""
 
 
 def _screen_finite_cylinders(model: ModelSpec, chain_of, points, pairs) -> list:
@@ -190,7 +194,7 @@ def _screen_finite_cylinders(model: ModelSpec, chain_of, points, pairs) -> list:
     if not todo:
         return pairs
     chain = chain_of()
-    postures = _screen_postures(model, chain)
+    postures = _screen_postures(model, chain, SAMPLED_POINTS)
     if postures is None:
         return pairs
     theta = ca.SX.sym("theta", chain.n_dof)
@@ -214,7 +218,7 @@ def _screen_finite_cylinders(model: ModelSpec, chain_of, points, pairs) -> list:
         rows.append(ca.vertcat(ca.fmax(-angle, beyond), inside))
     f = ca.Function("screen_cylinders", [theta], [ca.vertcat(*rows)])
     values = np.asarray(f.map(len(postures))(postures.T)).reshape(len(todo), 2, -1)
-    shape = [SCREEN_POINTS] * chain.n_dof
+    shape = [SAMPLED_POINTS] * chain.n_dof
     out = list(pairs)
     for row, i in zip(values, todo, strict=True):
         clear = [_sampled_clear(v.reshape(shape)) for v in row]
