@@ -385,12 +385,11 @@ def test_inverse_kinematics_of_a_point_on_two_coordinates():
 def _pair_terms(spec, chain, muscle: str, surface: str, segment: int):
     """(excess, wrap angle, nearer and farther |z| of OpenSim's tangent points) of one
     (surface, segment) pair of an imported muscle, as a function of the joint angles."""
-    from biooc.muscles.point_path import PathPoint, cylinder_wrap_terms, surface_excess
-    from biooc.scenario.build_paths import wrap_surfaces
+    from biooc.muscles.point_path import cylinder_wrap_terms, surface_excess
+    from biooc.scenario.build_paths import point_path_geometry, wrap_surfaces
 
     m = next(m for m in spec.muscles if m.name == muscle)
-    ends = [m.origin, *m.via, m.insertion]
-    points = [PathPoint(a.body, np.asarray(a.point, float)) for a in ends]
+    points = point_path_geometry(spec, m, lambda: chain).points
     s = wrap_surfaces(spec)[surface]
     theta = ca.SX.sym("theta", chain.n_dof)
     q = chain.configuration(theta)

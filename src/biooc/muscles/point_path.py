@@ -254,9 +254,14 @@ def _ellipsoid_excess(p1, p2, c, frame, semi):
     line = ca.sqrt(_safe(dd > _TINY, dd, _TINY))
     # C2 where the wrap starts (theta = 0) and where an end point reaches the surface (OpenSim
     # drops the wrap there, a jump): the excess times smootherstep ramps
-    ramp = _smootherstep(theta / ONSET_RAD) * _smootherstep(e1 / INSIDE_BAND)
-    ramp = ramp * _smootherstep(e2 / INSIDE_BAND)
+    ramp = _smootherstep(theta / ONSET_RAD) * _entering(r1_2) * _entering(r2_2)
     return ca.if_else(wraps, (l1 + arc + l2 - line) * ramp, 0.0), wraps
+
+
+def _entering(r2):
+    """The fade of an ellipsoid's wrap (:data:`INSIDE_BAND`) as an end point whose scaled
+    squared distance from the centre is ``r2`` enters it: 1 outside the band, 0 inside."""
+    return _smootherstep((r2 - 1) / INSIDE_BAND)
 
 
 def _smootherstep(x):
@@ -278,7 +283,7 @@ def surface_excess(surface: WrapSurface, p1, p2, center, orientation, side=None)
             a = ca.DM(np.asarray(surface.inside_semi_axes, float).reshape(3, 1))
             for p in (p1, p2):
                 u = ca.mtimes(orientation, p - center) / a
-                ex = ex * _smootherstep((ca.dot(u, u) - 1) / INSIDE_BAND)
+                ex = ex * _entering(ca.dot(u, u))
         return ex, wraps
     half = None if surface.length is None else 0.5 * surface.length
     return _excess(p1, p2, center, surface.radius, orientation, side, half)

@@ -24,22 +24,18 @@ def wrap_surfaces(model: ModelSpec) -> dict[str, WrapSurface]:
     out = {}
     for s in model.wrap_surfaces:
         centre = np.asarray(s.center, float)
-        if s.kind == "ellipsoid":
+        if s.axes is not None and s.ellipsoid is not None and s.kind in ("ellipsoid", "sphere"):
             frame = np.asarray(s.axes, float)
             frame = frame / np.linalg.norm(frame, axis=1, keepdims=True)
             semi = np.asarray(s.ellipsoid, float)
-            out[s.name] = WrapSurface(
-                s.name, s.body, centre, float(semi.max()), semi_axes=semi, frame=frame
-            )
-            continue
-        if s.kind == "sphere" and s.ellipsoid is not None and s.axes is not None:
-            # the ellipsoid it stands in for: its interior switches the wrap off
-            frame = np.asarray(s.axes, float)
-            frame = frame / np.linalg.norm(frame, axis=1, keepdims=True)
-            out[s.name] = WrapSurface(
-                s.name, s.body, centre, s.radius, frame=frame,
-                inside_semi_axes=np.asarray(s.ellipsoid, float),
-            )  # fmt: skip
+            if s.kind == "ellipsoid":
+                out[s.name] = WrapSurface(
+                    s.name, s.body, centre, float(semi.max()), semi_axes=semi, frame=frame
+                )
+            else:  # the ellipsoid it stands in for: its interior switches the wrap off
+                out[s.name] = WrapSurface(
+                    s.name, s.body, centre, s.radius, frame=frame, inside_semi_axes=semi
+                )
             continue
         axis = None if s.axis is None else np.asarray(s.axis, float)
         side = None if s.side is None or axis is None else np.asarray(s.side, float)
