@@ -87,9 +87,13 @@ variants:
     model: {bodies: [{name: upper_arm, bone_radius: 0.012, shape: {kind: cylinder, length: 0.30, radius: 0.045}},
                       {name: forearm, bone_radius: 0.009, shape: {kind: cylinder, length: 0.26, radius: 0.035}},
                       {name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}, payload: 10.0}]}
-    # 7 starts: seed 6 is the best of 16 (tests/data/starts_table.json; 15 succeeded,
-    # each start 0.5-39 min; seed 15 is next, 1.4 % above it)
-    solver: {starts: 7}
+    # Ipopt's monotone barrier update: with the default adaptive one, 15 of 16 starts
+    # succeeded, each in 0.5-39 min, best 47.2636, and the two BLAS code paths ended 1.0 %
+    # apart; with the monotone one all 16 succeed in 12-93 s, best 44.6531 (seed 1, on both
+    # paths), median 48.73 (README "How many starts?").
+    # 2 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
+    # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
+    solver: {starts: 2, options: {mu_strategy: monotone}}
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
   # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower
