@@ -150,9 +150,12 @@ COARSE = {
     # 110.07-194.91 (round-off seeds 1, 7, 9, 10, 11, as recorded at 4291bd6); the guess
     # 110.0717-111.4515 (+1.3 %)
     ("weight_lift", None): (10, 110.07165878288161, "N^2 m^2 s + s", 0.05),
-    # 212.95-313.63 (seed 12); the guess 214.05-257.52 (+21 %: 257.5 recorded at 4291bd6,
-    # 227.45 and 227.58 with the two kernels here, 257.11 from a round-off start)
-    ("weight_lift", "mass_10"): (16, 212.95043646844547, "N^2 m^2 s + s", 0.30),
+    # With the variant's monotone barrier update (Ipopt's mu_strategy; at 16 nodes, where
+    # the adaptive one reached 212.95-313.63, it stops at 3000 iterations from the guess), 20
+    # nodes, measured on 2026-12-23 (fourth session): 11 of 13 starts succeed at 80.99-122.82
+    # (best: seed 5; seeds 4 and 9 stop at 3000 iterations); the guess 84.215 (+4.0 %), and
+    # the 12 round-off starts 84.215 (8), 85.07, 86.25, 87.38 and 89.92 (+11 %)
+    ("weight_lift", "mass_10"): (20, 80.98676263051749, "N^2 m^2 s + s", 0.15),
     # 2.783-12.086 (seed 7); the guess 5.751-6.112 (+120 %)
     ("shelf", None): (10, 2.783492204136298, "N^2 m^2 s + s", 1.30),
     # -14.156 to -9.048 m/s (seeds 7, 8); the guess -11.971 (both kernels, both

@@ -26,7 +26,7 @@ COARSE_PROBLEMS = {
     "weight_lift-mass_10-line": {
         "name": "weight_lift",
         "variant": "mass_10",
-        "steps": 16,
+        "steps": 20,
         "muscle_path": "line",
     },
     "shelf-line": {"name": "shelf", "steps": 10, "muscle_path": "line"},
