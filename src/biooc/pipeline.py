@@ -243,7 +243,10 @@ class Pipeline:
                 f"{r.iterations} iterations, {r.wall_time_s:.1f} s, objective "
                 f"{r.objective:.6g}), then with them from that optimum"
             )
+            # the continuation's cost is both solves': iterations and times add up
+            motion.result.iterations += r.iterations
             motion.result.wall_time_s += r.wall_time_s
+            motion.result.nlp_function_time_s += r.nlp_function_time_s
             motion.result.construction_time_s += r.construction_time_s
             motion.result.compilation_time_s += r.compilation_time_s
             motion.trajectory.wall_time_s = motion.result.wall_time_s

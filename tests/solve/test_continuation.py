@@ -5,6 +5,7 @@ variant activation_dynamics is solved so)."""
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +56,9 @@ def test_a_continuation_solves_twice_and_ends_at_an_optimum_of_the_dynamics():
     motion = pipe.solve(loaded, setup).motion
     assert motion.result.status == "Solve_Succeeded", motion.guess
     assert "solved without activation dynamics (Solve_Succeeded" in motion.guess
+    # the stored iterations are both solves' (the first's are in the guess)
+    first = re.search(r"\(Solve_Succeeded, (\d+) iterations,", motion.guess)
+    assert motion.result.iterations > int(first.group(1))
     assert len(pipe.builds) == 2 and set(pipe.builds.values()) == {1}
     assert motion.problem.has_activation_dynamics
     assert motion.recovered_violations["activation"] < 1e-10
