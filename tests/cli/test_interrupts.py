@@ -65,6 +65,7 @@ def test_simulate_stops_within_a_second_at_any_time(tmp_path, sig, code, after_s
     assert proc.returncode == code, stderr
     assert elapsed < LIMIT_S, elapsed
     assert "Traceback" not in stderr
+    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
     [line] = stderr.splitlines()
     assert line.startswith("error: interrupted")
     assert not out.exists()

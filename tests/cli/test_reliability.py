@@ -83,6 +83,7 @@ def test_sigint_mid_solve_writes_nothing_and_keeps_the_old_file(tmp_path, shippe
     proc, stderr = _interrupt_mid_solve(scenario, "--nodes", 10, "-o", out)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
+    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
     [line] = stderr.splitlines()
     assert line.startswith("error: interrupted after ")
     assert "nothing was written" in line
@@ -96,6 +97,7 @@ def test_sigterm_mid_solve_is_handled_like_sigint_with_exit_143(tmp_path):
     out = tmp_path / "weight_lift.h5"
     proc, stderr = _interrupt_mid_solve(scenario, "--nodes", 10, "-o", out, sig=signal.SIGTERM)
     assert proc.returncode == 143, stderr
+    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
     [line] = stderr.splitlines()
     assert line.startswith("error: interrupted after ")
     assert "nothing was written" in line
@@ -108,6 +110,7 @@ def test_sigint_with_keep_partial_writes_a_clearly_named_partial_file(tmp_path):
     out = tmp_path / "wl.h5"
     proc, stderr = _interrupt_mid_solve(scenario, "--nodes", 10, "-o", out, "--keep-partial")
     assert proc.returncode == 130, stderr
+    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
     [line] = stderr.splitlines()
     partial = tmp_path / "wl.partial.h5"
     assert f"wrote the partial result {partial}" in line
@@ -144,6 +147,7 @@ def test_sigint_before_ipopt_starts_stops_at_once(tmp_path):
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr
+    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
     [line] = stderr.splitlines()
     assert line.startswith("error: interrupted")
     assert list(tmp_path.iterdir()) == []
