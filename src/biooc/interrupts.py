@@ -25,6 +25,8 @@ from biooc.errors import InterruptError
 __all__ = [
     "GRACE_S",
     "acknowledge",
+    "deferred",
+    "deferring",
     "exit_code",
     "install",
     "last_signal",
@@ -44,6 +46,7 @@ class _State:
         self.at = 0.0
         self.acknowledged = False
         self.protected = 0
+        self.deferring = 0
         self.lock = threading.Lock()
 
 
@@ -100,8 +103,32 @@ def protect():
             _state.protected -= 1
 
 
+@contextlib.contextmanager
+def deferred():
+    """Within the block (a short solve by a library that catches what its callbacks raise:
+    casadi's Ipopt turns an exception raised in its evaluations into a warning on stderr and
+    a failed status), the handlers only note SIGINT and SIGTERM; at the block's end a noted
+    interrupt is raised as :class:`InterruptError`. The watchdog still ends the process if
+    the block outlasts :data:`GRACE_S`."""
+    with _state.lock:
+        _state.deferring += 1
+    try:
+        yield
+    finally:
+        with _state.lock:
+            _state.deferring -= 1
+    raise_if_requested()
+
+
+def deferring() -> bool:
+    """Whether a :func:`deferred` block is running (a handler then only notes the signal)."""
+    return _state.deferring > 0
+
+
 def _handler(signum, frame) -> None:
     note(signum)
+    if deferring():
+        return
     raise InterruptError(f"interrupted ({signal_name(signum)})")
 
 

@@ -187,3 +187,64 @@ def test_a_command_error_after_a_caught_interrupt_is_the_interrupt(monkeypatch, 
         cli._fail(GuessError("inverse kinematics of the target failed: NonIpopt_Exception_Thrown"))
     assert exited.value.exit_code == 130
     assert capsys.readouterr().err.strip() == "error: interrupted (SIGINT)"
+
+
+KICKED_IPOPT = textwrap.dedent(
+    """
+    import os, signal, sys
+    import casadi as ca
+    import numpy as np
+    from biooc import interrupts
+    from biooc.errors import InterruptError
+    from biooc.solve.ipopt import stop_on_interrupt
+
+    class Kick(ca.Callback):  # an objective that sends SIGINT at its first evaluation
+        def __init__(self):
+            ca.Callback.__init__(self)
+            self.sent = False
+            self.construct("kick", {"enable_fd": True})  # a test's objective, not the model's
+        def get_n_in(self): return 1
+        def get_n_out(self): return 1
+        def get_sparsity_in(self, i): return ca.Sparsity.dense(2, 1)
+        def get_sparsity_out(self, i): return ca.Sparsity.dense(1, 1)
+        def eval(self, arg):
+            if not self.sent:
+                self.sent = True
+                os.kill(os.getpid(), signal.SIGINT)
+            return [ca.sumsqr(arg[0] - 1)]
+
+    kick, x = Kick(), ca.MX.sym("x", 2)
+    opts = {"print_time": False,
+            "ipopt": {"print_level": 0, "sb": "yes", "hessian_approximation": "limited-memory"}}
+    solver = ca.nlpsol("s", "ipopt", {"x": x, "f": kick(x)}, opts)
+    with stop_on_interrupt():
+        try:
+            if sys.argv[1] == "deferred":
+                with interrupts.deferred():
+                    solver(x0=np.zeros(2))
+            else:
+                solver(x0=np.zeros(2))
+            print("not raised", solver.stats()["return_status"], flush=True)
+        except InterruptError as exc:
+            print("raised", exc, flush=True)
+    """
+)
+
+
+def test_an_interrupt_inside_a_deferred_ipopt_solve_is_raised_after_it():
+    """SIGINT inside casadi's Ipopt (the guess's inverse kinematics, outside the main solve):
+    raised inside an evaluation, casadi prints its warning on stderr and Ipopt goes on (a
+    run of test_sigint_before_ipopt_starts_stops_at_once under two suites at once printed
+    it); in :func:`biooc.interrupts.deferred` the handler only notes it, and the block's end
+    raises it, with nothing on stderr."""
+    plain = subprocess.run(
+        [sys.executable, "-c", KICKED_IPOPT, "plain"], capture_output=True, text=True, timeout=60
+    )
+    assert "WARNING" in plain.stderr  # the failure the deferral prevents
+    assert plain.stdout.startswith("not raised")  # and the interrupt is lost
+    deferred = subprocess.run(
+        [sys.executable, "-c", KICKED_IPOPT, "deferred"], capture_output=True, text=True, timeout=60
+    )
+    assert deferred.returncode == 0, deferred.stderr
+    assert deferred.stdout.strip() == "raised interrupted (SIGINT)"
+    assert deferred.stderr == ""

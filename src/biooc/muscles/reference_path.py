@@ -10,6 +10,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from biooc import interrupts
 from biooc.muscles.wrap import Cylinder, Sphere, WrapResult, _vec3
 
 
@@ -156,7 +157,8 @@ def reference_path(p1, p2, obstacles, n_nodes: int = 30) -> WrapResult:
     kinds, data = _obstacle_params(obstacles)
     solver = _reference_solver(int(n_nodes), kinds)
     x0 = _initial_nodes(p1, p2, obstacles, n_nodes)
-    sol = solver(x0=x0.ravel(), p=np.concatenate([p1, p2, data]), lbg=0.0, ubg=np.inf)
+    with interrupts.deferred():  # Ctrl-C raised inside Ipopt would print casadi's warning
+        sol = solver(x0=x0.ravel(), p=np.concatenate([p1, p2, data]), lbg=0.0, ubg=np.inf)
     nodes = np.vstack([p1, np.asarray(sol["x"]).reshape(n_nodes, 3), p2])
     seg = np.diff(nodes, axis=0)
     le = np.linalg.norm(seg, axis=1)

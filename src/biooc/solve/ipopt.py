@@ -70,6 +70,8 @@ def stop_on_interrupt():
             if state.solving:  # the iteration callback stops Ipopt: in hand
                 interrupts.acknowledge()
                 return
+            if interrupts.deferring():  # raised at the end of the deferred block
+                return
             msg = "interrupted before Ipopt started; nothing was written"
             raise InterruptError(msg)
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from biooc import interrupts
 from biooc.errors import GuessError
 from biooc.mechanics.discrete import DiscreteMechanics
 from biooc.mechanics.simulate import simulate_variational
@@ -61,7 +62,8 @@ def inverse_kinematics(
     )
     # start slightly off the reference: atan2-based angles are singular nowhere near it, but
     # a zero start with symmetric targets can sit on a saddle
-    sol = solver(x0=theta_start + 1e-3, lbg=np.array(lbg), ubg=np.array(ubg))
+    with interrupts.deferred():  # Ctrl-C raised inside Ipopt would print casadi's warning
+        sol = solver(x0=theta_start + 1e-3, lbg=np.array(lbg), ubg=np.array(ubg))
     if not solver.stats()["success"]:
         msg = f"inverse kinematics of the target failed: {solver.stats()['return_status']}"
         raise GuessError(msg)
