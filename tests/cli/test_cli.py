@@ -29,12 +29,15 @@ def biooc_cli(*args: str | Path, cwd: Path | None = None) -> subprocess.Complete
     )
 
 
-def assert_one_line_error(proc: subprocess.CompletedProcess, code: int) -> str:
-    """The process exited with ``code`` and printed exactly one ``error:`` line; returns it."""
-    assert proc.returncode == code, proc.stderr
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 1, proc.stderr
+def assert_one_line_error(proc, code: int, stderr: str | None = None) -> str:
+    """The process exited with ``code`` and printed exactly one ``error:`` line (its whole
+    stderr is shown when not); returns it. ``stderr`` is the text a ``Popen`` collected with
+    ``communicate`` (default ``proc.stderr`` of a completed process)."""
+    stderr = proc.stderr if stderr is None else stderr
+    assert proc.returncode == code, stderr
+    assert "Traceback" not in stderr
+    lines = stderr.splitlines()
+    assert len(lines) == 1, stderr
     assert lines[0].startswith("error: ")
     return lines[0]
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.cli.test_cli import PENDULUM, leftovers
+from tests.cli.test_cli import PENDULUM, assert_one_line_error, leftovers
 
 LIMIT_S = 1.5  # the documented second, plus the test's own scheduling on a loaded machine
 
@@ -62,11 +62,8 @@ def test_simulate_stops_within_a_second_at_any_time(tmp_path, sig, code, after_s
     _wait_for(proc, "casadi")
     time.sleep(after_s)
     elapsed, _, stderr = _signal_and_time(proc, sig)
-    assert proc.returncode == code, stderr
+    line = assert_one_line_error(proc, code, stderr)
     assert elapsed < LIMIT_S, elapsed
-    assert "Traceback" not in stderr
-    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
-    [line] = stderr.splitlines()
     assert line.startswith("error: interrupted")
     assert not out.exists()
     assert leftovers(tmp_path) == []

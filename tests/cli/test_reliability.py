@@ -23,7 +23,7 @@ from typer.testing import CliRunner
 
 from biooc.cli import app
 from biooc.errors import InterruptError
-from tests.cli.test_cli import SCENARIOS, leftovers
+from tests.cli.test_cli import SCENARIOS, assert_one_line_error, leftovers
 
 REACH = SCENARIOS / "reach.yaml"
 WEIGHT_LIFT = SCENARIOS / "weight_lift.yaml"
@@ -81,10 +81,7 @@ def test_sigint_mid_solve_writes_nothing_and_keeps_the_old_file(tmp_path, shippe
     earlier = shipped_results["weight_lift"].read_bytes()
     out.write_bytes(earlier)
     proc, stderr = _interrupt_mid_solve(scenario, "--nodes", 10, "-o", out)
-    assert proc.returncode == 130, stderr
-    assert "Traceback" not in stderr
-    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
-    [line] = stderr.splitlines()
+    line = assert_one_line_error(proc, 130, stderr)
     assert line.startswith("error: interrupted after ")
     assert "nothing was written" in line
     assert out.read_bytes() == earlier  # byte-identical
@@ -96,9 +93,7 @@ def test_sigterm_mid_solve_is_handled_like_sigint_with_exit_143(tmp_path):
     scenario = _verbose_copy(tmp_path, WEIGHT_LIFT)
     out = tmp_path / "weight_lift.h5"
     proc, stderr = _interrupt_mid_solve(scenario, "--nodes", 10, "-o", out, sig=signal.SIGTERM)
-    assert proc.returncode == 143, stderr
-    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
-    [line] = stderr.splitlines()
+    line = assert_one_line_error(proc, 143, stderr)
     assert line.startswith("error: interrupted after ")
     assert "nothing was written" in line
     assert not out.exists()
@@ -109,9 +104,7 @@ def test_sigint_with_keep_partial_writes_a_clearly_named_partial_file(tmp_path):
     scenario = _verbose_copy(tmp_path, WEIGHT_LIFT)
     out = tmp_path / "wl.h5"
     proc, stderr = _interrupt_mid_solve(scenario, "--nodes", 10, "-o", out, "--keep-partial")
-    assert proc.returncode == 130, stderr
-    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
-    [line] = stderr.splitlines()
+    line = assert_one_line_error(proc, 130, stderr)
     partial = tmp_path / "wl.partial.h5"
     assert f"wrote the partial result {partial}" in line
     assert not out.exists()
@@ -145,10 +138,7 @@ def test_sigint_before_ipopt_starts_stops_at_once(tmp_path):
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
     _, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
-    assert "Traceback" not in stderr
-    assert len(stderr.splitlines()) == 1, stderr  # one line, shown whole when not
-    [line] = stderr.splitlines()
+    line = assert_one_line_error(proc, 130, stderr)
     assert line.startswith("error: interrupted")
     assert list(tmp_path.iterdir()) == []
 
