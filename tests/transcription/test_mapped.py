@@ -20,6 +20,7 @@ from biooc.transcription import dmocc
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 CASES = ["reach", "reach_mintime", "steering", "finger_grasp", "arm_lift", "throw"]
+CASES += ["arm_lift:smooth"]  # joint-space paths: derivatives by the chain rule over the angles
 
 
 def _dense(v) -> np.ndarray:
@@ -34,7 +35,10 @@ def _close(a, b, rtol=1e-12):
 
 @pytest.fixture(scope="module", params=CASES)
 def case(request):
-    loaded = load_scenario(SCENARIOS / f"{request.param}.yaml")
+    name, _, path = request.param.partition(":")
+    loaded = load_scenario(SCENARIOS / f"{name}.yaml")
+    if path:
+        loaded.spec.model.muscle_path = path
     setup = build_problem(loaded.spec.with_steps(6))
     return setup, dmocc.transcribe(setup.problem)
 

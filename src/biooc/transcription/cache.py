@@ -65,19 +65,20 @@ COMPILE_SECONDS = [0.0]
 so that a solve's set-up time can be told apart from its compilation."""
 
 
-def derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
-    """The derivative functions of node function ``fn`` with ``n_parts`` x-parts: compiled
+def derivatives(fn: ca.Function, n_parts: int, split=None) -> NodeDerivatives:
+    """The derivative functions of node function ``fn`` with ``n_parts`` x-parts (and its
+    ``split``, see :func:`~biooc.transcription.cache_store.build_derivatives`): compiled
     from the cache where there is such an entry, else deserialised from it, else built (and
     then stored, and compiled as ``BIOOC_COMPILE`` says)."""
     if not enabled():
-        return build_derivatives(fn, n_parts)
-    root, key = cache_dir(), entry_key(fn, n_parts)
+        return build_derivatives(fn, n_parts, split)
+    root, key = cache_dir(), entry_key(fn, n_parts, split)
     compiled = load_compiled(root, key, fn)
     if compiled is not None:
         return compiled
     found = load_serialized(root, key)
     if found is None:
-        found = build_derivatives(fn, n_parts)
+        found = build_derivatives(fn, n_parts, split)
         store_serialized(root, key, found)
         if not (root / key).is_dir():
             return found  # the cache is not writable: nothing to compile from

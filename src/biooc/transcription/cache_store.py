@@ -53,13 +53,16 @@ def enabled() -> bool:
     return os.environ.get("BIOOC_CACHE", "on").strip().lower() not in ("off", "0", "no", "false")
 
 
-def entry_key(fn: ca.Function, n_parts: int) -> str:
-    """SHA-256 of what determines the derivatives of ``fn`` and how they are stored."""
+def entry_key(fn: ca.Function, n_parts: int, split=None) -> str:
+    """SHA-256 of what determines the derivatives of ``fn`` and how they are stored (with a
+    split, its outer and inner functions, which decide how the derivatives are built)."""
     from biooc import __version__
 
     h = hashlib.sha256()
     h.update(f"biooc-node-derivatives/{FORMAT}/{__version__}/{ca.__version__}/{n_parts}/".encode())
     h.update(fn.serialize().encode())
+    for part in split or ():
+        h.update(b"/split/" + part.serialize().encode())
     return h.hexdigest()
 
 
@@ -124,24 +127,78 @@ def _nonzeros(expr: ca.SX) -> ca.SX:
 # from are already eliminated, so it removes only ~3 % of the instructions of a wrapped path's
 # Hessian (906,661 -> 874,818 for arm_lift's DEL block) for 20 times the construction time
 # (44 s instead of 2.2 s); the values are the same to the bit.
-def build_derivatives(fn: ca.Function, n_parts: int) -> NodeDerivatives:
-    """The exact derivative functions of the SX node function ``fn`` (symbolic work)."""
+def build_derivatives(fn: ca.Function, n_parts: int, split=None) -> NodeDerivatives:
+    """The exact derivative functions of the SX node function ``fn`` (symbolic work); with
+    ``split`` = (outer, inner), ``fn = outer(z, s, inner(z, s))``, by the chain rule
+    (:func:`_split_derivatives`)."""
     ins = fn.sx_in()
     z_parts, shared = ins[:n_parts], ins[n_parts:]
     z = ca.vertcat(*z_parts)
     out = fn.call(ins)[0]
     mu = ca.SX.sym("mu", out.shape[0])
-    jac = ca.jacobian(out, z)
-    hess = ca.hessian(ca.dot(mu, out), z)[0]
+    if split is None:
+        jac = ca.jacobian(out, z)
+        hess = ca.hessian(ca.dot(mu, out), z)[0]
+        grad = ca.gradient(out, z) if out.shape[0] == 1 else None
+    else:
+        jac, hess, grad = _split_derivatives(split, n_parts, z_parts, shared, mu)
     name = fn.name()
     jac_fn = ca.Function(f"{name}_jac", [*z_parts, *shared], [_nonzeros(jac)])
     hess_fn = ca.Function(f"{name}_hess", [*z_parts, *shared, mu], [_nonzeros(hess)])
     grad_fn, grad_sp = None, None
-    if out.shape[0] == 1:
-        grad = ca.gradient(out, z)
+    if grad is not None:
         grad_sp = grad.sparsity()
         grad_fn = ca.Function(f"{name}_grad", [*z_parts, *shared], [_nonzeros(grad)])
     return NodeDerivatives(fn, jac_fn, hess_fn, grad_fn, jac.sparsity(), hess.sparsity(), grad_sp)
+
+
+def _split_derivatives(split, n_parts: int, z_parts: list, shared: list, mu: ca.SX):
+    """Jacobian, Hessian of mu . f and (scalar f) gradient of ``f(z) = g(z, y(z))`` (shared
+    inputs s left out) from the derivatives of the outer function g and of the small inner
+    one y (the joint angles of :mod:`biooc.muscles.joint_space`)::
+
+        df/dz   = g_z + g_y J,                       J = dy/dz
+        d2(mu.f) = G_zz + G_zy J + J^T G_yz + J^T G_yy J + sum_i (mu . g_y)_i d2 y_i
+
+    with G the Hessian of mu . g in (z, y). The second and third derivatives of the paths
+    (inside g, functions of y alone) are taken in y, not in z; the result is the exact
+    derivative of f (the tests compare it with CasADi's own at random points)."""
+    outer, inner = split
+    o_ins, i_ins = outer.sx_in(), inner.sx_in()
+    oz, os_, y = o_ins[:n_parts], o_ins[n_parts:-1], o_ins[-1]
+    iz, is_ = i_ins[:n_parts], i_ins[n_parts:]
+    g = outer.call(o_ins)[0]
+    zo = ca.vertcat(*oz)
+    phi = ca.dot(mu, g)
+    g_y = ca.gradient(phi, y)
+    outer_parts = ca.Function(
+        "outer_parts",
+        [*oz, *os_, y, mu],
+        [
+            ca.jacobian(g, zo),
+            ca.jacobian(g, y),
+            ca.hessian(phi, zo)[0],
+            ca.jacobian(g_y, zo),
+            ca.jacobian(g_y, y),
+            g_y,
+            ca.gradient(g, zo) if g.shape[0] == 1 else ca.SX(0, 1),
+            ca.gradient(g, y) if g.shape[0] == 1 else ca.SX(0, 1),
+        ],
+    )
+    y_z = inner.call(i_ins)[0]
+    zi = ca.vertcat(*iz)
+    w = ca.SX.sym("w", y_z.shape[0])
+    inner_out = [y_z, ca.jacobian(y_z, zi), ca.hessian(ca.dot(w, y_z), zi)[0]]
+    inner_parts = ca.Function("inner_parts", [*iz, *is_, w], inner_out)
+    # evaluate both on the node function's own symbols (z_parts, shared), y = y(z)
+    y_val, J, _ = inner_parts(*z_parts, *shared, ca.SX.zeros(w.shape))
+    g_z, g_yv, G_zz, G_yz, G_yy, gy, grad_z, grad_y = outer_parts(*z_parts, *shared, y_val, mu)
+    _, _, H_in = inner_parts(*z_parts, *shared, gy)
+    jac = g_z + g_yv @ J
+    cross = G_yz.T @ J
+    hess = G_zz + cross + cross.T + J.T @ G_yy @ J + H_in
+    grad = grad_z + J.T @ grad_y if g.shape[0] == 1 else None
+    return jac, hess, grad
 
 
 def read_meta(entry: Path, key: str, kind: str, payload: bool = True) -> dict | None:

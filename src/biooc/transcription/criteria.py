@@ -103,13 +103,8 @@ def torque_change(ctx: NodeContext):
 @criterion("kinetic_energy", unit="J s")
 def kinetic_energy(ctx: NodeContext):
     """Minimal kinetic energy 1/2 dt sum (Q p+_n)^T M^-1 (Q p+_n), eq. (7.8)."""
-    N, kin = ctx.n_steps, ctx.fn.kinetic
-
-    def build():
-        ins = [ca.SX.sym(kin.name_in(i), kin.sparsity_in(i)) for i in range(kin.n_in())]
-        return _fn("kinetic_energy_term", ins, ins[-1] * kin(*ins))
-
-    f = ctx.cached("kinetic_energy", build)
+    # the node function itself, so that its derivatives keep the joint-space chain rule
+    N, f = ctx.n_steps, ctx.fn.kinetic_term
     nodes, prev = range(1, N + 1), range(N)
     inputs = [ctx.idx(B.Q, prev), ctx.idx(B.Q, nodes), ctx.idx(B.C, prev), ctx.idx(B.A, prev)]
     return [(f, [*inputs, ctx.dt(N)], N)]

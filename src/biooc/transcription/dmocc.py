@@ -165,7 +165,9 @@ class _Builder(NodeContext):
         else:
             index = np.arange(self._rows, self._rows + rows * n).reshape(n, rows).T
             count = n
-        self.constraint_blocks.append(make_block(name, fn, inputs, n, rows=index, dynamic=dynamic))
+        split = self.fn.splits.get(id(fn))
+        block = make_block(name, fn, inputs, n, split, rows=index, dynamic=dynamic)
+        self.constraint_blocks.append(block)
         self._lb.append(np.tile(lo, count))
         self._ub.append(np.tile(hi, count))
         for k in range(count):
@@ -350,7 +352,7 @@ def transcribe(problem: OptimalControlProblem, nodes: NodeFunctions | None = Non
         for f_term, inputs, n, *label in CRITERIA[crit.name].function(b, **crit.options):
             # a labelled instance is a term of its own (a tie-break, reported apart)
             name = "_".join([crit.name, *label])
-            term_blocks.append(make_block(name, f_term, inputs, n))
+            term_blocks.append(make_block(name, f_term, inputs, n, b.fn.splits.get(id(f_term))))
             weights[name] = w_all[k]
     nlp = SeparableNLP(
         b.xs,

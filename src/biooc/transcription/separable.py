@@ -43,6 +43,10 @@ class Block:
     shared : the shared inputs, each a casadi expression of p or a constant (DM).
     rows : (rows, n_instances) indices into g (repeated rows are summed); None for a term.
     dynamic : the rows are equations of motion (divided by the momentum scale for Ipopt).
+    split : (outer, inner) where fn is outer(x-parts, shared, inner(x-parts, shared)) with a
+        small inner part (the joint angles of the muscle paths), whose derivatives are then
+        assembled by the chain rule (:func:`biooc.transcription.cache_store.build_derivatives`);
+        in the input order of fn.
     """
 
     name: str
@@ -52,6 +56,7 @@ class Block:
     n_instances: int
     rows: np.ndarray | None = None
     dynamic: bool = False
+    split: tuple[ca.Function, ca.Function] | None = None
 
     @property
     def z_index(self) -> np.ndarray:
@@ -61,28 +66,38 @@ class Block:
         return np.vstack(self.x_index)
 
 
-def make_block(name: str, fn: ca.Function, inputs: list, n: int, **kw) -> Block:
+def make_block(name: str, fn: ca.Function, inputs: list, n: int, split=None, **kw) -> Block:
     """A block of ``fn`` with ``inputs`` in fn's input order: an integer array (size, n) is an
-    x-part, anything else a shared input (a p-expression or a constant). The function is
-    wrapped once (cached on fn) so that its x-parts come first."""
+    x-part, anything else a shared input (a p-expression or a constant). The function (and
+    the outer and inner functions of its ``split``) is wrapped once (cached on fn) so that its
+    x-parts come first."""
     is_x = tuple(isinstance(a, np.ndarray) for a in inputs)
     cache = _WRAPPERS.setdefault(id(fn), (fn, {}))[1]
     if is_x not in cache:
-        if fn.is_a("SXFunction"):
-            ins = fn.sx_in()
-        else:
-            ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
         order = [i for i, x in enumerate(is_x) if x] + [i for i, x in enumerate(is_x) if not x]
         tag = "".join("x" if x else "s" for x in is_x)
-        cache[is_x] = ca.Function(f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins), _CSE)
-    wrapped = cache[is_x]
+        wrapped = _reordered(fn, order, tag)
+        if split is not None:
+            outer, inner = split
+            split = (_reordered(outer, [*order, len(order)], tag), _reordered(inner, order, tag))
+        cache[is_x] = (wrapped, split)
+    wrapped, split = cache[is_x]
     xs = [
         np.asarray(a, int).reshape(-1, n) if np.asarray(a).size else np.zeros((0, n), int)
         for a, x in zip(inputs, is_x, strict=True)
         if x
     ]
     shared = [a for a, x in zip(inputs, is_x, strict=True) if not x]
-    return Block(name, wrapped, xs, shared, n, **kw)
+    return Block(name, wrapped, xs, shared, n, split=split, **kw)
+
+
+def _reordered(fn: ca.Function, order: list[int], tag: str) -> ca.Function:
+    """fn with its inputs in ``order`` (an SX function where fn is one)."""
+    if fn.is_a("SXFunction"):
+        ins = fn.sx_in()
+    else:
+        ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+    return ca.Function(f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins), _CSE)
 
 
 _WRAPPERS: dict[int, tuple] = {}
@@ -248,7 +263,7 @@ class SeparableNLP:
         def deriv(blk: Block) -> NodeDerivatives:
             key = blk.fn.name()
             if key not in derivs:
-                derivs[key] = derivatives(blk.fn, len(blk.x_index))
+                derivs[key] = derivatives(blk.fn, len(blk.x_index), blk.split)
             return derivs[key]
 
         lam_g = ca.MX.sym("lam_g", n_g)
