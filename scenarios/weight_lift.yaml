@@ -27,36 +27,37 @@ model:
   # on the ulna, so their insertions use the elbow's pronation-independent frame (9.9).
   # l_min / l_opt = 0.25 for all muscles: with the l_opt of Table C.2 it keeps every muscle
   # in the parabolic part of (6.21) over the anatomical range (BRA is the shortest path).
-  # Wrapping surfaces (for `model.muscle_path: wrap | smooth`): bone cylinders of 12 mm
+  # Paths wrap (`path: smooth`, the straight line plus each surface's excess; the `line`
+  # variant keeps straight lines). Wrapping surfaces: bone cylinders of 12 mm
   # (humerus) and 9 mm (forearm), which every attachment lies outside, and a 20 mm elbow
   # sphere. TRI's olecranon insertion sits 12 mm behind and 21 mm above the elbow centre,
   # so that its path wraps the back of the sphere up to about 150 deg flexion.
   muscles:
-    - {name: BIC, l_opt: 0.331, pcsa_cm2: 5.1, f_max: 435.6, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
+    - {name: BIC, l_opt: 0.331, pcsa_cm2: 5.1, f_max: 435.6, path: smooth, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, 0.020, 0.140]},
        insertion: {body: forearm, point: [-0.006, 0.012, 0.085]},
        source: "origin near the coracoid/supraglenoid region, insertion radial tuberosity"}
-    - {name: BRD, l_opt: 0.274, pcsa_cm2: 1.2, f_max: 261.3, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
+    - {name: BRD, l_opt: 0.274, pcsa_cm2: 1.2, f_max: 261.3, path: smooth, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.012, 0.016, -0.080]},
        insertion: {body: forearm, point: [0.012, 0.008, -0.120]},
        source: "lateral supracondylar ridge to the radial styloid"}
-    - {name: ECRL, l_opt: 0.315, pcsa_cm2: 1.5, f_max: 304.9, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
+    - {name: ECRL, l_opt: 0.315, pcsa_cm2: 1.5, f_max: 304.9, path: smooth, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.022, 0.008, -0.115]},
        insertion: {body: forearm, point: [0.014, 0.004, -0.120]},
        source: "distal lateral supracondylar ridge to the distal radius (elbow part only)"}
-    - {name: BRA, l_opt: 0.263, pcsa_cm2: 5.4, f_max: 987.3, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
+    - {name: BRA, l_opt: 0.263, pcsa_cm2: 5.4, f_max: 987.3, path: smooth, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, 0.018, -0.020]},
        insertion: {body: forearm, point: [0.0, 0.010, 0.100], joint: elbow},
        source: "distal anterior humerus to the coronoid process of the ulna"}
-    - {name: PT, l_opt: 0.150, pcsa_cm2: 2.8, f_max: 566.2, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
+    - {name: PT, l_opt: 0.150, pcsa_cm2: 2.8, f_max: 566.2, path: smooth, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [-0.022, 0.012, -0.140]},
        insertion: {body: forearm, point: [0.018, 0.026, -0.010]},
        source: "medial epicondyle to the lateral mid-shaft of the radius"}
-    - {name: SUP, l_opt: 0.150, pcsa_cm2: 2.8, f_max: 476.0, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
+    - {name: SUP, l_opt: 0.150, pcsa_cm2: 2.8, f_max: 476.0, path: smooth, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.022, -0.006, -0.145]},
        insertion: {body: forearm, point: [-0.020, 0.018, 0.030]},
        source: "lateral epicondyle around the radius to its anterior proximal shaft"}
-    - {name: TRI, l_opt: 0.365, pcsa_cm2: 14.9, f_max: 624.3, path: line, l_min_ratio: 0.25, sphere_radius: 0.02,
+    - {name: TRI, l_opt: 0.365, pcsa_cm2: 14.9, f_max: 624.3, path: smooth, l_min_ratio: 0.25, sphere_radius: 0.02,
        origin: {body: upper_arm, point: [0.0, -0.020, 0.120]},
        insertion: {body: forearm, point: [0.0, -0.012, 0.151], joint: elbow},
        source: "posterior humerus (long head simplified) to the olecranon"}
@@ -75,10 +76,15 @@ problem:
   criteria: {effort: 1.0, activation: 100.0}
 solver:
   tol: 1.0e-8
-  # 2 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
-  # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
-  starts: 2
+  # 11 starts: the smallest K whose best is within 0.5 % of the best of 16 starts (seed 10,
+  # 4.27831, the only one within 1 %; 2026-12-24, wrapping paths; Ipopt's monotone barrier
+  # update reached 4.42183 at best) (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
+  starts: 11
 variants:
+  # Straight muscle paths through the bones instead of wrapping ones (the default before
+  # 2026-12-24; README "Muscles").
+  line:
+    model: {muscle_path: line}
   mass_5:
     model: {bodies: [{name: upper_arm, bone_radius: 0.012, shape: {kind: cylinder, length: 0.30, radius: 0.045}},
                       {name: forearm, bone_radius: 0.009, shape: {kind: cylinder, length: 0.26, radius: 0.035}},
@@ -87,11 +93,11 @@ variants:
     model: {bodies: [{name: upper_arm, bone_radius: 0.012, shape: {kind: cylinder, length: 0.30, radius: 0.045}},
                       {name: forearm, bone_radius: 0.009, shape: {kind: cylinder, length: 0.26, radius: 0.035}},
                       {name: hand, shape: {kind: cuboid, size: [0.03, 0.08, 0.18]}, payload: 10.0}]}
-    # Ipopt's monotone barrier update: with the default adaptive one, 15 of 16 starts
-    # succeeded, each in 0.5-39 min, best 47.2636, and the two BLAS code paths ended 1.0 %
-    # apart; with the monotone one all 16 succeed in 12-93 s, best 44.6531 (seed 1, on both
-    # paths), median 48.73 (README "How many starts?").
-    # 2 starts: the smallest K whose best is within 0.5 % of the best of 16 starts
+    # Ipopt's monotone barrier update: with the default adaptive one (straight paths), 15 of
+    # 16 starts succeeded, each in 0.5-39 min, best 47.2636, and the two BLAS code paths ended
+    # 1.0 % apart; with the monotone one all 16 succeeded in 12-93 s, best 44.6531 (seed 1, on
+    # both paths). With wrapping paths (2026-12-24) 14 of 16 succeed, best 44.5861 (seed 0,
+    # so K = 1), median 48.93 (README "How many starts?"); 2 starts are kept
     # (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
     solver: {starts: 2, options: {mu_strategy: monotone}}
   # Excitation-driven muscles (issue 17): the excitations are the controls and the

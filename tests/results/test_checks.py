@@ -8,6 +8,7 @@ import shutil
 from pathlib import Path
 
 import h5py
+import numpy as np
 from typer.testing import CliRunner
 
 from biooc.cli import app
@@ -95,10 +96,18 @@ def test_altered_stored_diagnostics_fail(shipped_results, tmp_path):
 
 
 def test_muscle_driven_results_are_checked_with_their_muscle_forces(shipped_results, tmp_path):
-    def weaken(act):
-        act[2] *= 0.5
-
+    """Halving the largest activation of the result (any muscle, any interval: a local
+    optimum may leave a given muscle idle) breaks the DEL recomputed with the Hill forces."""
     src = shipped_results["arm_lift"]
-    bad = _altered(src, tmp_path / "arm.h5", "muscles/BIC/activation", weaken)
+    with h5py.File(src) as f:
+        acts = {name: np.asarray(f[f"muscles/{name}/activation"]) for name in f["muscles"]}
+    name = max(acts, key=lambda n: acts[n].max())
+    k = int(np.argmax(acts[name]))
+    assert acts[name][k] > 0.05, acts  # a force the check must see
+
+    def weaken(act):
+        act[k] *= 0.5
+
+    bad = _altered(src, tmp_path / "arm.h5", f"muscles/{name}/activation", weaken)
     assert check_result(src).sound
     assert any("Euler-Lagrange" in p for p in check_result(bad).problems)
