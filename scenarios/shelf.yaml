@@ -81,9 +81,10 @@ problem:
   criteria: {effort: 1.0, activation: 100.0}
 solver:
   tol: 1.0e-8
-  # 9 starts: at least the smallest K whose best is within 0.5 % of the best of 16 starts
-  # (8 on 2026-12-24, wrapping paths; 9 with straight ones) (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
-  starts: 9
+  # 8 starts: the smallest K whose best is within 0.5 % of the best of 16 starts (seed 7,
+  # 3.18402; 2026-12-24, wrapping paths; seed 8 stops at 3000 iterations after 231 s, so it
+  # is not among them) (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
+  starts: 8
 criterion_overrides:
   # (7.7): the change of the activations together with the change of the joint torques
   activation_change: {problem: {criteria: {torque_change: 1.0, activation_change: 100.0}}}

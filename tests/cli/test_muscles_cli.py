@@ -77,12 +77,14 @@ def test_solve_writes_the_muscles_group_with_units_and_shapes(arm_lift_file):
                 assert g[key].shape == (NODES + 1,), (name, key)
             kinds = np.asarray(g["path_kind"])
             assert set(kinds) <= {c.encode() for c in PATH_CASES}
-            single = kinds != b"multiple"  # one surface or none: the directions are unit
+            line = kinds == b"line"
             for key in PER_NODE_VECTOR:
                 assert g[key].shape == (NODES + 1, 3), (name, key)
                 norms = np.linalg.norm(g[key], axis=1)
-                assert np.allclose(norms[single], 1, rtol=0, atol=1e-12), (name, key)
-            line = kinds == b"line"
+                # unit along a straight path; a wrapping (smooth) path's gradient is a blend
+                # of unit vectors where a bone's excess fades out or its two sides meet
+                assert np.allclose(norms[line], 1, rtol=0, atol=1e-12), (name, key)
+                assert np.allclose(norms, 1, rtol=0, atol=0.02), (name, key, norms)
             d_o, d_i = np.asarray(g["direction_origin"]), np.asarray(g["direction_insertion"])
             assert np.allclose(d_o[line], -d_i[line])
             act = np.asarray(g["activation"])

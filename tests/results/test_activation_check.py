@@ -70,11 +70,13 @@ def test_replay_integrates_the_activation_ode(activation_dynamics_result):
     print(f"\nactivation-dynamics replay: {r}")
     assert "continuous_activation_max" in r
     # the midpoint rule's error at the mesh step (dt = 20 ms > tau_act) against DOP853 of the
-    # same ODE: measured 0.054; open-loop, the light hand drifts (measured 7.7 cm at the end,
-    # 2.8 cm after one interval at most)
+    # same ODE: measured 0.054-0.064; open-loop, the light hand drifts, by how much depends on
+    # the local optimum (straight paths: 7.7 cm at the end, 2.8 cm after one interval at most;
+    # wrapping paths, in the bodies' coordinates and in joint space, two optima: 27-28 cm and
+    # 5.4-6.0 cm)
     assert 0 < r["continuous_activation_max"] < 0.1
-    assert r["continuous_max_m"] < 0.2
-    assert r["defect_max_m"] < 0.05
+    assert r["continuous_max_m"] < 0.5
+    assert r["defect_max_m"] < 0.1
     # the variational replay at dt/10 gets the midpoint rule's activations at its step
     # (measured 11.0 cm at the end against the continuous 7.7 cm: open loop, the light wrist
     # turns by 2-3 rad in both, so the two are not compared)

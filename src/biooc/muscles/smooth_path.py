@@ -34,7 +34,9 @@ sides behind the bone). An end point inside a surface (which a scenario's check 
 muscle's own bones) switches that surface off.
 
 The force directions at origin and insertion are minus the gradients of ``l`` with respect to
-the end points (unit vectors where at most one surface is touched).
+the end points: unit vectors along the line and where one surface is touched, except where a
+bone's excess fades out or a cylinder's two sides are blended, where they are weighted means
+of unit vectors (in the shipped arm_lift optimum within 1.3 % of unit length).
 """
 
 from __future__ import annotations
