@@ -46,7 +46,7 @@ class Block:
     split : (outer, inner) where fn is outer(x-parts, shared, inner(x-parts, shared)) with a
         small inner part (the joint angles of the muscle paths), whose derivatives are then
         assembled by the chain rule (:func:`biooc.transcription.cache_store.build_derivatives`);
-        in the input order of fn.
+        their inputs ordered as fn's, outer's angles last.
     """
 
     name: str
