@@ -52,7 +52,7 @@ def test_activation_dynamics_variant_solves(name, tmp_path):
     assert_sound_activation_optimum(motion, out, name)
     if name in BEST_KNOWN:
         # the activations of the midpoint rule are a subset of the free ones, so the speed is
-        # at most the global optimum without activation dynamics (best known 13.46 / 5.76 m/s)
+        # at most the global optimum without activation dynamics (BEST_KNOWN)
         best, _ = BEST_KNOWN[name]
         assert -res.objective <= -best * 1.05
     if name == "arm26_reach":

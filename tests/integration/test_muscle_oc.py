@@ -143,25 +143,38 @@ def test_muscle_force_and_stress(packed):
 # The margin admits, with room, every objective the guess led to in these runs and the 12
 # round-off starts ("the guess" below); the scenario's guess lands far from the best for
 # arm_lift and shelf, which only the 0.1 perturbations found.
+#
+# Measured again on 2026-12-24 with the paths in joint space (biooc.muscles.joint_space:
+# the same equations on the constraint manifold, other iterates before convergence), both
+# multi-starts (`--problems arm_lift-line,...,shotput-line`): "joint space" below. The best
+# known values stay the lowest ever found (the same problems, the same local optima).
 COARSE = {
     # (scenario, variant): (nodes, best-known objective, unit, margin)
-    # 13 starts 11.699-17.866 (best: seed 10); the guess 17.865918 always (+53 %)
+    # 13 starts 11.699-17.866 (best: seed 10); the guess 17.865918 always (+53 %); joint
+    # space: 11.699-17.866 (seed 10), the guess and all round-off starts 15.9247 (+36 %)
     ("arm_lift", None): (10, 11.698745425844352, "N^2 m^2 s + s", 0.60),
     # 110.07-194.91 (round-off seeds 1, 7, 9, 10, 11, as recorded at 4291bd6); the guess
-    # 110.0717-111.4515 (+1.3 %)
+    # 110.0717-111.4515 (+1.3 %); joint space: 110.63-176.23, the guess and round-off
+    # starts 110.0717-111.7652 (+1.5 %)
     ("weight_lift", None): (10, 110.07165878288161, "N^2 m^2 s + s", 0.05),
     # With the variant's monotone barrier update (Ipopt's mu_strategy; at 16 nodes, where
     # the adaptive one reached 212.95-313.63, it stops at 3000 iterations from the guess), 20
     # nodes, measured on 2026-12-23 (fourth session): 11 of 13 starts succeed at 80.99-122.82
     # (best: seed 5; seeds 4 and 9 stop at 3000 iterations); the guess 84.215 (+4.0 %), and
-    # the 12 round-off starts 84.215 (8), 85.07, 86.25, 87.38 and 89.92 (+11 %)
+    # the 12 round-off starts 84.215 (8), 85.07, 86.25, 87.38 and 89.92 (+11 %); joint
+    # space: 82.70-101.28 (seed 4 at 3000 iterations), the guess 84.215 and the round-off
+    # starts 84.215-89.911 (+11 %)
     ("weight_lift", "mass_10"): (20, 80.98676263051749, "N^2 m^2 s + s", 0.15),
-    # 2.783-12.086 (seed 7); the guess 5.751-6.112 (+120 %)
-    ("shelf", None): (10, 2.783492204136298, "N^2 m^2 s + s", 1.30),
+    # 2.783-12.086 (seed 7); the guess 5.751-6.112 (+120 %); joint space: 5.630-6.427 (seed
+    # 6 at 3000 iterations), the guess 6.4273 and the round-off starts 5.5798-6.4273 (+131 %)
+    ("shelf", None): (10, 2.783492204136298, "N^2 m^2 s + s", 1.40),
     # -14.156 to -9.048 m/s (seeds 7, 8); the guess -11.971 (both kernels, both
-    # transcriptions, 7 of 12 round-off starts), -14.156 (4) and -10.993 (+22 %)
+    # transcriptions, 7 of 12 round-off starts), -14.156 (4) and -10.993 (+22 %); joint
+    # space: -14.156 to -10.993, the guess -14.156, the round-off starts down to -10.993
     ("throw", None): (10, -14.156044552440992, "m/s", 0.30),
-    # -4.452 to -3.162 m/s (seed 10; seeds 1, 3, 6, 8 fail); the guess -4.364 to -4.221 (+5 %)
+    # -4.452 to -3.162 m/s (seed 10; seeds 1, 3, 6, 8 fail); the guess -4.364 to -4.221 (+5 %);
+    # joint space: -4.452 to -3.162 (seeds 1, 3, 6, 8, 9 fail), the guess -4.3644 and the
+    # round-off starts -4.3644/-4.3642 (+2 %)
     ("shotput", None): (12, -4.45187642266993, "m/s", 0.10),
 }
 

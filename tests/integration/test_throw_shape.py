@@ -27,16 +27,17 @@ from tests.optimum import assert_no_worse_than_best_known
 DIRECTION = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
 
 # Best-known objectives (minus the final hand speed along DIRECTION, m/s) at N = 15 and the
-# margin that admits every optimum the guess reached. From `python -m biooc.bench
-# --multistart 13 --problems throw,shotput` (seeds 1-12 perturbed by 0.1) and 12 round-off
-# starts (`--perturbation 1e-9`), at 757d652 on 2026-12-17 (casadi 3.8.2, Ipopt 3.14.19,
-# MUMPS; AMD EPYC, the casadi wheel's OpenBLAS); the guess alone also with
-# OPENBLAS_CORETYPE=Prescott and with the flat transcription at 8cf5843.
-#   throw: 0.1 starts -13.462 (seed 1), -12.778, -12.324, -11.781; the guess -12.778
-#   (both kernels, both transcriptions, 10 of 12 round-off starts), -12.774 and -11.781 (+12 %)
-#   shotput: 0.1 starts -5.761 (seeds 2, 4, 5), -5.726, -5.725, -5.498; the guess -5.653
-#   (both kernels, both transcriptions, 8 of 12 round-off starts), -5.662 and -5.725 (+2 %)
-BEST_KNOWN = {"throw": (-13.462, 0.15), "shotput": (-5.761, 0.05)}
+# margin that admits every optimum the guess reached, with the shipped wrapping paths (since
+# 2026-12-24, in joint space). From `python -m biooc.bench --multistart 13 --problems
+# throw,shotput` (seeds 1-12 perturbed by 0.1) and 12 round-off starts (`--perturbation
+# 1e-9`) on 2026-12-24 (casadi 3.8.2, Ipopt 3.14.19, MUMPS; AMD EPYC, the casadi wheel's
+# OpenBLAS), and the 16-start table (tests/data/starts_table.json):
+#   throw: 0.1 starts -12.813 (seed 11) and -11.811; round-off starts -13.475 (seed 5) and
+#   -11.811 (the other 12, the guess among them: +12 %); the table -12.813 (6 of 16)
+#   shotput: 0.1 starts -5.808 (seed 2) to -5.368 (seed 6 at 3000 iterations); the guess
+#   -5.784, the round-off starts -5.784 to -5.704 (+1.8 %); the table -5.808
+# With straight paths (2026-12-17) they were -13.462 and -5.761.
+BEST_KNOWN = {"throw": (-13.475, 0.15), "shotput": (-5.808, 0.05)}
 
 
 def _motion(path):
@@ -152,8 +153,9 @@ def test_unbounded_shot_put_gains_speed_from_integrator_error():
 @pytest.mark.parametrize(("name", "minimum"), [("throw", 15.0), ("shotput", 6.5)])
 def test_fine_variant_is_faster_and_physical(name, minimum):
     """The shipped ``fine`` variants (N = 60 over the same durations, 2571 deg/s) are faster
-    than every N = 15 optimum found (BEST_KNOWN: 13.46 and 5.76 m/s) and physical, every step
-    within about 1 mm of the continuous dynamics.
+    than every N = 15 optimum found (BEST_KNOWN: 13.475 and 5.808 m/s with wrapping paths) and
+    physical, every step within about 1 mm of the continuous dynamics. (The speeds below were
+    measured with straight paths; with wrapping ones this slow test was not run again.)
 
     Measured at 757d652 (2026-12-17): throw 16.78 m/s from the guess (both OpenBLAS kernels,
     6 of 8 round-off starts), 17.79 and 18.15 m/s (the optimum the guess reached at 8cf5843);
