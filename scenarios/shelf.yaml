@@ -82,9 +82,13 @@ problem:
 solver:
   tol: 1.0e-8
   # 8 starts: the smallest K whose best is within 0.5 % of the best of 16 starts (seed 7,
-  # 3.18402; 2026-12-24, wrapping paths; seed 8 stops at 3000 iterations after 231 s, so it
-  # is not among them) (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
+  # 3.11494, under both BLAS code paths), with Ipopt's monotone barrier update: with the
+  # adaptive one (2026-12-24, wrapping paths) 15 of 16 starts succeeded (seed 8 ran 231 s
+  # into the iteration limit), the best was 3.18402 and the two BLAS paths ended 1.7 % apart
+  # (README "How many starts?"; tests/data/starts_table.json,
+  # `python -m biooc.bench --starts-table 16`)
   starts: 8
+  options: {mu_strategy: monotone}
 criterion_overrides:
   # (7.7): the change of the activations together with the change of the joint torques
   activation_change: {problem: {criteria: {torque_change: 1.0, activation_change: 100.0}}}
@@ -95,6 +99,9 @@ variants:
   # 2026-12-24; README "Muscles").
   line:
     model: {muscle_path: line}
+    # the adaptive barrier update: with straight paths the monotone one reached 4.35861 at
+    # best (16 starts), the adaptive one 3.17764
+    solver: {options: {mu_strategy: adaptive}}
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
   # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower
