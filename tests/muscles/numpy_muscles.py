@@ -92,8 +92,10 @@ class NumpyMuscle:
 def load_line(path, variant: str | None = None):
     """A shipped muscle scenario with straight-line paths (``model.muscle_path: line``): this
     file checks the transcription against an independent numpy model of straight muscles (the
-    smooth paths are checked in test_smooth_path.py)."""
-    loaded = load_scenario(path, variant=variant)
+    smooth paths are checked in test_smooth_path.py). Without a variant it is the scenario's
+    ``line`` variant, which also carries its solver options for straight paths (shelf: the
+    adaptive barrier update)."""
+    loaded = load_scenario(path, variant=variant or "line")
     loaded.spec.model.muscle_path = "line"
     return loaded
 

@@ -29,7 +29,8 @@ COARSE_PROBLEMS = {
         "steps": 20,
         "muscle_path": "line",
     },
-    "shelf-line": {"name": "shelf", "steps": 10, "muscle_path": "line"},
+    # the variant, for its solver options (the adaptive barrier update with straight paths)
+    "shelf-line": {"name": "shelf", "steps": 10, "variant": "line"},
     "throw-line": {"name": "throw", "steps": 10, "muscle_path": "line"},
     "shotput-line": {"name": "shotput", "steps": 12, "muscle_path": "line"},
     "throw": {"name": "throw", "steps": 15},
