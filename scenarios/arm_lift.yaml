@@ -86,6 +86,9 @@ variants:
   # 2026-12-24; README "Muscles").
   line:
     model: {muscle_path: line}
+    # 2 starts, as measured for straight paths (2026-12-17: seed 0 is 14 % above the best of
+    # 16; on 2026-12-24 seed 0 ends at 0.621723 and seed 1 at the best, 0.539749)
+    solver: {starts: 2}
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
   # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower

@@ -100,8 +100,9 @@ variants:
   line:
     model: {muscle_path: line}
     # the adaptive barrier update: with straight paths the monotone one reached 4.35861 at
-    # best (16 starts), the adaptive one 3.17764
-    solver: {options: {mu_strategy: adaptive}}
+    # best (16 starts), the adaptive one 3.17764; and 9 starts, as measured for straight
+    # paths on 2026-12-17
+    solver: {starts: 9, options: {mu_strategy: adaptive}}
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
   # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower
