@@ -96,9 +96,14 @@ class NodeFunctions:
         )  # fmt: skip
         del_in = [qa, qb, qc, ca_, cb, aa, ab]
         del_names = ["q_prev", "q_now", "q_next", "c_prev", "c_now", "act_prev", "act_now"]
+
+        def del_residual(at):
+            """The forced DEL residual (4.7) with the muscle impulses of ``at``'s paths."""
+            forces = tensions(at, aa, qa, qb) + tensions(at, ab, qb, qc)
+            return dm.del_residual(qa, qb, qc, ta, tb, h) + impulse(at, qb, forces)
+
         at = paths()
-        forces = tensions(at, aa, qa, qb) + tensions(at, ab, qb, qc)
-        residual = dm.del_residual(qa, qb, qc, ta, tb, h) + impulse(at, qb, forces)
+        residual = del_residual(at)
         self.del_reduced = self._function(
             at, "del_reduced", [*del_in, h], [*del_names, "dt"], c.null_space(qb).T @ residual
         )
@@ -106,9 +111,7 @@ class NodeFunctions:
         if with_multipliers:
             # the multipliers are the joint reactions (5.40): the muscles' forces on the
             # bodies must be the real ones, off the null space too, so no joint space here
-            at = _NodePaths(self.muscle_set, None)
-            forces = tensions(at, aa, qa, qb) + tensions(at, ab, qb, qc)
-            residual = dm.del_residual(qa, qb, qc, ta, tb, h) + impulse(at, qb, forces)
+            residual = del_residual(_NodePaths(self.muscle_set, None))
             full = residual - h * c.constraint_jacobian(qb).T @ lam
             self.del_full = ca.Function(
                 "del_full", [*del_in, lam, h], [full], [*del_names, "lam", "dt"], ["r"], opts
@@ -126,14 +129,12 @@ class NodeFunctions:
         end_names = ["q_prev", "q_now", "c_prev", "act_prev", "dt"]
         at = paths()
         p_end = dm.final_momentum(qa, qb, ta, h) + impulse(at, qb, tensions(at, aa, qa, qb))
-        self.momentum_end = self._function(
-            at, "momentum_end", ends, end_names, c.null_space(qb).T @ p_end
-        )
-        # kinetic energy of the projected momentum (7.8): with p = D2 Ld + f+, the hidden-
-        # constraint projection gives T = 1/2 (P^T p)^T (P^T M P)^-1 (P^T p)
         P = c.null_space(qb)
-        at = paths()
-        pp = P.T @ (dm.final_momentum(qa, qb, ta, h) + impulse(at, qb, tensions(at, aa, qa, qb)))
+        pp = P.T @ p_end
+        self.momentum_end = self._function(at, "momentum_end", ends, end_names, pp)
+        # kinetic energy of the projected momentum (7.8): with p = D2 Ld + f+, the hidden-
+        # constraint projection gives T = 1/2 (P^T p)^T (P^T M P)^-1 (P^T p); the same inputs
+        # (and angle symbols) as momentum_end
         PMP = P.T @ ca.DM(c.mass_matrix) @ P
         term = h * 0.5 * ca.dot(pp, ca.solve(PMP, pp))
         self.kinetic_term = self._function(at, "kinetic_energy_term", ends, end_names, term, "dtT")
