@@ -96,7 +96,11 @@ def _fields_repr(problem, skip: tuple[str, ...]) -> str:
         if f.name == "criteria":
             value = [(c.name, _canonical(c.options)) for c in value]
         elif f.name == "final_points":
-            value = [(fp.body, _canonical(fp.point)) for fp in value]
+            from biooc.transcription.dmocc import circle_implied_at_end
+
+            # the targets are parameters, but whether one lies on a circle is structure
+            on_circle = [circle_implied_at_end(c, value) for c in problem.circles]
+            value = [(fp.body, _canonical(fp.point)) for fp in value] + on_circle
         elif f.name == "dt":
             value = value is not None
         elif f.name == "activation_dynamics" and value is not None:

@@ -20,7 +20,9 @@ from biooc.transcription import dmocc
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 CASES = ["reach", "reach_mintime", "steering", "finger_grasp", "arm_lift", "throw"]
-CASES += ["arm_lift:smooth"]  # joint-space paths: derivatives by the chain rule over the angles
+# arm_lift and throw wrap (joint-space paths: derivatives by the chain rule over the
+# angles); the line variant's straight paths go through the chain rule too
+CASES += ["arm_lift:line"]
 
 
 def _dense(v) -> np.ndarray:

@@ -219,6 +219,36 @@ def test_final_point_of_a_two_dof_arm_enters_as_full_rank_normal_equations():
     assert np.abs(g1[rows]).max() > 1e-4
 
 
+def test_a_final_target_on_the_circle_replaces_the_circle_at_the_last_node():
+    """Steering's final target lies on the wheel's rim, so the three final point equations
+    imply the circle's two at node N. With both, the equality Jacobian of node N has 5 rows
+    of rank 3: the multipliers are not unique (LICQ fails) and Ipopt wandered (round-off
+    starts of 1e-9 ran 3000 iterations). The circle then holds at nodes 1..N-1 only, the
+    equality rows at the guess have full row rank, and a target moved off the rim keeps
+    the circle at node N (the problem is then infeasible, as it should be)."""
+    from biooc.pipeline import Pipeline
+
+    _, setup = setup_of("steering", nodes=6)
+    problem, N = setup.problem, 6
+    tr = transcribe(problem)
+    assert sum(b.size for b in tr.blocks if b.name == "circle") == 2 * (N - 1)
+    x0, _ = initial_guess(setup, tr, "interpolation")
+    eq = np.flatnonzero(tr.lbg == tr.ubg)
+    jac = ca.Function("equality_jacobian", [tr.x, tr.p], [ca.jacobian(tr.g, tr.x)])(x0, tr.p_value)
+    lb, ub = tr.lbx, tr.ubx
+    free = np.flatnonzero(lb < ub)  # the fixed initial configuration is not a variable
+    rows = np.asarray(ca.DM(jac).full())[np.ix_(eq, free)]
+    assert np.linalg.matrix_rank(rows, tol=1e-9) == eq.size
+    fp = problem.final_points[0]
+    moved = replace(fp, target=fp.target + np.array([0.0, 0.01, 0.0]))  # 1 cm off the plane
+    off = replace(problem, final_points=[moved])
+    assert sum(b.size for b in transcribe(off).blocks if b.name == "circle") == 2 * N
+    pipe = Pipeline()
+    _, built = pipe.transcription(problem)
+    _, built_off = pipe.transcription(off)
+    assert built and built_off  # a different structure, not a view with other targets
+
+
 def test_a_target_off_a_two_dof_arms_reach_ends_final_point_missed():
     """The normal equations also hold where the hand is nearest to an unreachable target: a
     target 1 mm off the surface the hand can reach (along its normal at the target posture)

@@ -22,7 +22,9 @@ block               nodes         size       equation
                                   (n_dof)    equations than coordinates, their normal
                                              equations (J P)^T (x_body - x_target) = 0
 ``joint_limit``     1..N          r_J each   lower <= angles(q_n) <= upper (from directors)
-``circle``          1..N          2 each     plane and radius of a body point
+``circle``          1..N          2 each     plane and radius of a body point; at 1..N-1
+                    (1..N-1)                 where a final point target on the circle
+                                             implies the equations at node N
 ``half_space``      selected      1 each     normal . x >= offset
 ``director``        selected      1 each     lower <= d_I . w <= upper
 ``effort_max``      -             1          1/2 dt sum |tau_n|^2 <= bound
@@ -320,7 +322,12 @@ def transcribe(problem: OptimalControlProblem, nodes: NodeFunctions | None = Non
     for circ in problem.circles:
         f_circ = b.cached(f"circle:{circ.body}", lambda circ=circ: _circle(fn.point[circ.body]))
         shared = [as_dm(circ.point), as_dm(circ.center), as_dm(circ.normal), as_dm(circ.radius)]
-        b.add("circle", f_circ, [q(all_nodes), *shared], N, 0, 0, 1)
+        # a final point target on the circle implies its two equations at node N: kept, they
+        # would make the constraint Jacobian rank-deficient there (LICQ fails, the multipliers
+        # are not unique): steering's round-off starts (1e-9) then ran 1 in 5 into 3000
+        # iterations, and its compare task with the jerk term at weight 0 took 1412
+        nodes = range(1, N) if circle_implied_at_end(circ, points) else all_nodes
+        b.add("circle", f_circ, [q(nodes), *shared], len(nodes), 0, 0, 1)
     for hs in problem.half_spaces:
         cols = selected_nodes(hs.nodes, N)
         f_hs = b.cached(f"half_space:{hs.body}", lambda hs=hs: _along(fn.point[hs.body]))
@@ -404,6 +411,21 @@ def _normal_offsets(chain, points: list[ca.Function]) -> ca.Function:
     e = ca.vertcat(*[pt(q, rho) for pt, rho in zip(points, rhos, strict=True)]) - target
     JP = ca.mtimes(ca.jacobian(e, q), chain.null_space(q))
     return ca.Function("final_points_normal", [q, *rhos, target], [ca.mtimes(JP.T, e)])
+
+
+def circle_implied_at_end(circ, points) -> bool:
+    """True when a final point target of the circle's body point lies on the circle (to
+    1e-9 m), so that the final point equations imply the circle's at node N."""
+    for fp in points:
+        if fp.body != circ.body or not np.allclose(fp.point, circ.point, rtol=0, atol=1e-12):
+            continue
+        offset = np.asarray(fp.target, float) - np.asarray(circ.center, float)
+        normal = np.asarray(circ.normal, float) / np.linalg.norm(circ.normal)
+        in_plane = float(offset @ normal)
+        radial = float(np.linalg.norm(offset - in_plane * normal)) - float(circ.radius)
+        if abs(in_plane) < 1e-9 and abs(radial) < 1e-9:
+            return True
+    return False
 
 
 def _circle(point: ca.Function) -> ca.Function:
