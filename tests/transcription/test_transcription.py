@@ -232,6 +232,8 @@ def test_a_final_target_on_the_circle_replaces_the_circle_at_the_last_node():
     problem, N = setup.problem, 6
     tr = transcribe(problem)
     assert sum(b.size for b in tr.blocks if b.name == "circle") == 2 * (N - 1)
+    # the node functions stay reusable (compare evaluates its other criteria with them)
+    assert tr.nodes.reparam is not None
     x0, _ = initial_guess(setup, tr, "interpolation")
     eq = np.flatnonzero(tr.lbg == tr.ubg)
     jac = ca.Function("equality_jacobian", [tr.x, tr.p], [ca.jacobian(tr.g, tr.x)])(x0, tr.p_value)
