@@ -25,11 +25,7 @@ def pytest_sessionfinish(session, exitstatus):
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
-# Time steps per solve: coarse enough to keep the suite fast, fine enough that every scenario
-# stays feasible (shotput's 20 degree per-step bound needs its 15 steps) and converges;
-# arm26_reach at N = 20 (47 iterations, 7 s), the N its OpenSim playback test runs at.
-_TEST_STEPS = {"shotput": 15, "throw": 15, "arm26_reach": 20}
-_DEFAULT_STEPS = 10
+from tests._shipped import DEFAULT_STEPS, SLOW_SHIPPED, run_shipped  # noqa: E402
 
 
 def shipped_scenarios() -> list[Path]:
@@ -42,24 +38,19 @@ def shipped_results(tmp_path_factory) -> dict[str, Path]:
     """Solve (or, without a problem section, simulate) every shipped scenario once per session.
 
     Returns a mapping of scenario file stem to its result file. Solves use a coarse mesh
-    (``_TEST_STEPS``); simulations run for 0.5 s.
+    (``tests._shipped.TEST_STEPS``); simulations run for 0.5 s.
     """
-    from biooc.run.simulate import run_simulation
-    from biooc.run.solve import run_solve
-    from biooc.scenario.load import load_scenario
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
 
     out_dir = tmp_path_factory.mktemp("shipped")
-    results = {}
-    for scenario in shipped_scenarios():
-        out = out_dir / f"{scenario.stem}.h5"
-        if load_scenario(scenario).spec.problem is None:
-            run_simulation(scenario, output=out, duration=0.5, quiet=True)
-        else:
-            steps = _TEST_STEPS.get(scenario.stem, _DEFAULT_STEPS)
-            # one start: the scenarios' solver.starts multiply a solve's time
-            run_solve(scenario, output=out, nodes=steps, starts=1, quiet=True)
-        results[scenario.stem] = out
-    return results
+    jobs = [(scenario, out_dir / f"{scenario.stem}.h5") for scenario in shipped_scenarios()]
+    # on two spawned processes (the suite runs on one core otherwise), the slowest first
+    jobs.sort(key=lambda job: job[0].stem not in SLOW_SHIPPED)
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        for future in [pool.submit(run_shipped, *job) for job in jobs]:
+            future.result()
+    return {scenario.stem: out for scenario, out in sorted(jobs)}
 
 
 @pytest.fixture(scope="session")
@@ -70,7 +61,7 @@ def activation_dynamics_result(tmp_path_factory) -> Path:
 
     out = tmp_path_factory.mktemp("activation") / "arm_lift_activation_dynamics.h5"
     run_solve(
-        SCENARIOS / "arm_lift.yaml", output=out, nodes=_DEFAULT_STEPS,
+        SCENARIOS / "arm_lift.yaml", output=out, nodes=DEFAULT_STEPS,
         variant="activation_dynamics", starts=1, quiet=True,
     )  # fmt: skip
     return out

@@ -340,13 +340,16 @@ def report(
         Optional[Path],  # noqa: UP045
         typer.Option("-o", "--output", help="Site directory (default: report/ by the first file)."),
     ] = None,
+    workers: WorkersOption = None,
 ) -> None:
     """Summarise result files and build a static report site (index, one page per result with
-    figures and a 3D view, a comparison page per scenario); works offline from file://."""
+    figures and a 3D view, a comparison page per scenario); works offline from file://. The
+    result pages' figures are drawn on ``--workers`` local processes."""
     from biooc.run.report import report_results
 
+    _check_workers(workers, None)
     try:
-        report_results(results, output=output)
+        report_results(results, output=output, workers=workers)
     except BioocError as exc:
         _fail(exc)
 

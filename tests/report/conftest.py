@@ -80,5 +80,5 @@ def report_site(
         evil,
     ]
     start = time.perf_counter()
-    site = build_site(paths, tmp / "site")
+    site = build_site(paths, tmp / "site", workers=2)  # as `biooc report` on 2 cores
     return site, paths, time.perf_counter() - start

@@ -4,6 +4,7 @@ report and refusing to write over other directories."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -127,3 +128,58 @@ def test_report_cli_default_directory(tmp_path, shipped_results):
     assert "reach.h5" in proc.stdout  # the console summary is still printed
     assert (tmp_path / "report" / "index.html").is_file()
     assert (tmp_path / "report" / "reach.html").is_file()
+
+
+def test_pages_drawn_on_worker_processes_equal_those_drawn_here(tmp_path, shipped_results):
+    """``build_site(workers=2)`` draws the result pages on spawned processes: the same files
+    and the same HTML as in this process (the figures' bytes may differ: SVG and PNG
+    metadata)."""
+    paths = [shipped_results[k] for k in ("reach", "pendulum3")]
+    here = build_site(paths, tmp_path / "here", workers=1)
+    there = build_site(paths, tmp_path / "there", workers=2)
+    assert here.n_figures == there.n_figures > 0
+
+    def files(site):
+        return sorted(str(p.relative_to(site.directory)) for p in site.directory.rglob("*"))
+
+    assert files(here) == files(there)
+    for page in here.pages:
+        twin = there.directory / page.relative_to(here.directory)
+        assert page.read_text() == twin.read_text(), page.name
+
+
+def test_ctrl_c_during_a_report_on_workers_writes_nothing(tmp_path, shipped_results):
+    """SIGINT while the workers draw: exit 130 with one line, no site and no temporary
+    directory left, and no worker process left behind."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    paths = [shipped_results[k] for k in ("arm_lift", "shelf", "throw", "weight_lift")]
+    out = tmp_path / "site"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "biooc", "report", *map(str, paths), "-o", str(out),
+         "--workers", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not any(tmp_path.glob(".site.*.tmp/*/*.png")):
+        time.sleep(0.05)  # until the first figure is drawn
+    assert any(tmp_path.glob(".site.*.tmp/*/*.png")), "no figure was drawn"
+    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+    assert len(children) >= 2  # the workers (and the pool's resource tracker)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "error: interrupted (SIGINT)"
+    assert "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+    time.sleep(0.5)
+
+    def alive(pid):  # a zombie nobody reaps in a container is not a running worker
+        status = Path(f"/proc/{pid}/status")
+        return status.exists() and "zombie" not in status.read_text()
+
+    left = {pid: Path(f"/proc/{pid}/cmdline").read_bytes() for pid in children if alive(pid)}
+    assert not left

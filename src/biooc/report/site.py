@@ -110,11 +110,63 @@ def _replace(tmp: Path, out_dir: Path) -> None:
         tmp.rename(out_dir)
 
 
+def _result_page(path: str, directory: str, link: str | None) -> tuple[str, int]:
+    """One result's figures (written into ``directory``) and page: (HTML, figure count).
+    Runs in a worker process of :func:`build_site` or in the caller's."""
+    from biooc.examples import figures as example_figures
+    from biooc.examples import pages as example_pages
+    from biooc.report import figures, pages, view3d
+
+    d, target = load_result(path), Path(directory)
+    if isinstance(d, ExampleData):
+        figs = example_figures.write_figures(d, target)
+        html = example_pages.example_page(d, directory=target.name, figures=figs,
+                                          compare_link=link)  # fmt: skip
+        return html, len(figs)
+    specs = figures.write_figures(d, target)
+    figs = [(stem, spec.caption) for spec, stem in specs]
+    html = pages.result_page(
+        d, directory=target.name, figures=figs, view_json=view3d.figure_json(d), compare_link=link
+    )
+    return html, len(figs)
+
+
+def _pages(jobs: list[tuple[str, str, str | None]], workers: int):
+    """(HTML, figure count) of each job of :func:`_result_page`, in order: on ``workers``
+    spawned processes (one BLAS thread each, Ctrl-C left to this process, which stops them)
+    when there are more jobs than one, else here."""
+    if workers <= 1 or len(jobs) < 2:
+        for job in jobs:
+            yield _result_page(*job)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    from biooc.sweep.tasks import init_worker
+
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(jobs)),
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=init_worker,
+    )
+    try:
+        futures = [pool.submit(_result_page, *job) for job in jobs]
+        for fut in futures:
+            yield fut.result()
+    except BaseException:  # Ctrl-C, a failed page, or the consumer stopped: stop the workers
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
+
+
 def build_site(
     paths: Sequence[str | Path],
     out_dir: str | Path,
     *,
     progress: Callable[[str], None] | None = None,
+    workers: int = 1,
 ) -> Site:
     """Build the report site of ``paths`` in ``out_dir``.
 
@@ -122,6 +174,9 @@ def build_site(
     ----------
     paths : result files (.h5). out_dir : the site directory (created; replaced when it
         holds an earlier report). progress : called with a label after each page.
+    workers : processes that draw the result pages' figures (default 1: this process; more
+        are spawned, so a calling script needs the ``if __name__ == "__main__"`` guard). The
+        comparison pages and the index are drawn here.
 
     Raises
     ------
@@ -131,7 +186,7 @@ def build_site(
     """
     from biooc.examples import figures as example_figures
     from biooc.examples import pages as example_pages
-    from biooc.report import compare, figures, pages, view3d
+    from biooc.report import compare, pages
 
     out_dir = Path(out_dir)
     datas = [load_result(p) for p in paths]
@@ -155,25 +210,14 @@ def build_site(
         slugs = [slug(d.path.stem, taken) for d in datas]
         group_of = groups(datas)
         compare_slugs = {key: slug(f"compare-{key[0]}", taken) for key in group_of}
-        written, n_figures = [], 0
+        written, n_figures, jobs = [], 0, []
         for d, s in zip(datas, slugs, strict=True):
             (tmp / s).mkdir()
             key = group_key(d)
             link = f"{compare_slugs[key]}.html" if key in compare_slugs else None
-            if isinstance(d, ExampleData):
-                figs = example_figures.write_figures(d, tmp / s)
-                html = example_pages.example_page(d, directory=s, figures=figs, compare_link=link)
-            else:
-                specs = figures.write_figures(d, tmp / s)
-                figs = [(stem, spec.caption) for spec, stem in specs]
-                html = pages.result_page(
-                    d,
-                    directory=s,
-                    figures=figs,
-                    view_json=view3d.figure_json(d),
-                    compare_link=link,
-                )
-            n_figures += len(figs)
+            jobs.append((str(d.path), str(tmp / s), link))
+        for d, s, (html, n_figs) in zip(datas, slugs, _pages(jobs, workers), strict=True):
+            n_figures += n_figs
             written.append(_write(tmp / f"{s}.html", html))
             if progress:
                 progress(d.path.name)

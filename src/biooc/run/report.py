@@ -28,9 +28,12 @@ def _present(value, name: str):
     return value
 
 
-def report_results(paths: list[Path], *, output: Path | None = None, site: bool = True) -> None:
+def report_results(
+    paths: list[Path], *, output: Path | None = None, site: bool = True, workers: int | None = None
+) -> None:
     """Print a table summarising result files, then (``site``) build the report site in
-    ``output`` (default ``report/`` beside the first file), see :mod:`biooc.report.site`.
+    ``output`` (default ``report/`` beside the first file), see :mod:`biooc.report.site`,
+    drawing the result pages on ``workers`` processes (default: one per core).
 
     Raises
     ------
@@ -91,11 +94,12 @@ def report_results(paths: list[Path], *, output: Path | None = None, site: bool 
         table.add_row(*row)
     Console(width=None if sys.stdout.isatty() else 220).print(table)
     if site:
-        _build_report_site(paths, output)
+        _build_report_site(paths, output, workers)
 
 
-def _build_report_site(paths: list[Path], output: Path | None) -> None:
+def _build_report_site(paths: list[Path], output: Path | None, workers: int | None) -> None:
     from biooc.report.site import build_site
+    from biooc.sweep.executors import default_workers
 
     out = Path(output) if output else Path(paths[0]).parent / "report"
     with Progress(
@@ -109,7 +113,10 @@ def _build_report_site(paths: list[Path], output: Path | None) -> None:
     ) as bar:
         task = bar.add_task("", total=len(paths))
         site = build_site(
-            paths, out, progress=lambda label: bar.update(task, advance=1, description=label)
+            paths,
+            out,
+            progress=lambda label: bar.update(task, advance=1, description=label),
+            workers=workers or default_workers(),
         )
     console.print(f"wrote {len(site.pages)} pages and {site.n_figures} figures to {site.index}")
 
