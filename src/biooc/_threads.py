@@ -14,3 +14,12 @@ THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
 
 for _name in THREAD_VARIABLES:
     os.environ.setdefault(_name, "1")
+
+
+def init_worker() -> None:
+    """Set up a spawned worker process of biooc's local pools (sweeps, multi-starts, report
+    pages): the thread variables above (this module's import, before numpy loads), and
+    Ctrl-C left to the parent, which stops its pool."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -170,3 +170,23 @@ def test_a_result_on_another_grid_is_resampled_as_guess(reach_result):
     assert motion.result.success
     assert motion.guess.startswith("result ")
     assert motion.trajectory.n_steps == nodes
+
+
+@pytest.mark.parametrize("where", ["captured", "redirected sys.stdout"])
+def test_the_ipopt_version_is_read_wherever_stdout_goes(where, capfd):
+    """The version stored with every result comes from Ipopt's banner, which CasADi writes to
+    Python's sys.stdout when that is not fd 1 (pytest's capture here, or a program's
+    redirect), and else through C's buffered stdio: both are caught (it read "unknown" under
+    pytest's capture before), and nothing of the probe reaches the caller's stdout."""
+    import contextlib
+    import io
+    import re
+
+    from biooc.solve.ipopt import ipopt_version
+
+    ipopt_version.cache_clear()
+    outer = io.StringIO()
+    with contextlib.redirect_stdout(outer) if where != "captured" else contextlib.nullcontext():
+        version = ipopt_version()
+    assert re.fullmatch(r"\d+\.\d+\.\d+( \(.+\))?", version), version
+    assert "Ipopt" not in outer.getvalue() + capfd.readouterr().out

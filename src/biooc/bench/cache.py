@@ -76,6 +76,7 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
 
 _SCALING_CHILD = """
 import json, resource, sys, time
+import biooc._threads  # one BLAS/OpenMP thread, as biooc solve runs (before numpy loads)
 from biooc.pipeline import pipeline
 from biooc.solve.ipopt import build_solver
 from biooc.solve.driver import solver_options

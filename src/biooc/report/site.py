@@ -142,7 +142,7 @@ def _pages(jobs: list[tuple[str, str, str | None]], workers: int):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
-    from biooc.sweep.tasks import init_worker
+    from biooc._threads import init_worker
 
     pool = ProcessPoolExecutor(
         max_workers=min(workers, len(jobs)),

@@ -12,6 +12,7 @@ later solve in the block stops at its first iteration.
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import re
 import signal
@@ -320,6 +321,14 @@ def solve_nlp(
     )
 
 
+def _flush_c_stdout() -> None:
+    """fflush(NULL): C's stdio buffers written out (no-op where libc cannot be loaded)."""
+    import ctypes
+
+    with contextlib.suppress(Exception):
+        ctypes.CDLL(None).fflush(None)
+
+
 @lru_cache(maxsize=1)
 def ipopt_version() -> str:
     """Ipopt's version and its linear solver's, read from its banner on a tiny problem."""
@@ -333,14 +342,20 @@ def ipopt_version() -> str:
     with tempfile.TemporaryFile(mode="w+b") as tmp:
         fd = os.dup(1)
         try:
+            _flush_c_stdout()  # what others wrote stays theirs
             os.dup2(tmp.fileno(), 1)
-            with contextlib.suppress(Exception):
+            # CasADi writes Ipopt's output to Python's sys.stdout where that is not fd 1's
+            # file (pytest's capture, a redirected sys.stdout), else through C's stdio, which
+            # buffers fully when fd 1 is not a terminal: both are caught here
+            python_out = io.StringIO()
+            with contextlib.redirect_stdout(python_out), contextlib.suppress(Exception):
                 solver(x0=1.0)
+            _flush_c_stdout()
         finally:
             os.dup2(fd, 1)
             os.close(fd)
         tmp.seek(0)
-        text = tmp.read().decode(errors="replace")
+        text = tmp.read().decode(errors="replace") + python_out.getvalue()
     match = re.search(r"Ipopt version ([0-9.]+)(?:, running with linear solver (.+?)\.\s)?", text)
     if not match:
         return "unknown"

@@ -157,12 +157,10 @@ def expand_sweep(spec) -> list[Task]:
 def init_worker() -> None:
     """Set up a local pool's worker process: one BLAS/OpenMP thread (the workers already use
     every core, and results must not depend on a machine's thread count), and Ctrl-C left to
-    the client, which stops the pool."""
-    import signal
+    the client, which stops the pool (:func:`biooc._threads.init_worker`)."""
+    from biooc._threads import init_worker as init
 
-    import biooc._threads  # noqa: F401  (sets the thread variables, before numpy loads)
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    init()
 
 
 def run_task(task: Task) -> TaskOutcome:
