@@ -183,3 +183,36 @@ def test_ctrl_c_during_a_report_on_workers_writes_nothing(tmp_path, shipped_resu
 
     left = {pid: Path(f"/proc/{pid}/cmdline").read_bytes() for pid in children if alive(pid)}
     assert not left
+
+
+def test_a_report_worker_killed_ends_with_one_line_and_writes_nothing(tmp_path, shipped_results):
+    """A worker process killed mid-report (the OOM killer, say): one line naming the file
+    whose page it drew, exit code 2, no site and no temporary directory."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    paths = [shipped_results[k] for k in ("arm_lift", "shelf", "throw", "weight_lift")]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "biooc", "report", *map(str, paths), "-o", str(tmp_path / "site"),
+         "--workers", "2"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    deadline, workers = time.monotonic() + 60, []
+    while time.monotonic() < deadline and not workers:
+        time.sleep(0.05)
+        children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
+        workers = [
+            pid for pid in children
+            if b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes()
+        ]  # fmt: skip
+    assert workers, "no worker was started"
+    time.sleep(1.0)  # inside its first page
+    os.kill(int(workers[0]), signal.SIGKILL)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == ResultError.exit_code, err
+    assert "Traceback" not in err
+    assert "worker process died" in err.strip().splitlines()[-1]
+    assert sorted(p.name for p in tmp_path.iterdir()) == []

@@ -141,6 +141,7 @@ def _pages(jobs: list[tuple[str, str, str | None]], workers: int):
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
 
     from biooc._threads import init_worker
 
@@ -151,8 +152,12 @@ def _pages(jobs: list[tuple[str, str, str | None]], workers: int):
     )
     try:
         futures = [pool.submit(_result_page, *job) for job in jobs]
-        for fut in futures:
-            yield fut.result()
+        for fut, (path, _, _) in zip(futures, jobs, strict=True):
+            try:
+                yield fut.result()
+            except BrokenProcessPool:
+                msg = f"{path}: the report's worker process died (killed, or out of memory)"
+                raise ResultError(msg) from None
     except BaseException:  # Ctrl-C, a failed page, or the consumer stopped: stop the workers
         for proc in list((getattr(pool, "_processes", None) or {}).values()):
             proc.terminate()
