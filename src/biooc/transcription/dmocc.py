@@ -326,7 +326,11 @@ def transcribe(problem: OptimalControlProblem, nodes: NodeFunctions | None = Non
         # would make the constraint Jacobian rank-deficient there (LICQ fails, the multipliers
         # are not unique): steering's round-off starts (1e-9) then ran 1 in 5 into 3000
         # iterations, and its compare task with the jerk term at weight 0 took 1412
-        on = range(1, N) if circle_implied_at_end(circ, points) else all_nodes
+        # (not with a 2-dof arm's normal equations, which need not reach the target)
+        implied = circle_implied_at_end(circ, points) and not final_points_as_normal_equations(
+            problem
+        )
+        on = range(1, N) if implied else all_nodes
         b.add("circle", f_circ, [q(on), *shared], len(on), 0, 0, 1)
     for hs in problem.half_spaces:
         cols = selected_nodes(hs.nodes, N)
