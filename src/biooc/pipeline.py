@@ -99,7 +99,7 @@ def _fields_repr(problem, skip: tuple[str, ...]) -> str:
             from biooc.transcription.dmocc import circle_implied_at_end
 
             # the targets are parameters, but whether one lies on a circle is structure
-            on_circle = [circle_implied_at_end(c, value) for c in problem.circles]
+            on_circle = [circle_implied_at_end(problem, c) for c in problem.circles]
             value = [(fp.body, _canonical(fp.point)) for fp in value] + on_circle
         elif f.name == "dt":
             value = value is not None

@@ -143,7 +143,7 @@ def _pages(jobs: list[tuple[str, str, str | None]], workers: int):
     from concurrent.futures import ProcessPoolExecutor
     from concurrent.futures.process import BrokenProcessPool
 
-    from biooc._threads import init_worker
+    from biooc._threads import init_worker, stop_pool
 
     pool = ProcessPoolExecutor(
         max_workers=min(workers, len(jobs)),
@@ -159,9 +159,7 @@ def _pages(jobs: list[tuple[str, str, str | None]], workers: int):
                 msg = f"{path}: the report's worker process died (killed, or out of memory)"
                 raise ResultError(msg) from None
     except BaseException:  # Ctrl-C, a failed page, or the consumer stopped: stop the workers
-        for proc in list((getattr(pool, "_processes", None) or {}).values()):
-            proc.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
+        stop_pool(pool)
         raise
     pool.shutdown(wait=True)
 

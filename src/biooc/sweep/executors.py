@@ -19,8 +19,9 @@ from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
+from biooc._threads import init_worker, stop_pool
 from biooc.sweep.spec import SweepError
-from biooc.sweep.tasks import Task, TaskOutcome, init_worker, run_task
+from biooc.sweep.tasks import Task, TaskOutcome, run_task
 
 __all__ = ["DaskExecutor", "LocalExecutor", "default_workers", "make_executor"]
 
@@ -110,10 +111,7 @@ class LocalExecutor:
     def close(self) -> None:
         """Stop the pool, terminating workers that are still solving."""
         if self._pool is not None:
-            # the pool has no public way to stop a running task; its processes are known
-            for proc in list((getattr(self._pool, "_processes", None) or {}).values()):
-                proc.terminate()
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            stop_pool(self._pool)
             self._pool = None
 
 

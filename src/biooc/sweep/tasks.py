@@ -154,15 +154,6 @@ def expand_sweep(spec) -> list[Task]:
     return tasks
 
 
-def init_worker() -> None:
-    """Set up a local pool's worker process: one BLAS/OpenMP thread (the workers already use
-    every core, and results must not depend on a machine's thread count), and Ctrl-C left to
-    the client, which stops the pool (:func:`biooc._threads.init_worker`)."""
-    from biooc._threads import init_worker as init
-
-    init()
-
-
 def run_task(task: Task) -> TaskOutcome:
     """Load, build, solve and write one task on a worker; never raises for a failing task.
 

@@ -326,11 +326,7 @@ def transcribe(problem: OptimalControlProblem, nodes: NodeFunctions | None = Non
         # would make the constraint Jacobian rank-deficient there (LICQ fails, the multipliers
         # are not unique): steering's round-off starts (1e-9) then ran 1 in 5 into 3000
         # iterations, and its compare task with the jerk term at weight 0 took 1412
-        # (not with a 2-dof arm's normal equations, which need not reach the target)
-        implied = circle_implied_at_end(circ, points) and not final_points_as_normal_equations(
-            problem
-        )
-        on = range(1, N) if implied else all_nodes
+        on = range(1, N) if circle_implied_at_end(problem, circ) else all_nodes
         b.add("circle", f_circ, [q(on), *shared], len(on), 0, 0, 1)
     for hs in problem.half_spaces:
         cols = selected_nodes(hs.nodes, N)
@@ -417,10 +413,14 @@ def _normal_offsets(chain, points: list[ca.Function]) -> ca.Function:
     return ca.Function("final_points_normal", [q, *rhos, target], [ca.mtimes(JP.T, e)])
 
 
-def circle_implied_at_end(circ, points) -> bool:
+def circle_implied_at_end(problem: OptimalControlProblem, circ) -> bool:
     """True when a final point target of the circle's body point lies on the circle (to
-    1e-9 m), so that the final point equations imply the circle's at node N."""
-    for fp in points:
+    1e-9 m), so that the final point equations imply the circle's at node N; not with a
+    2-dof arm's normal equations, which need not reach the target. (Structure: the targets
+    are NLP parameters, this is not; :func:`biooc.pipeline.structure_key` keys on it.)"""
+    if final_points_as_normal_equations(problem):
+        return False
+    for fp in problem.final_points:
         if fp.body != circ.body or not np.allclose(fp.point, circ.point, rtol=0, atol=1e-12):
             continue
         offset = np.asarray(fp.target, float) - np.asarray(circ.center, float)
