@@ -344,7 +344,7 @@ def report(
 ) -> None:
     """Summarise result files and build a static report site (index, one page per result with
     figures and a 3D view, a comparison page per scenario); works offline from file://. The
-    result pages' figures are drawn on ``--workers`` local processes."""
+    result pages' figures are drawn on --workers local processes."""
     from biooc.run.report import report_results
 
     _check_workers(workers, None)
