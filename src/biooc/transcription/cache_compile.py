@@ -20,6 +20,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from biooc.transcription.cache_split import split_source
 from biooc.transcription.cache_store import (
     FORMAT,
     cache_dir,
@@ -35,10 +36,15 @@ from biooc.transcription.cache_store import (
 COMPILE_FLAGS = ("-shared", "-fPIC")
 
 OPTIMISE_BELOW_BYTES = 1_500_000
-"""C files up to this size are compiled with -O1, larger ones with -O0: gcc's time and memory
-grow faster than linearly with a function's size (the Hessian of a muscle model's DEL is
-~4 MB of C: 41 s and 1.4 GB at -O1, 11 s and 0.9 GB at -O0), and -O0 code still evaluates
-it 5x faster than CasADi's virtual machine (-O1: 13x)."""
+"""C files up to this size are compiled as CasADi writes them, with -O1. In larger ones the
+long functions are split into chunk functions (:mod:`biooc.transcription.cache_split`) and
+compiled with :data:`SPLIT_OPTIMISATION`: gcc's time and memory grow faster than linearly with
+a function's size (shelf's DEL, 6.6 MB of C with a Hessian of 200,000 statements: 86 s and
+2.6 GB at -O1, 26.5 s and 1.9 GB at -O0 in one function; split, 42 s and 590 MB at -Og, and
+its Hessian then evaluates 4.9x faster than CasADi's virtual machine, against 3.7x at -O0 in
+one function). A large file the splitter does not know is compiled with -O0 as it is."""
+
+SPLIT_OPTIMISATION = "-Og"
 
 COMPILE_MODES = ("background", "wait", "off")
 
@@ -199,10 +205,12 @@ class CompilerStoppedError(RuntimeError):
 
 
 def _compile_library(tmp: Path, functions: list[ca.Function], cc: str, max_bytes: int):
-    """Generate C for ``functions`` in ``tmp``, compile it to ``tmp/functions.so`` (-O1, -O0
-    above :data:`OPTIMISE_BELOW_BYTES`) and check every function against its SX at random
-    inputs. Returns the flags used, or None where the C exceeds ``max_bytes`` or the compiler
-    or the check fails; raises :class:`CompilerStoppedError` for a compiler stopped by a signal."""
+    """Generate C for ``functions`` in ``tmp``, compile it to ``tmp/functions.so`` (-O1; above
+    :data:`OPTIMISE_BELOW_BYTES` its long functions split and :data:`SPLIT_OPTIMISATION`) and
+    check every function against its SX at random inputs. Returns the compiled entry's
+    metadata (``flags``, ``split_functions``: how many functions were split), or None where
+    the C exceeds ``max_bytes`` or the compiler or the check fails; raises
+    :class:`CompilerStoppedError` for a compiler stopped by a signal."""
     cg = ca.CodeGenerator("functions.c", {"with_header": False})
     for f in functions:
         cg.add(f)
@@ -211,7 +219,15 @@ def _compile_library(tmp: Path, functions: list[ca.Function], cc: str, max_bytes
     size = source.stat().st_size
     if size > max_bytes:
         return None
-    flags = ["-O1" if size <= OPTIMISE_BELOW_BYTES else "-O0", *COMPILE_FLAGS]
+    split = 0
+    if size <= OPTIMISE_BELOW_BYTES:
+        level = "-O1"
+    else:
+        text, split = split_source(source.read_text())
+        if split:
+            source.write_text(text)
+        level = SPLIT_OPTIMISATION if split else "-O0"
+    flags = [level, *COMPILE_FLAGS]
     proc = subprocess.run(
         [cc, *flags, "-o", str(lib), str(source), "-lm"],
         capture_output=True,
@@ -225,7 +241,7 @@ def _compile_library(tmp: Path, functions: list[ca.Function], cc: str, max_bytes
     rng = np.random.default_rng(0)
     if not all(_matches(f, ca.external(f.name(), str(lib)), rng) for f in functions):
         return None
-    return flags
+    return {"flags": flags, "split_functions": split}
 
 
 SMALL_FUNCTION_BYTES = 400_000
@@ -283,9 +299,9 @@ def compiled_function(fn: ca.Function) -> ca.Function:
     tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-f-", dir=root))
     plain = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-p-", dir=root))
     try:
-        flags = _compile_library(tmp, [fn], cc, SMALL_FUNCTION_BYTES)
-        if flags is not None:
-            write_meta(tmp, key, "compiled", "functions.so", flags=flags, compiler=cc, name=name)
+        built = _compile_library(tmp, [fn], cc, SMALL_FUNCTION_BYTES)
+        if built is not None:
+            write_meta(tmp, key, "compiled", "functions.so", **built, compiler=cc, name=name)
             (plain / "function.casadi").write_text(fn.serialize())
             write_meta(plain, key, "function", "function.casadi", name=name)
             install_entry(plain, root / key)
@@ -327,11 +343,11 @@ def compile_entry(root: Path, key: str) -> bool:
         with contextlib.suppress(ValueError):
             previous[sig] = signal.signal(sig, stop)
     try:
-        flags = _compile_library(tmp, list(base.functions().values()), cc, MAX_SOURCE_BYTES)
-        if flags is None:
+        built = _compile_library(tmp, list(base.functions().values()), cc, MAX_SOURCE_BYTES)
+        if built is None:
             return False
-        write_meta(tmp, key, "compiled", "functions.so", flags=flags,
-                    compiler=cc, name=base.value.name())  # fmt: skip
+        write_meta(tmp, key, "compiled", "functions.so", **built,
+                   compiler=cc, name=base.value.name())  # fmt: skip
         installed = install_entry(tmp, root / f"{key}.compiled")
         return installed or (root / f"{key}.compiled").is_dir()
     except (KeyboardInterrupt, OSError, RuntimeError):

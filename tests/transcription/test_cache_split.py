@@ -1,0 +1,111 @@
+"""Splitting generated C into chunk functions (biooc.transcription.cache_split): the split
+source compiles to the same function, and what the splitter does not know stays as it is."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from biooc.transcription import cache, cache_compile, cache_split, cache_store
+
+needs_cc = pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
+
+
+def _long_function(n: int = 400) -> ca.Function:
+    """An SX function of a few thousand statements whose variables live across many lines
+    (CasADi reuses its locals), with two outputs written all along the body."""
+    x, y = ca.SX.sym("x", 7), ca.SX.sym("y", 3)
+    keep, a, b = [], x[0], y[0]
+    for k in range(n):
+        a = (
+            ca.sin(a * x[k % 7] + b) + ca.sqrt(1 + y[k % 3] ** 2) * keep[k // 2]
+            if keep
+            else ca.cos(a + b)
+        )
+        b = b * 0.5 + ca.tanh(a - x[(3 * k) % 7])
+        keep.append(a)
+    outs = [ca.vertcat(*keep[::7]), ca.vertcat(a * b, *keep[1::11])]
+    return ca.Function("long_xs", [x, y], outs)
+
+
+def _generate(tmp_path, functions) -> str:
+    cg = ca.CodeGenerator("functions.c", {"with_header": False})
+    for f in functions:
+        cg.add(f)
+    cg.generate(str(tmp_path) + "/")
+    return (tmp_path / "functions.c").read_text()
+
+
+def _compile(tmp_path, text: str, name: str) -> str:
+    src, lib = tmp_path / f"{name}.c", tmp_path / f"{name}.so"
+    src.write_text(text)
+    cc = cache_compile.compiler()
+    subprocess.run([cc, "-Og", "-shared", "-fPIC", "-o", str(lib), str(src), "-lm"], check=True)
+    return str(lib)
+
+
+@needs_cc
+def test_the_split_source_compiles_to_the_same_function(tmp_path):
+    fn = _long_function()
+    jac = fn.jacobian()  # a second function in the same file, also long
+    text = _generate(tmp_path, [fn, jac])
+    split, n = cache_split.split_source(text, statements=50)
+    assert n == 2
+    assert len(re.findall(r"noinline\)\) void casadi_f\d+_c\d+\(", split)) > 20
+    lib = _compile(tmp_path, split, "split")
+    rng = np.random.default_rng(0)
+    for f in (fn, jac):
+        ext = ca.external(f.name(), lib)
+        sz_w = ext.sz_w()
+        assert sz_w > 0  # the chunks' slots, which CasADi's external allocates
+        for _ in range(5):
+            args = [rng.uniform(-2, 2, f.size_in(i)) for i in range(f.n_in())]
+            for want, got in zip(f.call(args), ext.call(args), strict=True):
+                assert np.array_equal(np.asarray(want), np.asarray(got))
+
+
+def test_short_functions_and_unknown_code_are_left_as_they_are(tmp_path):
+    fn = _long_function(20)
+    text = _generate(tmp_path, [fn])
+    assert cache_split.split_source(text, statements=10_000) == (text, 0)
+    # a statement of a kind the splitter does not know (here: a call) keeps the function whole
+    odd = text.replace("  return 0;\n}", "  casadi_unknown(w);\n  return 0;\n}", 1)
+    assert cache_split.split_source(odd, statements=10) == (odd, 0)
+    # a second caller of the function: its work vector would not be sized, nothing is split
+    call = "casadi_f0(arg, res, 0, 0, 0)"
+    twice = f"{text}\nint other(const casadi_real** arg, casadi_real** res) {{ return {call}; }}\n"
+    assert cache_split.split_source(twice, statements=10) == (twice, 0)
+
+
+@needs_cc
+def test_a_large_entry_is_compiled_split_and_checked(root_split, monkeypatch):
+    """Through the cache's compiler: above OPTIMISE_BELOW_BYTES the long functions are split,
+    compiled with SPLIT_OPTIMISATION, checked and recorded in the entry's metadata."""
+    monkeypatch.setattr(cache_compile, "OPTIMISE_BELOW_BYTES", 0)
+    monkeypatch.setattr(cache_split, "CHUNK_STATEMENTS", 40)
+    fn = _long_function(60)
+    built = cache.derivatives(fn, 1)
+    key = cache_store.entry_key(fn, 1)
+    assert cache_compile.compile_entry(root_split, key)
+    meta = cache_store.read_meta(root_split / f"{key}.compiled", key, "compiled")
+    assert meta["split_functions"] >= 2 and meta["flags"][0] == cache_compile.SPLIT_OPTIMISATION
+    compiled = cache.derivatives(fn, 1)
+    assert compiled.source == "compiled"
+    rng = np.random.default_rng(1)
+    for role, f in built.functions().items():
+        g = compiled.functions()[role]
+        args = [rng.uniform(-1, 1, f.size_in(i)) for i in range(f.n_in())]
+        for x, y in zip(f.call(args), g.call(args), strict=True):
+            assert np.allclose(np.asarray(x), np.asarray(y), rtol=1e-13, atol=1e-14)
+
+
+@pytest.fixture
+def root_split(tmp_path, monkeypatch):
+    monkeypatch.setenv("BIOOC_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("BIOOC_CACHE", "on")
+    monkeypatch.setenv("BIOOC_COMPILE", "off")
+    return tmp_path / "cache"
