@@ -40,9 +40,9 @@ OPTIMISE_BELOW_BYTES = 1_500_000
 long functions are split into chunk functions (:mod:`biooc.transcription.cache_split`) and
 compiled with :data:`SPLIT_OPTIMISATION`: gcc's time and memory grow faster than linearly with
 a function's size (shelf's DEL, 6.6 MB of C with a Hessian of 200,000 statements: 86 s and
-2.6 GB at -O1, 26.5 s and 1.9 GB at -O0 in one function; split, 42 s and 590 MB at -Og, and
-its Hessian then evaluates 4.9x faster than CasADi's virtual machine, against 3.7x at -O0 in
-one function). A large file the splitter does not know is compiled with -O0 as it is."""
+2.6 GB at -O1, 26.5 s and 1.9 GB at -O0 in one function; split, 33 s and 640 MB at -Og, and
+its Hessian then evaluates about 20 % faster than at -O0 in one function). A large file the
+splitter does not know is compiled with -O0 as it is."""
 
 SPLIT_OPTIMISATION = "-Og"
 
@@ -107,8 +107,8 @@ def _alive(pid: int) -> bool:
 
 def spawn_compiler(root: Path) -> None:
     """Start the background compiler unless one runs: a detached, low-priority process that
-    compiles every uncompiled entry, one at a time (a compiler takes about 1 GB on the largest
-    node functions), and exits when none is left. It outlives this process; its lock and
+    compiles every uncompiled entry, one at a time (a compiler takes up to about 650 MB on the
+    largest node functions), and exits when none is left. It outlives this process; its lock and
     temporary directories make it safe to stop at any moment."""
     lock = root / ".lock-compiler"
     try:

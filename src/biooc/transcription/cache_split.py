@@ -22,11 +22,12 @@ from __future__ import annotations
 import itertools
 import re
 
-CHUNK_STATEMENTS = 500
+CHUNK_STATEMENTS = 200
 """Statements per chunk function. On the largest entry (shelf's DEL, 6.6 MB of C, 2026-12-24,
-gcc 12.2): one function at -O0 1,884 MB and 26.5 s; 500-statement chunks at -Og 590 MB and
-41 s, and their Hessian 15 % faster than the one function at -O0 (2,000-statement chunks at
--O0: 567 MB and 15.8 s, 25 % slower)."""
+gcc 12.2, 2 cores): one function at -O0 1,884 MB and 26.5 s; chunks of 200 statements at -Og
+640 MB and 33 s (500: 590 MB and 42 s; 100: 720 MB and 31 s), and its Hessian about 20 %
+faster than the one function at -O0 (2,000-statement chunks at -O0: 580 MB and 17 s, but
+25-45 % slower)."""
 
 _SIGNATURE = (
     r"\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\)"
