@@ -3,8 +3,13 @@ source compiles to the same function, and what the splitter does not know stays 
 
 from __future__ import annotations
 
+import os
 import re
+import signal
 import subprocess
+import sys
+import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -101,6 +106,88 @@ def test_a_large_entry_is_compiled_split_and_checked(root_split, monkeypatch):
         args = [rng.uniform(-1, 1, f.size_in(i)) for i in range(f.n_in())]
         for x, y in zip(f.call(args), g.call(args), strict=True):
             assert np.allclose(np.asarray(x), np.asarray(y), rtol=1e-13, atol=1e-14)
+
+
+@needs_cc
+def test_the_chunks_compile_as_files_of_their_own_in_parallel(tmp_path, monkeypatch):
+    """Split over several translation units, compiled two at a time and linked: the same
+    function; a prelude with anything but macros and helpers keeps one file."""
+    monkeypatch.setattr(cache_compile, "OPTIMISE_BELOW_BYTES", 0)
+    monkeypatch.setattr(cache_split, "CHUNK_STATEMENTS", 40)
+    monkeypatch.setattr(cache_split, "PART_BYTES", 4000)
+    fn = _long_function(120)
+    functions = [fn, fn.jacobian()]
+    built = cache_compile._compile_library(tmp_path, functions, cache_compile.compiler(), 10**8, 2)
+    assert built is not None and built["files"] > 3 and built["split_functions"] == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["functions.so"]  # sources gone
+    rng = np.random.default_rng(2)
+    for f in functions:
+        ext = ca.external(f.name(), str(tmp_path / "functions.so"))
+        args = [rng.uniform(-2, 2, f.size_in(i)) for i in range(f.n_in())]
+        for want, got in zip(f.call(args), ext.call(args), strict=True):
+            assert np.array_equal(np.asarray(want), np.asarray(got))
+    text, _ = cache_split.split_source(_generate(tmp_path, [fn]), 40)
+    assert cache_split.split_files(text) is not None
+    odd = text.replace("/* Symbol visibility", "double global_state = 0;\n/* Symbol visibility", 1)
+    assert cache_split.split_files(odd) is None
+
+
+_COMPILE_SPLIT = """
+import sys
+from pathlib import Path
+sys.path.insert(0, {tests!r})
+from test_cache_split import _long_function
+from biooc.transcription import cache, cache_compile, cache_split, cache_store
+cache_compile.OPTIMISE_BELOW_BYTES = 0
+cache_split.CHUNK_STATEMENTS = 40
+cache_split.PART_BYTES = 4000
+fn = _long_function(120)
+cache.derivatives(fn, 1)
+print("ready", flush=True)
+ok = cache_compile.compile_entry(cache_store.cache_dir(), cache_store.entry_key(fn, 1), 2)
+sys.exit(0 if ok else 1)
+"""
+
+
+@needs_cc
+def test_ctrl_c_while_the_files_compile_stops_every_compiler_and_leaves_nothing(
+    root_split, tmp_path
+):
+    pids = tmp_path / "pids"
+    pids.mkdir()
+    slow = tmp_path / "slowcc"  # each compiler starts a child (as gcc starts cc1), noted
+    cc = cache_compile.compiler()
+    slow.write_text(f'#!/bin/sh\nsleep 60 &\necho > {pids}/$!\nwait $!\nexec {cc} "$@"\n')
+    slow.chmod(0o755)
+    env = dict(os.environ, CC=str(slow))
+    code = _COMPILE_SPLIT.format(tests=str(Path(__file__).parent))
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True
+    )
+    assert proc.stdout.readline().strip() == "ready"
+    deadline = time.monotonic() + 60
+    while len(list(pids.iterdir())) < 2:  # two compilers at once
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 1
+    proc.stdout.close()
+    for p in pids.iterdir():  # the compilers' children too: stopped with their group
+        deadline = time.monotonic() + 10
+        while _alive(int(p.name)):
+            assert time.monotonic() < deadline, "a compiler's child outlived the Ctrl-C"
+            time.sleep(0.05)
+    assert not [p for p in root_split.iterdir() if p.name.endswith(".compiled")]
+    assert not [p for p in root_split.iterdir() if p.name.startswith(".")]
+
+
+def _alive(pid: int) -> bool:
+    """Whether the process runs (a zombie, which its new parent reaps, does not)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
 
 
 @pytest.fixture

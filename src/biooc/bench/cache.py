@@ -26,14 +26,46 @@ def _timed_command(args: list[str], env: dict) -> tuple[float, float, int]:
     return time.perf_counter() - start, usage.ru_maxrss / 1024, proc.returncode
 
 
+def _stop_background_compiler(cache: Path) -> None:
+    """Stop the background compiler a cold run left in ``cache`` (it is safe to stop at any
+    moment) and wait until it is gone."""
+    import os
+    import signal
+
+    pid = 0
+    for _ in range(50):  # the detached compiler takes its lock a moment after it starts
+        try:
+            pid = int((cache / ".lock-compiler").read_text().strip() or "0")
+        except (OSError, ValueError):
+            pid = 0
+        if pid:
+            break
+        time.sleep(0.1)
+    if not pid:
+        return
+    try:
+        os.kill(pid, signal.SIGTERM)
+    except OSError:
+        return
+    for _ in range(300):
+        try:
+            os.kill(pid, 0)
+        except OSError:
+            return
+        time.sleep(0.1)
+
+
 def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
     """Whole ``biooc solve`` commands per scenario, each in a fresh process: without the cache
-    (everything built), cold (an empty cache: built, then compiled before the solve,
-    ``BIOOC_COMPILE=wait``) and warm (the compiled cache filled by the cold run). Per run:
+    (everything built), cold as by default (an empty cache: built and solved uncompiled while
+    the compiler starts in the background, which is then stopped), cold with
+    ``BIOOC_COMPILE=wait`` (an empty cache: built, then compiled before the solve) and warm
+    (the compiled cache filled by that run). Per run:
     the whole command; from the result file construction (the transcription, its derivatives
     and the Ipopt solver: in a warm run the cached start), compilation and Ipopt's wall time;
     the rest (imports, loading, the guess, checks, writing); iterations, objective and peak
-    memory of the solve process (the compiler's not counted)."""
+    memory of the solve process and the processes it waited for (with ``wait``, the C
+    compiler; not the background compiler)."""
     import os
     import sys
     import tempfile
@@ -51,13 +83,17 @@ def cache_table(names=CACHE_SCENARIOS, steps: dict | None = None) -> list[dict]:
             if steps and name in steps:
                 cmd += ["--nodes", str(steps[name])]
             runs = (
-                ("uncached", {"BIOOC_CACHE": "off"}),
-                ("cold", {"BIOOC_COMPILE": "wait"}),
-                ("warm", {"BIOOC_COMPILE": "wait"}),
+                ("uncached", "cache", {"BIOOC_CACHE": "off"}),
+                ("cold_background", "background", {"BIOOC_COMPILE": "background"}),
+                ("cold", "cache", {"BIOOC_COMPILE": "wait"}),
+                ("warm", "cache", {"BIOOC_COMPILE": "wait"}),
             )
-            for label, extra in runs:
-                env = dict(os.environ, BIOOC_CACHE_DIR=str(Path(tmp) / "cache"), **extra)
+            for label, cache_name, extra in runs:
+                cache = Path(tmp) / cache_name
+                env = dict(os.environ, BIOOC_CACHE_DIR=str(cache), **extra)
                 wall, mem, code = _timed_command(cmd, env)
+                if label == "cold_background":
+                    _stop_background_compiler(cache)  # not to share the cores with the next runs
                 row = {"scenario": name, "run": label, "exit_code": code,
                        "whole_command_s": wall, "peak_memory_MB": mem}  # fmt: skip
                 if out.is_file():

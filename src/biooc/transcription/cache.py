@@ -45,6 +45,7 @@ import casadi as ca
 from biooc.transcription.cache_compile import (
     compile_all,
     compile_entry,
+    compile_jobs,
     compile_mode,
     compiler,
     spawn_compiler,
@@ -91,7 +92,7 @@ def derivatives(fn: ca.Function, n_parts: int, split=None) -> NodeDerivatives:
     if mode == "wait":
         start = time.perf_counter()
         try:
-            compile_entry(root, key)
+            compile_entry(root, key, compile_jobs())
         finally:
             COMPILE_SECONDS[0] += time.perf_counter() - start
         return load_compiled(root, key, fn) or found

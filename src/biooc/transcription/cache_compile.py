@@ -15,12 +15,13 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from biooc.transcription.cache_split import split_source
+from biooc.transcription.cache_split import split_files, split_source
 from biooc.transcription.cache_store import (
     FORMAT,
     cache_dir,
@@ -204,13 +205,18 @@ class CompilerStoppedError(RuntimeError):
     """The C compiler was stopped by a signal: no verdict on the function."""
 
 
-def _compile_library(tmp: Path, functions: list[ca.Function], cc: str, max_bytes: int):
-    """Generate C for ``functions`` in ``tmp``, compile it to ``tmp/functions.so`` (-O1; above
-    :data:`OPTIMISE_BELOW_BYTES` its long functions split and :data:`SPLIT_OPTIMISATION`) and
-    check every function against its SX at random inputs. Returns the compiled entry's
-    metadata (``flags``, ``split_functions``: how many functions were split), or None where
-    the C exceeds ``max_bytes`` or the compiler or the check fails; raises
-    :class:`CompilerStoppedError` for a compiler stopped by a signal."""
+def _compile_library(
+    tmp: Path, functions: list[ca.Function], cc: str, max_bytes: int, jobs: int = 1
+):
+    """Generate C for ``functions`` in ``tmp``, compile it to ``tmp/functions.so`` and check
+    every function against its SX at random inputs. Up to :data:`OPTIMISE_BELOW_BYTES` the C
+    is compiled as CasADi writes it, with -O1; above, its long functions are split into chunk
+    functions, which go to files of their own (:func:`.cache_split.split_files`), compiled
+    with :data:`SPLIT_OPTIMISATION`, ``jobs`` at a time, and linked (one file where that
+    fails). Returns the compiled entry's metadata (``flags``, ``split_functions``:
+    how many functions were split, ``files``: translation units), or None where the C exceeds
+    ``max_bytes`` or the compiler or the check fails; raises :class:`CompilerStoppedError`
+    for a compiler stopped by a signal."""
     cg = ca.CodeGenerator("functions.c", {"with_header": False})
     for f in functions:
         cg.add(f)
@@ -219,29 +225,92 @@ def _compile_library(tmp: Path, functions: list[ca.Function], cc: str, max_bytes
     size = source.stat().st_size
     if size > max_bytes:
         return None
-    split = 0
+    split, files = 0, 1
     if size <= OPTIMISE_BELOW_BYTES:
         level = "-O1"
     else:
         text, split = split_source(source.read_text())
-        if split:
-            source.write_text(text)
         level = SPLIT_OPTIMISATION if split else "-O0"
+        separate = split_files(text) if split else None
+        if separate is not None and _compile_files(tmp, separate, cc, level, lib, jobs):
+            files = 1 + len(separate[1])
+        elif split:
+            source.write_text(text)
     flags = [level, *COMPILE_FLAGS]
-    proc = subprocess.run(
-        [cc, *flags, "-o", str(lib), str(source), "-lm"],
-        capture_output=True,
-        preexec_fn=_limit_memory,
-    )
-    if proc.returncode < 0:
-        raise CompilerStoppedError(f"{cc} stopped by signal {-proc.returncode}")
-    if proc.returncode != 0:
+    if files == 1 and not _run_compilers([[cc, *flags, "-o", str(lib), str(source), "-lm"]], 1):
         return None
-    source.unlink()
+    for c in tmp.glob("*.[co]"):
+        c.unlink()
     rng = np.random.default_rng(0)
     if not all(_matches(f, ca.external(f.name(), str(lib)), rng) for f in functions):
         return None
-    return {"flags": flags, "split_functions": split}
+    return {"flags": flags, "split_functions": split, "files": files}
+
+
+def _compile_files(tmp: Path, separate, cc: str, level: str, lib: Path, jobs: int) -> bool:
+    """Compile the main file and the parts of :func:`split_files` to objects, ``jobs`` at a
+    time, and link them into ``lib``; whether that succeeded."""
+    main, parts = separate
+    sources = [tmp / "main.c"] + [tmp / f"part{k:03d}.c" for k in range(len(parts))]
+    for path, text in zip(sources, [main, *parts], strict=True):
+        path.write_text(text)
+    objects = [path.with_suffix(".o") for path in sources]
+    commands = [
+        [cc, level, "-fPIC", "-c", "-o", str(o), str(c)]
+        for c, o in zip(sources, objects, strict=True)
+    ]
+    if not _run_compilers(commands, jobs):
+        return False
+    return _run_compilers([[cc, "-shared", "-o", str(lib), *map(str, objects), "-lm"]], 1)
+
+
+def _run_compilers(commands: list[list[str]], jobs: int) -> bool:
+    """Run the compiler commands, ``jobs`` at a time (each in a process group of its own,
+    under the compiler's memory limit); whether all succeeded. One stopped by a signal raises
+    :class:`CompilerStoppedError`; on any exception (Ctrl-C) the running ones are killed with
+    their process groups."""
+    pending, running = list(commands), []
+    ok = True
+    try:
+        while pending or running:
+            while ok and pending and len(running) < max(jobs, 1):
+                running.append(subprocess.Popen(
+                    pending.pop(0), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                    preexec_fn=_compiler_process,
+                ))  # fmt: skip
+            if not running:
+                break
+            done = [p for p in running if p.poll() is not None]
+            if not done:
+                time.sleep(0.02)
+                continue
+            for p in done:
+                running.remove(p)
+                if p.returncode < 0:
+                    raise CompilerStoppedError(f"{p.args[0]} stopped by signal {-p.returncode}")
+                ok = ok and p.returncode == 0
+        return ok
+    finally:
+        for p in running:  # the driver and its cc1 and as, which would go on without it
+            with contextlib.suppress(OSError):
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
+
+
+def _compiler_process() -> None:
+    """In a compiler child before it runs: a process group of its own (so that it is stopped
+    with everything it starts) and the compiler's memory limit."""
+    with contextlib.suppress(OSError):
+        os.setpgid(0, 0)
+    _limit_memory()
+
+
+def compile_jobs() -> int:
+    """Compilers to run at once when a command waits for them: one per core it may use."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 SMALL_FUNCTION_BYTES = 400_000
@@ -320,10 +389,11 @@ def compiled_function(fn: ca.Function) -> ca.Function:
     return _load_function(root, key, name) or fn
 
 
-def compile_entry(root: Path, key: str) -> bool:
-    """Generate C for the serialised entry ``key``, compile it, check it against the SX
-    functions and install it as ``<key>.compiled``. Returns whether a compiled entry is in
-    place. Stopped at any point (SIGINT, SIGTERM), it leaves no partial entry."""
+def compile_entry(root: Path, key: str, jobs: int = 1) -> bool:
+    """Generate C for the serialised entry ``key``, compile it (``jobs`` compilers at once),
+    check it against the SX functions and install it as ``<key>.compiled``. Returns whether a
+    compiled entry is in place. Stopped at any point (SIGINT, SIGTERM), it leaves no partial
+    entry."""
     cc = compiler()
     base = load_serialized(root, key)
     if cc is None or base is None:
@@ -343,7 +413,8 @@ def compile_entry(root: Path, key: str) -> bool:
         with contextlib.suppress(ValueError):
             previous[sig] = signal.signal(sig, stop)
     try:
-        built = _compile_library(tmp, list(base.functions().values()), cc, MAX_SOURCE_BYTES)
+        functions = list(base.functions().values())
+        built = _compile_library(tmp, functions, cc, MAX_SOURCE_BYTES, jobs)
         if built is None:
             return False
         write_meta(tmp, key, "compiled", "functions.so", **built,

@@ -162,3 +162,50 @@ def _set_work_size(text: str, fn: str, slots: int) -> str | None:
         if n != 1:
             return None
     return text
+
+
+PART_BYTES = 1_500_000
+"""C per translation unit when the chunk functions are compiled as files of their own
+(:func:`split_files`): gcc keeps a whole file's parse in memory, so that one file of chunk
+functions still takes 640 MB for shelf's DEL; in files of about 1.5 MB each compile takes
+about 200 MB (helper measurement, 2026-12-24), and the files compile in parallel."""
+
+_CHUNK_DEFINITION = re.compile(
+    r"^static __attribute__\(\(noinline\)\) void (casadi_f\d+_c\d+)"
+    r"(\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_real\* w\)) \{\n.*?^\}\n",
+    re.S | re.M,
+)
+_CONFIGURATION = "\n/* Configuration this file was compiled with */"
+_PRELUDE_LINE = re.compile(r"^(#|/\*|\}|casadi_real casadi_\w+\(|extern \"C\" \{$)")
+_HIDDEN = '__attribute__((visibility("hidden"))) void '
+
+
+def split_files(text: str, part_bytes: int | None = None) -> tuple[str, list[str]] | None:
+    """The output of :func:`split_source` as one main file, in which the chunk functions are
+    declared, and files of the chunk functions (about ``part_bytes``, default
+    :data:`PART_BYTES`, each), to be compiled on their own and linked into one library; each
+    part has the file's prelude with CasADi's helper functions made static. None where there
+    are no chunk functions or the prelude holds anything but macros, comments and helpers
+    returning ``casadi_real``."""
+    part_bytes = part_bytes or PART_BYTES
+    chunks = list(_CHUNK_DEFINITION.finditer(text))
+    cut = text.find(_CONFIGURATION)
+    if not chunks or cut < 0 or cut > chunks[0].start():
+        return None
+    prelude = text[:cut]
+    for line in prelude.split("\n"):
+        if line and not line[0].isspace() and not _PRELUDE_LINE.match(line):
+            return None
+    prelude = re.sub(r"^casadi_real casadi_", "static casadi_real casadi_", prelude, flags=re.M)
+    closing = '\n#ifdef __cplusplus\n} /* extern "C" */\n#endif\n'
+    parts, current, size = [], [], 0
+    for m in chunks:
+        current.append(m.group(0).replace("static __attribute__((noinline)) void ", _HIDDEN, 1))
+        size += len(m.group(0))
+        if size >= part_bytes:
+            parts.append(prelude + "\n" + "".join(current) + closing)
+            current, size = [], 0
+    if current:
+        parts.append(prelude + "\n" + "".join(current) + closing)
+    main = _CHUNK_DEFINITION.sub(lambda m: f"{_HIDDEN}{m.group(1)}{m.group(2)};\n", text)
+    return main, parts
