@@ -245,3 +245,37 @@ def test_an_interrupt_inside_a_deferred_ipopt_solve_is_raised_after_it():
     assert deferred.returncode == 0, deferred.stderr
     assert deferred.stdout.strip() == "raised interrupted (SIGINT)"
     assert deferred.stderr == ""
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_while_solve_waits_for_the_compiler_stops_the_command(tmp_path, sig, code):
+    """With ``BIOOC_COMPILE=wait`` the compilers run in process groups of their own, so the
+    signal reaches biooc only: the compiler stops them, cleans up, leaves no verdict, and
+    raises the signal again for the command, which stops as anywhere else (it used to
+    solve on, uncompiled)."""
+    import os
+
+    from biooc.transcription import cache_compile
+
+    if cache_compile.compiler() is None:
+        pytest.skip("needs a C compiler")
+    slow = tmp_path / "slowcc"
+    slow.write_text(f'#!/bin/sh\nsleep 60\nexec {cache_compile.compiler()} "$@"\n')
+    slow.chmod(0o755)
+    root, out = tmp_path / "cache", tmp_path / "reach.h5"
+    env = dict(os.environ, CC=str(slow), BIOOC_COMPILE="wait", BIOOC_CACHE_DIR=str(root))
+    scenario = Path(__file__).resolve().parents[2] / "scenarios" / "reach.yaml"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "biooc", "solve", str(scenario), "-o", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not root.is_dir() or not any(p.name.startswith(".tmp-") for p in root.iterdir()):
+        assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    time.sleep(0.5)  # the compiler runs
+    took, _, err = _signal_and_time(proc, sig)
+    assert took < LIMIT_S, err
+    assert_one_line_error(proc, code, err)
+    assert not out.exists() and not leftovers(tmp_path)
+    assert not [p.name for p in root.iterdir() if p.name.startswith(".")]  # no verdict, no temp

@@ -256,3 +256,52 @@ def test_the_cache_keeps_to_its_size_limit_dropping_the_least_recently_used(root
     kept = {e.key for e in cache_store.entries(root)}
     assert cache_store.entry_key(fns[1], 2) not in kept  # the least recently used went
     assert {cache_store.entry_key(fns[0], 2), cache_store.entry_key(fns[2], 2)} == kept
+
+
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
+def test_a_refused_entry_is_remembered_and_not_tried_again(root, monkeypatch):
+    """An entry the compiler refuses (here: too large) is remembered in ``wait`` mode too,
+    so that later commands do not generate its C again (throw's DEL, above the limit, cost
+    every warm command 1.2 s)."""
+    monkeypatch.setenv("BIOOC_COMPILE", "wait")
+    monkeypatch.setattr(cache_compile, "MAX_SOURCE_BYTES", 10)
+    monkeypatch.setattr(cache_compile, "MAX_SPLIT_BYTES", 0)
+    fn = _node_function()
+    assert cache.derivatives(fn, 2).source == "built"
+    key = cache_store.entry_key(fn, 2)
+    assert (root / f".failed-{key}").exists()
+
+    def generate(*args, **kwargs):
+        raise AssertionError("C generated again for a refused entry")
+
+    monkeypatch.setattr(cache_compile, "_compile_library", generate)
+    assert cache.derivatives(fn, 2).source == "cache"
+    assert cache_compile.compile_all(root) == 0
+
+
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
+def test_a_background_compiler_stopped_mid_entry_leaves_no_verdict(root, tmp_path):
+    """SIGTERM while the background compiler compiles: no partial entry and no failure
+    remembered (it used to mark the entry failed, so that it was never compiled), and the
+    next compiler compiles it."""
+    fn = _node_function()
+    cache.derivatives(fn, 2)
+    key = cache_store.entry_key(fn, 2)
+    slow = tmp_path / "slowcc"
+    slow.write_text(f'#!/bin/sh\nsleep 30\nexec {cache_compile.compiler()} "$@"\n')
+    slow.chmod(0o755)
+    env = dict(os.environ, CC=str(slow))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "biooc.transcription.cache", "compile-all"], env=env
+    )
+    deadline = time.monotonic() + 60
+    while not any(p.name.startswith(".tmp-") for p in root.iterdir()):
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 0
+    assert not [p.name for p in root.iterdir() if p.name.startswith(".")]
+    assert not (root / f"{key}.compiled").exists()
+    assert cache_compile.compile_all(root) == 1
+    assert cache.derivatives(fn, 2).source == "compiled"

@@ -117,7 +117,8 @@ def test_the_chunks_compile_as_files_of_their_own_in_parallel(tmp_path, monkeypa
     monkeypatch.setattr(cache_split, "PART_BYTES", 4000)
     fn = _long_function(120)
     functions = [fn, fn.jacobian()]
-    built = cache_compile._compile_library(tmp_path, functions, cache_compile.compiler(), 10**8, 2)
+    cc = cache_compile.compiler()
+    built = cache_compile._compile_library(tmp_path, functions, cc, 10**8, 2, 10**8)
     assert built is not None and built["files"] > 3 and built["split_functions"] == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["functions.so"]  # sources gone
     rng = np.random.default_rng(2)
@@ -144,7 +145,10 @@ cache_split.PART_BYTES = 4000
 fn = _long_function(120)
 cache.derivatives(fn, 1)
 print("ready", flush=True)
-ok = cache_compile.compile_entry(cache_store.cache_dir(), cache_store.entry_key(fn, 1), 2)
+try:
+    ok = cache_compile.compile_entry(cache_store.cache_dir(), cache_store.entry_key(fn, 1), 2)
+except KeyboardInterrupt:  # raised again, once the compiler cleaned up, for this handler
+    sys.exit(3)
 sys.exit(0 if ok else 1)
 """
 
@@ -170,7 +174,7 @@ def test_ctrl_c_while_the_files_compile_stops_every_compiler_and_leaves_nothing(
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
-    assert proc.wait(timeout=60) == 1
+    assert proc.wait(timeout=60) == 3
     proc.stdout.close()
     for p in pids.iterdir():  # the compilers' children too: stopped with their group
         deadline = time.monotonic() + 10

@@ -100,13 +100,21 @@ def derivatives(fn: ca.Function, n_parts: int, split=None) -> NodeDerivatives:
     return found
 
 
+def _stop(signum, frame):
+    raise KeyboardInterrupt
+
+
 def _main(argv: list[str]) -> int:
-    if len(argv) == 2 and argv[0] == "compile":
-        return 0 if compile_entry(cache_dir(), argv[1]) else 1
-    if argv == ["compile-all"]:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-        compile_all(cache_dir())
-        return 0
+    for sig in (signal.SIGINT, signal.SIGTERM):  # stopped, the compiler cleans up and exits
+        signal.signal(sig, _stop)
+    try:
+        if len(argv) == 2 and argv[0] == "compile":
+            return 0 if compile_entry(cache_dir(), argv[1]) else 1
+        if argv == ["compile-all"]:
+            compile_all(cache_dir())
+            return 0
+    except KeyboardInterrupt:
+        return 1
     print("usage: python -m biooc.transcription.cache compile KEY | compile-all", file=sys.stderr)
     return 2
 

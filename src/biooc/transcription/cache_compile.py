@@ -50,7 +50,12 @@ SPLIT_OPTIMISATION = "-Og"
 COMPILE_MODES = ("background", "wait", "off")
 
 MAX_SOURCE_BYTES = 8_000_000
-"""Larger generated C is not compiled (gcc would need several GB): it runs uncompiled."""
+"""Larger generated C is not compiled in one file (gcc would need several GB): it runs
+uncompiled, unless it is split into files of their own (:data:`MAX_SPLIT_BYTES`)."""
+
+MAX_SPLIT_BYTES = 40_000_000
+"""Generated C split into files of their own is compiled up to this size (after splitting; a
+file takes about 200 MB, throw's DEL, 8.1 MB of C and 14 MB split, 10 of them)."""
 
 COMPILER_MEMORY_BYTES = 3 << 30
 """Address-space limit of the C compiler; a compile that needs more fails and is remembered."""
@@ -168,11 +173,8 @@ def compile_all(root: Path) -> int:
                 continue
             if compile_entry(root, key):
                 n += 1
-            elif not (root / f"{key}.compiled").exists() and (root / key).is_dir():
-                # remembered, so that a function the compiler cannot take is not retried
-                # by every run; `biooc cache clear` forgets it
-                with contextlib.suppress(OSError):
-                    (root / f".failed-{key}").write_text("compilation failed or was refused")
+            elif not (root / f"{key}.compiled").exists() and not _failed(root, key):
+                busy.add(key)  # no verdict (a full disk, say): not this time again
     except KeyboardInterrupt:
         return n
     finally:
@@ -206,7 +208,12 @@ class CompilerStoppedError(RuntimeError):
 
 
 def _compile_library(
-    tmp: Path, functions: list[ca.Function], cc: str, max_bytes: int, jobs: int = 1
+    tmp: Path,
+    functions: list[ca.Function],
+    cc: str,
+    max_bytes: int,
+    jobs: int = 1,
+    max_split_bytes: int = 0,
 ):
     """Generate C for ``functions`` in ``tmp``, compile it to ``tmp/functions.so`` and check
     every function against its SX at random inputs. Up to :data:`OPTIMISE_BELOW_BYTES` the C
@@ -215,7 +222,8 @@ def _compile_library(
     with :data:`SPLIT_OPTIMISATION`, ``jobs`` at a time, and linked (one file where that
     fails). Returns the compiled entry's metadata (``flags``, ``split_functions``:
     how many functions were split, ``files``: translation units), or None where the C exceeds
-    ``max_bytes`` or the compiler or the check fails; raises :class:`CompilerStoppedError`
+    ``max_bytes`` (``max_split_bytes`` split into files) or the compiler or the check
+    fails; raises :class:`CompilerStoppedError`
     for a compiler stopped by a signal."""
     cg = ca.CodeGenerator("functions.c", {"with_header": False})
     for f in functions:
@@ -223,7 +231,7 @@ def _compile_library(
     cg.generate(str(tmp) + os.sep)
     source, lib = tmp / "functions.c", tmp / "functions.so"
     size = source.stat().st_size
-    if size > max_bytes:
+    if size > max(max_bytes, max_split_bytes):
         return None
     split, files = 0, 1
     if size <= OPTIMISE_BELOW_BYTES:
@@ -232,9 +240,12 @@ def _compile_library(
         text, split = split_source(source.read_text())
         level = SPLIT_OPTIMISATION if split else "-O0"
         separate = split_files(text) if split else None
-        if separate is not None and _compile_files(tmp, separate, cc, level, lib, jobs):
+        fits = separate is not None and len(text) <= max_split_bytes
+        if fits and _compile_files(tmp, separate, cc, level, lib, jobs):
             files = 1 + len(separate[1])
-        elif split:
+        if files == 1 and size > max_bytes:
+            return None  # in one file: too large
+        if files == 1 and split:
             source.write_text(text)
     flags = [level, *COMPILE_FLAGS]
     if files == 1 and not _run_compilers([[cc, *flags, "-o", str(lib), str(source), "-lm"]], 1):
@@ -389,14 +400,27 @@ def compiled_function(fn: ca.Function) -> ca.Function:
     return _load_function(root, key, name) or fn
 
 
+def _failed(root: Path, key: str) -> bool:
+    return (root / f".failed-{key}").exists()
+
+
+def _remember_failure(root: Path, key: str) -> None:
+    """Remembered, so that a function the compiler cannot take is not tried again by every
+    run; ``biooc cache clear`` forgets it."""
+    with contextlib.suppress(OSError):
+        (root / f".failed-{key}").write_text("compilation failed, refused or too large")
+
+
 def compile_entry(root: Path, key: str, jobs: int = 1) -> bool:
     """Generate C for the serialised entry ``key``, compile it (``jobs`` compilers at once),
     check it against the SX functions and install it as ``<key>.compiled``. Returns whether a
-    compiled entry is in place. Stopped at any point (SIGINT, SIGTERM), it leaves no partial
-    entry."""
+    compiled entry is in place. A verdict against it (too large, the compiler or the check
+    failed) is remembered (``.failed-KEY``) and not tried again. Stopped at any point (SIGINT,
+    SIGTERM), it leaves no partial entry and no verdict, and raises the signal again once it
+    has cleaned up, for the handler that was in place before."""
     cc = compiler()
     base = load_serialized(root, key)
-    if cc is None or base is None:
+    if cc is None or base is None or _failed(root, key):
         return False
     if load_compiled(root, key, base.value) is not None:
         return True
@@ -404,9 +428,10 @@ def compile_entry(root: Path, key: str, jobs: int = 1) -> bool:
     if lock is None:
         return False  # another process compiles it
     tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-c-", dir=root))
-    previous = {}
+    previous, arrived = {}, []
 
     def stop(signum, frame):
+        arrived.append(signum)
         raise KeyboardInterrupt
 
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -414,15 +439,16 @@ def compile_entry(root: Path, key: str, jobs: int = 1) -> bool:
             previous[sig] = signal.signal(sig, stop)
     try:
         functions = list(base.functions().values())
-        built = _compile_library(tmp, functions, cc, MAX_SOURCE_BYTES, jobs)
+        built = _compile_library(tmp, functions, cc, MAX_SOURCE_BYTES, jobs, MAX_SPLIT_BYTES)
         if built is None:
+            _remember_failure(root, key)
             return False
         write_meta(tmp, key, "compiled", "functions.so", **built,
                    compiler=cc, name=base.value.name())  # fmt: skip
         installed = install_entry(tmp, root / f"{key}.compiled")
         return installed or (root / f"{key}.compiled").is_dir()
     except (KeyboardInterrupt, OSError, RuntimeError):
-        return False
+        return False  # no verdict: a signal, a compiler stopped by one, a full disk
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
         with contextlib.suppress(OSError):
@@ -430,3 +456,5 @@ def compile_entry(root: Path, key: str, jobs: int = 1) -> bool:
         for sig, handler in previous.items():
             with contextlib.suppress(ValueError, TypeError):
                 signal.signal(sig, handler)
+        if arrived:
+            signal.raise_signal(arrived[0])
