@@ -46,6 +46,7 @@ its Hessian then evaluates about 20 % faster than at -O0 in one function). A lar
 splitter does not know is compiled with -O0 as it is."""
 
 SPLIT_OPTIMISATION = "-Og"
+"""Optimisation of split C: -O1 takes twice as long on chunk functions for a few percent."""
 
 COMPILE_MODES = ("background", "wait", "off")
 
@@ -54,8 +55,9 @@ MAX_SOURCE_BYTES = 8_000_000
 uncompiled, unless it is split into files of their own (:data:`MAX_SPLIT_BYTES`)."""
 
 MAX_SPLIT_BYTES = 40_000_000
-"""Generated C split into files of their own is compiled up to this size (after splitting; a
-file takes about 200 MB, throw's DEL, 8.1 MB of C and 14 MB split, 10 of them)."""
+"""Generated C split into files of their own is compiled up to this size, after splitting
+(throw's DEL: 8.1 MB of C, 14 MB split, in 11 files of at most 1.5 MB, 300 MB of compiler
+memory at most)."""
 
 COMPILER_MEMORY_BYTES = 3 << 30
 """Address-space limit of the C compiler; a compile that needs more fails and is remembered."""
@@ -113,7 +115,7 @@ def _alive(pid: int) -> bool:
 
 def spawn_compiler(root: Path) -> None:
     """Start the background compiler unless one runs: a detached, low-priority process that
-    compiles every uncompiled entry, one at a time (a compiler takes up to about 650 MB on the
+    compiles every uncompiled entry, one at a time (one compiler, up to about 300 MB on the
     largest node functions), and exits when none is left. It outlives this process; its lock and
     temporary directories make it safe to stop at any moment."""
     lock = root / ".lock-compiler"
@@ -220,11 +222,10 @@ def _compile_library(
     is compiled as CasADi writes it, with -O1; above, its long functions are split into chunk
     functions, which go to files of their own (:func:`.cache_split.split_files`), compiled
     with :data:`SPLIT_OPTIMISATION`, ``jobs`` at a time, and linked (one file where that
-    fails). Returns the compiled entry's metadata (``flags``, ``split_functions``:
-    how many functions were split, ``files``: translation units), or None where the C exceeds
-    ``max_bytes`` (``max_split_bytes`` split into files) or the compiler or the check
-    fails; raises :class:`CompilerStoppedError`
-    for a compiler stopped by a signal."""
+    fails). Returns the compiled entry's metadata (``flags``, ``split_functions``: how many
+    functions were split, ``files``: translation units), or None where the C exceeds
+    ``max_bytes`` (``max_split_bytes`` split into files) or the compiler or the check fails;
+    raises :class:`CompilerStoppedError` for a compiler stopped by a signal."""
     cg = ca.CodeGenerator("functions.c", {"with_header": False})
     for f in functions:
         cg.add(f)

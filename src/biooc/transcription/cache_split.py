@@ -168,7 +168,7 @@ PART_BYTES = 1_500_000
 """C per translation unit when the chunk functions are compiled as files of their own
 (:func:`split_files`): gcc keeps a whole file's parse in memory, so that one file of chunk
 functions still takes 640 MB for shelf's DEL; in files of about 1.5 MB each compile takes
-about 200 MB (helper measurement, 2026-12-24), and the files compile in parallel."""
+about 200-300 MB (2026-12-24), and the files compile in parallel."""
 
 _CHUNK_DEFINITION = re.compile(
     r"^static __attribute__\(\(noinline\)\) void (casadi_f\d+_c\d+)"

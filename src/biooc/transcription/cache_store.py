@@ -26,8 +26,8 @@ FORMAT = 1
 """Version of the entry layout; a change makes every older entry foreign."""
 
 MAX_STORED_INSTRUCTIONS = 400_000
-"""Derivatives of more SX instructions than this are not stored. Their C would exceed what is
-compiled (about 21 bytes of C per instruction against
+"""Derivatives of more SX instructions than this are not stored. Their C would exceed what
+compiles in one file (about 21 bytes of C per instruction against
 :data:`~biooc.transcription.cache_compile.MAX_SOURCE_BYTES`, 8 MB), and reading them back
 is slower than building them: arm_lift with wrapped paths has three DEL and momentum blocks
 of about 0.95 million instructions (80 MB serialised each), 17 s to unpack against 4 s to
