@@ -182,3 +182,23 @@ def test_arm_lift_solves_with_smooth_paths_and_keeps_the_structure():
     assert min(s["force"].min() for s in motion.muscles.values()) >= 0.0
     kinds = {k for s in motion.muscles.values() for k in s["path_kind"]}
     assert kinds - {b"line"}  # some path wraps a surface
+
+
+def test_the_screening_compiled_through_the_cache_screens_the_same(tmp_path, monkeypatch):
+    """The screening's grid function is compiled through the cache where a compiler is (it
+    took 0.7-1.2 s of every arm command in CasADi's virtual machine); the surfaces it keeps are
+    those of the uncompiled one, for two shipped wrapping scenarios' joint ranges."""
+    from biooc.transcription import cache_compile, cache_store
+    from tests.conftest import SCENARIOS
+
+    if cache_compile.compiler() is None:
+        pytest.skip("needs a C compiler")
+    specs = [smooth_spec(SCENARIOS / f"{n}.yaml").with_steps(6) for n in ("arm_lift", "throw")]
+    plain = [[m.geometry.surfaces for m in build_problem(s).problem.muscles] for s in specs]
+    root = tmp_path / "cache"
+    monkeypatch.setenv("BIOOC_CACHE_DIR", str(root))
+    monkeypatch.setenv("BIOOC_COMPILE", "wait")
+    compiled = [[m.geometry.surfaces for m in build_problem(s).problem.muscles] for s in specs]
+    assert compiled == plain
+    grids = [e for e in cache_store.entries(root) if e.name == "excess_grid"]
+    assert grids and all(e.compiled for e in grids)

@@ -195,6 +195,8 @@ def screen_surfaces(path_inputs, flexion, pronation) -> list[tuple[bool, bool, b
     per muscle."""
     import numpy as np
 
+    from biooc.transcription.cache_compile import compiled_function
+
     theta = ca.SX.sym("theta", 2)
     fn = smooth_path_function()
     excess = []
@@ -213,7 +215,9 @@ def screen_surfaces(path_inputs, flexion, pronation) -> list[tuple[bool, bool, b
             limit = 0.999 * ca.fmin(ends[0], ends[1])
             args[k] = ca.fmax(args[k], ca.fmin(SCREEN_RADIUS_FACTOR * args[k], limit))
         excess.append(fn(*args)[3])
-    grid = ca.Function("excess_grid", [theta], [ca.horzcat(*excess)])
+    # compiled through the cache (64 kB of C for shelf's 7 muscles): its 27,000 grid points
+    # took 0.74 s of every command in CasADi's virtual machine
+    grid = compiled_function(ca.Function("excess_grid", [theta], [ca.horzcat(*excess)]))
     f = np.radians(np.arange(np.degrees(flexion[0]), np.degrees(flexion[1]) + 1.0, 1.0))
     p = np.radians(np.arange(np.degrees(pronation[0]), np.degrees(pronation[1]) + 1.0, 1.0))
     ff, pp = np.meshgrid(f, p, indexing="ij")

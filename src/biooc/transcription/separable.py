@@ -92,11 +92,14 @@ def make_block(name: str, fn: ca.Function, inputs: list, n: int, split=None, **k
 
 
 def _reordered(fn: ca.Function, order: list[int], tag: str) -> ca.Function:
-    """fn with its inputs in ``order`` (an SX function where fn is one)."""
+    """fn with its inputs in ``order`` (an SX function where fn is one). An SX function's
+    expressions are its own, already without common subexpressions (the node functions are
+    built with ``cse``): they are not searched again, which took 3.1 s of the shipped
+    scenarios' 3.4 s here and gave the same function, serialisation and cache key."""
     if fn.is_a("SXFunction"):
         ins = fn.sx_in()
-    else:
-        ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
+        return ca.Function(f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins))
+    ins = [ca.SX.sym(fn.name_in(i), fn.sparsity_in(i)) for i in range(fn.n_in())]
     return ca.Function(f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins), _CSE)
 
 
