@@ -183,7 +183,7 @@ def smooth_elbow_path(p1, p2, cyl1, cyl2, sphere, active=(True, True, True)):
     return length, d1, d2, kind
 
 
-def screen_surfaces(path_inputs, flexion, pronation) -> list[tuple[bool, bool, bool]]:
+def screen_surfaces(path_inputs, flexion, pronation, compile=None) -> list[tuple[bool, bool, bool]]:
     """Which surfaces each muscle can touch over a joint range.
 
     ``path_inputs(theta)`` maps the joint's two angles (rad) to a list, per muscle, of the
@@ -191,11 +191,11 @@ def screen_surfaces(path_inputs, flexion, pronation) -> list[tuple[bool, bool, b
     bounds (rad). The surfaces are tested with radii enlarged by
     :data:`SCREEN_RADIUS_FACTOR` (but not beyond the nearer end point) on a 1-degree grid, so
     a surface that no grid point touches stays clear of the muscle in between as well (its
-    clearance exceeds the path's motion between grid points). Returns the ``active`` flags
-    per muscle."""
+    clearance exceeds the path's motion between grid points). ``compile`` (a function to
+    function, e.g. :func:`biooc.transcription.cache_compile.compiled_function`) compiles the
+    grid function, whose 27,000 points of shelf's range took 0.74 s in CasADi's virtual
+    machine. Returns the ``active`` flags per muscle."""
     import numpy as np
-
-    from biooc.transcription.cache_compile import compiled_function
 
     theta = ca.SX.sym("theta", 2)
     fn = smooth_path_function()
@@ -215,9 +215,9 @@ def screen_surfaces(path_inputs, flexion, pronation) -> list[tuple[bool, bool, b
             limit = 0.999 * ca.fmin(ends[0], ends[1])
             args[k] = ca.fmax(args[k], ca.fmin(SCREEN_RADIUS_FACTOR * args[k], limit))
         excess.append(fn(*args)[3])
-    # compiled through the cache (64 kB of C for shelf's 7 muscles): its 27,000 grid points
-    # took 0.74 s of every command in CasADi's virtual machine
-    grid = compiled_function(ca.Function("excess_grid", [theta], [ca.horzcat(*excess)]))
+    grid = ca.Function("excess_grid", [theta], [ca.horzcat(*excess)])
+    if compile is not None:
+        grid = compile(grid)
     f = np.radians(np.arange(np.degrees(flexion[0]), np.degrees(flexion[1]) + 1.0, 1.0))
     p = np.radians(np.arange(np.degrees(pronation[0]), np.degrees(pronation[1]) + 1.0, 1.0))
     ff, pp = np.meshgrid(f, p, indexing="ij")
