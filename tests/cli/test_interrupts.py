@@ -270,7 +270,8 @@ def test_a_signal_while_solve_waits_for_the_compiler_stops_the_command(tmp_path,
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
     )  # fmt: skip
     deadline = time.monotonic() + 120
-    while not root.is_dir() or not any(p.name.startswith(".tmp-") for p in root.iterdir()):
+    # the compiler's temporary directory (".tmp-KEY-c-"), not the store's
+    while not root.is_dir() or not any("-c-" in p.name for p in root.iterdir()):
         assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()
         time.sleep(0.05)
     time.sleep(0.5)  # the compiler runs
