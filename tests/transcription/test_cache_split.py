@@ -22,12 +22,13 @@ needs_cc = pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a 
 
 def _long_function(n: int = 400) -> ca.Function:
     """An SX function of a few thousand statements whose variables live across many lines
-    (CasADi reuses its locals), with two outputs written all along the body."""
+    (CasADi reuses its locals), with two outputs written all along the body; contractive in
+    its recursion, so that round-off does not grow along it."""
     x, y = ca.SX.sym("x", 7), ca.SX.sym("y", 3)
     keep, a, b = [], x[0], y[0]
     for k in range(n):
         a = (
-            ca.sin(a * x[k % 7] + b) + ca.sqrt(1 + y[k % 3] ** 2) * keep[k // 2]
+            ca.sin(0.3 * a * x[k % 7] + b) + ca.sqrt(1 + y[k % 3] ** 2) * keep[k // 2]
             if keep
             else ca.cos(a + b)
         )
@@ -70,7 +71,8 @@ def test_the_split_source_compiles_to_the_same_function(tmp_path):
         for _ in range(5):
             args = [rng.uniform(-2, 2, f.size_in(i)) for i in range(f.n_in())]
             for want, got in zip(f.call(args), ext.call(args), strict=True):
-                assert np.array_equal(np.asarray(want), np.asarray(got))
+                # the same statements, but a compiler may fuse a multiply-add (aarch64)
+                assert np.allclose(np.asarray(want), np.asarray(got), rtol=1e-13, atol=1e-15)
 
 
 def test_short_functions_and_unknown_code_are_left_as_they_are(tmp_path):
@@ -126,7 +128,8 @@ def test_the_chunks_compile_as_files_of_their_own_in_parallel(tmp_path, monkeypa
         ext = ca.external(f.name(), str(tmp_path / "functions.so"))
         args = [rng.uniform(-2, 2, f.size_in(i)) for i in range(f.n_in())]
         for want, got in zip(f.call(args), ext.call(args), strict=True):
-            assert np.array_equal(np.asarray(want), np.asarray(got))
+            # the same statements, but a compiler may fuse a multiply-add (aarch64)
+            assert np.allclose(np.asarray(want), np.asarray(got), rtol=1e-13, atol=1e-15)
     text, _ = cache_split.split_source(_generate(tmp_path, [fn]), 40)
     assert cache_split.split_files(text) is not None
     odd = text.replace("/* Symbol visibility", "double global_state = 0;\n/* Symbol visibility", 1)
