@@ -27,14 +27,6 @@ def _node_function() -> ca.Function:
     return ca.Function("toy_xxs", [q_prev, q_next, h], [out])
 
 
-@pytest.fixture
-def root(tmp_path, monkeypatch) -> Path:
-    monkeypatch.setenv("BIOOC_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setenv("BIOOC_CACHE", "on")
-    monkeypatch.setenv("BIOOC_COMPILE", "off")
-    return tmp_path / "cache"
-
-
 def _same(a: cache_store.NodeDerivatives, b: cache_store.NodeDerivatives) -> None:
     rng = np.random.default_rng(3)
     for role, f in a.functions().items():
@@ -156,24 +148,29 @@ def test_a_damaged_library_is_discarded(root):
     assert not (root / f"{key}.compiled").exists()
 
 
-@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
-def test_ctrl_c_during_compilation_leaves_no_partial_entry(root, tmp_path):
-    fn = _node_function()
-    cache.derivatives(fn, 2)
-    key = cache_store.entry_key(fn, 2)
-    # a compiler that takes its time, so that the signal arrives while it runs
+def _start_slow_compiler(root: Path, tmp_path: Path, *args: str) -> subprocess.Popen:
+    """``python -m biooc.transcription.cache ARGS`` with a C compiler that takes its time
+    (it sleeps 30 s first), returned once the compiler's temporary directory is there, so
+    that a signal sent next arrives while it runs."""
     slow = tmp_path / "slowcc"
     slow.write_text(f'#!/bin/sh\nsleep 30\nexec {cache_compile.compiler()} "$@"\n')
     slow.chmod(0o755)
     env = dict(os.environ, CC=str(slow))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "biooc.transcription.cache", "compile", key], env=env
-    )
+    proc = subprocess.Popen([sys.executable, "-m", "biooc.transcription.cache", *args], env=env)
     deadline = time.monotonic() + 60
     while not any(p.name.startswith(".tmp-") for p in root.iterdir()):
         assert time.monotonic() < deadline and proc.poll() is None
         time.sleep(0.05)
     time.sleep(0.5)
+    return proc
+
+
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
+def test_ctrl_c_during_compilation_leaves_no_partial_entry(root, tmp_path):
+    fn = _node_function()
+    cache.derivatives(fn, 2)
+    key = cache_store.entry_key(fn, 2)
+    proc = _start_slow_compiler(root, tmp_path, "compile", key)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=60) == 1
     assert not (root / f"{key}.compiled").exists()
@@ -287,18 +284,7 @@ def test_a_background_compiler_stopped_mid_entry_leaves_no_verdict(root, tmp_pat
     fn = _node_function()
     cache.derivatives(fn, 2)
     key = cache_store.entry_key(fn, 2)
-    slow = tmp_path / "slowcc"
-    slow.write_text(f'#!/bin/sh\nsleep 30\nexec {cache_compile.compiler()} "$@"\n')
-    slow.chmod(0o755)
-    env = dict(os.environ, CC=str(slow))
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "biooc.transcription.cache", "compile-all"], env=env
-    )
-    deadline = time.monotonic() + 60
-    while not any(p.name.startswith(".tmp-") for p in root.iterdir()):
-        assert time.monotonic() < deadline and proc.poll() is None
-        time.sleep(0.05)
-    time.sleep(0.5)
+    proc = _start_slow_compiler(root, tmp_path, "compile-all")
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=60) == 0
     assert not [p.name for p in root.iterdir() if p.name.startswith(".")]

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from biooc.transcription import cache, cache_compile, cache_split, cache_store
+from tests.transcription.test_cache import _same
 
 needs_cc = pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
 
@@ -89,7 +90,7 @@ def test_short_functions_and_unknown_code_are_left_as_they_are(tmp_path):
 
 
 @needs_cc
-def test_a_large_entry_is_compiled_split_and_checked(root_split, monkeypatch):
+def test_a_large_entry_is_compiled_split_and_checked(root, monkeypatch):
     """Through the cache's compiler: above OPTIMISE_BELOW_BYTES the long functions are split,
     compiled with SPLIT_OPTIMISATION, checked and recorded in the entry's metadata."""
     monkeypatch.setattr(cache_compile, "OPTIMISE_BELOW_BYTES", 0)
@@ -97,17 +98,12 @@ def test_a_large_entry_is_compiled_split_and_checked(root_split, monkeypatch):
     fn = _long_function(60)
     built = cache.derivatives(fn, 1)
     key = cache_store.entry_key(fn, 1)
-    assert cache_compile.compile_entry(root_split, key)
-    meta = cache_store.read_meta(root_split / f"{key}.compiled", key, "compiled")
+    assert cache_compile.compile_entry(root, key)
+    meta = cache_store.read_meta(root / f"{key}.compiled", key, "compiled")
     assert meta["split_functions"] >= 2 and meta["flags"][0] == cache_compile.SPLIT_OPTIMISATION
     compiled = cache.derivatives(fn, 1)
     assert compiled.source == "compiled"
-    rng = np.random.default_rng(1)
-    for role, f in built.functions().items():
-        g = compiled.functions()[role]
-        args = [rng.uniform(-1, 1, f.size_in(i)) for i in range(f.n_in())]
-        for x, y in zip(f.call(args), g.call(args), strict=True):
-            assert np.allclose(np.asarray(x), np.asarray(y), rtol=1e-13, atol=1e-14)
+    _same(built, compiled)
 
 
 @needs_cc
@@ -157,9 +153,7 @@ sys.exit(0 if ok else 1)
 
 
 @needs_cc
-def test_ctrl_c_while_the_files_compile_stops_every_compiler_and_leaves_nothing(
-    root_split, tmp_path
-):
+def test_ctrl_c_while_the_files_compile_stops_every_compiler_and_leaves_nothing(root, tmp_path):
     pids = tmp_path / "pids"
     pids.mkdir()
     slow = tmp_path / "slowcc"  # each compiler starts a child (as gcc starts cc1), noted
@@ -184,8 +178,8 @@ def test_ctrl_c_while_the_files_compile_stops_every_compiler_and_leaves_nothing(
         while _alive(int(p.name)):
             assert time.monotonic() < deadline, "a compiler's child outlived the Ctrl-C"
             time.sleep(0.05)
-    assert not [p for p in root_split.iterdir() if p.name.endswith(".compiled")]
-    assert not [p for p in root_split.iterdir() if p.name.startswith(".")]
+    assert not [p for p in root.iterdir() if p.name.endswith(".compiled")]
+    assert not [p for p in root.iterdir() if p.name.startswith(".")]
 
 
 def _alive(pid: int) -> bool:
@@ -195,11 +189,3 @@ def _alive(pid: int) -> bool:
             return f.read().split(")")[-1].split()[0] != "Z"
     except FileNotFoundError:
         return False
-
-
-@pytest.fixture
-def root_split(tmp_path, monkeypatch):
-    monkeypatch.setenv("BIOOC_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setenv("BIOOC_CACHE", "on")
-    monkeypatch.setenv("BIOOC_COMPILE", "off")
-    return tmp_path / "cache"
