@@ -4,12 +4,16 @@ records the versions that ran."""
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import json
 import re
 from importlib import metadata
 from pathlib import Path
 
 import pytest
+
+from biooc._threads import keep_freed_memory
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -63,3 +67,30 @@ def test_a_result_records_the_versions_that_ran(tmp_path):
         assert f["solver"].attrs["python_version"]
     for name in _requirements(None):
         assert versions[name] == metadata.version(name)
+
+
+class _Mallinfo2(ctypes.Structure):
+    _fields_ = [
+        (name, ctypes.c_size_t)
+        for name in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks",
+                     "uordblks", "fordblks", "keepcost")
+    ]  # fmt: skip
+
+
+def test_a_large_block_comes_from_the_heap_and_stays_there_when_freed():
+    """What MUMPS does at every factorisation: allocate its factor storage (here 64 MB) and
+    free it. With biooc's heap settings (imported by every command, worker and this suite's
+    conftest) the block is not a fresh mmap and its memory is kept for the next one."""
+    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+    if not keep_freed_memory() or not hasattr(libc, "mallinfo2"):
+        pytest.skip("not glibc >= 2.33: biooc leaves the allocator as it is")
+    libc.mallinfo2.restype = _Mallinfo2
+    libc.malloc.restype = ctypes.c_void_p
+    libc.free.argtypes = (ctypes.c_void_p,)
+    size = 64 * 1024 * 1024
+    mapped = libc.mallinfo2().hblkhd
+    block = libc.malloc(size)
+    assert block
+    assert libc.mallinfo2().hblkhd < mapped + size, "the block was mapped, not from the heap"
+    libc.free(block)
+    assert libc.mallinfo2().fordblks >= size, "the freed block was returned to the kernel"
