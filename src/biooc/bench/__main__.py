@@ -73,8 +73,9 @@ def main(argv: list[str] | None = None) -> None:
     console = Console(width=160)
     if args.scaling:
         rows = scaling_table()
-        cols = ("steps", "status", "iterations", "objective", "construction_s", "ipopt_s",
-                "ipopt_per_iteration_ms", "peak_memory_MB")  # fmt: skip
+        cols = ("steps", "status", "iterations", "objective", "construction_s",
+                "construction_s_spread", "ipopt_s", "ipopt_s_spread", "ipopt_per_iteration_ms",
+                "peak_memory_MB")  # fmt: skip
         console.print(table("reach against N", rows, cols))
         save_rows(console, Path(args.out or "results/scaling_bench.json"), rows)
         return

@@ -131,10 +131,12 @@ print(json.dumps({"construction_s": construction, "ipopt_s": res.wall_time_s,
 """
 
 
-def scaling_table(name: str = "reach", steps=(13, 26, 52, 104, 208)) -> list[dict]:
+def scaling_table(name: str = "reach", steps=(13, 26, 52, 104, 208), repeats: int = 3) -> list[dict]:
     """Construction (transcription, derivative functions and the Ipopt solver, with the
-    derivative cache off), Ipopt's time per iteration and peak memory against N, each N in a
-    fresh process."""
+    derivative cache off), Ipopt's time per iteration and peak memory against N, each N
+    ``repeats`` times in a fresh process. The times are the least of the repeats: on this
+    2-core VM one process's times vary by up to a third, and the least is the estimate least
+    disturbed by the machine (the repeats' spread is kept, ``*_spread``)."""
     import os
     import subprocess
     import sys
@@ -142,11 +144,20 @@ def scaling_table(name: str = "reach", steps=(13, 26, 52, 104, 208)) -> list[dic
     rows = []
     env = dict(os.environ, BIOOC_CACHE="off")
     for n in steps:
-        proc = subprocess.run(
-            [sys.executable, "-c", _SCALING_CHILD, str(SCENARIOS / f"{name}.yaml"), str(n)],
-            capture_output=True, text=True, env=env, check=True,
-        )  # fmt: skip
-        row = {"scenario": name, "steps": n, **json.loads(proc.stdout.strip().splitlines()[-1])}
+        runs = []
+        for _ in range(repeats):
+            proc = subprocess.run(
+                [sys.executable, "-c", _SCALING_CHILD, str(SCENARIOS / f"{name}.yaml"), str(n)],
+                capture_output=True, text=True, env=env, check=True,
+            )  # fmt: skip
+            runs.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+        row = {"scenario": name, "steps": n, "repeats": repeats, **runs[0]}
+        for key in ("construction_s", "ipopt_s", "peak_memory_MB"):
+            values = [r[key] for r in runs]
+            row[key] = min(values) if key != "peak_memory_MB" else max(values)
+            row[f"{key}_spread"] = [min(values), max(values)]
+        # the same process on the same inputs: the same iterations (else the row says so)
+        row["iterations_of_repeats"] = sorted({r["iterations"] for r in runs})
         row["ipopt_per_iteration_ms"] = 1e3 * row["ipopt_s"] / max(row["iterations"], 1)
         rows.append(row)
     return rows
