@@ -35,6 +35,11 @@ solver:
   # 0.80-1.01. K = 2 is the smallest whose best is within 0.5 % of the best of 16; 4 holds
   # two of the three seeds that reach it, against another machine's round-off
   starts: 4
+criterion_overrides:
+  # effort for this muscle-driven arm is (7.3), the activations with the joint torques, as
+  # the objective: the torques alone leave the muscles' co-contraction free, an optimum that
+  # is not unique
+  effort: {problem: {criteria: {effort: 2.0, activation: 2.0}}}
 variants:
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's

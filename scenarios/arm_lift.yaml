@@ -81,6 +81,11 @@ solver:
   # 1 start: seed 0 reaches the best of 16 starts (13 of 16 within 1 %; 2026-12-24,
   # wrapping paths) (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
   starts: 1
+criterion_overrides:
+  # effort for this muscle-driven arm is the thesis' (7.3), the activations with the joint
+  # torques, as the objective: the torques alone leave the muscles' co-contraction free, an
+  # optimum that is not unique
+  effort: {problem: {criteria: {effort: 1.0, activation: 100.0}}}
 variants:
   # Straight muscle paths through the bones instead of wrapping ones (the default before
   # 2026-12-24; README "Muscles").

@@ -90,6 +90,10 @@ solver:
   starts: 8
   options: {mu_strategy: monotone}
 criterion_overrides:
+  # effort for this muscle-driven arm is the thesis' (7.3), the activations with the joint
+  # torques, as the objective: the torques alone leave the muscles' co-contraction free, an
+  # optimum that is not unique
+  effort: {problem: {criteria: {effort: 1.0, activation: 100.0}}}
   # (7.7): the change of the activations together with the change of the joint torques
   activation_change: {problem: {criteria: {torque_change: 1.0, activation_change: 100.0}}}
   joint_reaction: {problem: {dt: 0.03, dt_range: null}}

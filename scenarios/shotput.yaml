@@ -90,6 +90,12 @@ solver:
   # 3 starts: the best of 16 starts (seed 2; seed 0 within 0.41 %, so K = 1 by the 0.5 %
   # rule; 2026-12-24, wrapping paths) (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
   starts: 3
+criterion_overrides:
+  # effort for this muscle-driven arm is the thesis' (7.3), the activations with the joint
+  # torques (weight 100, as the lifting scenarios): the torques alone leave the muscles'
+  # co-contraction free, an optimum that is not unique (throw's did not converge in 3000
+  # Ipopt iterations; with the activations 139)
+  effort: {problem: {criteria: {effort: 1.0, activation: 100.0}}}
 variants:
   # Straight muscle paths through the bones instead of wrapping ones (the default before
   # 2026-12-24; README "Muscles").

@@ -80,6 +80,11 @@ solver:
   # 4.27831, the only one within 1 %; 2026-12-24, wrapping paths; Ipopt's monotone barrier
   # update reached 4.42183 at best) (tests/data/starts_table.json, `python -m biooc.bench --starts-table 16`)
   starts: 11
+criterion_overrides:
+  # effort for this muscle-driven arm is the thesis' (7.3), the activations with the joint
+  # torques, as the objective: the torques alone leave the muscles' co-contraction free, an
+  # optimum that is not unique
+  effort: {problem: {criteria: {effort: 1.0, activation: 100.0}}}
 variants:
   # Straight muscle paths through the bones instead of wrapping ones (the default before
   # 2026-12-24; README "Muscles").

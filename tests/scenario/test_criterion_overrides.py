@@ -25,3 +25,18 @@ def test_steering_joint_reaction_bounds_the_torques():
     spec = load_scenario(SCENARIOS / "steering.yaml", criterion="joint_reaction").spec
     assert set(spec.problem.criteria) == {"joint_reaction"}
     assert spec.problem.actuation == {"shoulder": 20, "elbow": 20, "wrist": 20}
+
+
+def test_effort_of_every_shipped_muscle_driven_scenario_penalises_the_activations():
+    """(7.3) for a muscle-driven arm: with the joint torques alone the muscles' co-contraction
+    costs nothing, the optimum is not unique and Ipopt's iterates drift (throw: 3000
+    iterations without convergence)."""
+    muscle_driven = []
+    for path in sorted(SCENARIOS.glob("*.yaml")):
+        spec = load_scenario(path).spec
+        if spec.problem is None or not spec.model.muscles:
+            continue
+        muscle_driven.append(path.stem)
+        criteria = load_scenario(path, criterion="effort").spec.problem.criteria
+        assert criteria.get("effort", 0) > 0 and criteria.get("activation", 0) > 0, path.name
+    assert {"throw", "shotput", "shelf", "weight_lift", "arm_lift"} <= set(muscle_driven)
