@@ -21,6 +21,7 @@ Across processes, the node functions' derivatives come from the on-disk cache
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import os
 import platform
@@ -77,10 +78,11 @@ def _model_hash(nodes) -> str:
     return h.hexdigest()
 
 
-def structure_key(problem, nodes) -> str:
+def structure_key(problem, nodes, model: str | None = None) -> str:
     """The key under which a transcription of ``problem`` is reused: the model (through its
-    node functions ``nodes``) and every problem field except the NLP parameters' values."""
-    blob = _fields_repr(problem, skip=()) + _model_hash(nodes)
+    node functions ``nodes``, or their hash ``model``) and every problem field except the NLP
+    parameters' values."""
+    blob = _fields_repr(problem, skip=()) + (model or _model_hash(nodes))
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -129,6 +131,11 @@ class Pipeline:
     transcriptions: dict = field(default_factory=dict)
     builds: dict = field(default_factory=dict)
     _nodes: dict = field(default_factory=dict)
+    # problem setups by the resolved scenario's SHA-256 (build_problem reads nothing else),
+    # node functions by the objects they are built from, and their model hashes: a worker's
+    # next start, sweep task or criterion of the same model builds none of them again
+    _setups: dict = field(default_factory=dict)
+    _node_sets: dict = field(default_factory=dict)
 
     # -- load and build ------------------------------------------------------------------------
     def load(self, scenario: Path | str, **kw):
@@ -144,13 +151,18 @@ class Pipeline:
         from biooc.errors import ScenarioError
         from biooc.scenario.build import build_problem
 
+        setup = self._setups.get(loaded.sha256)
+        if setup is not None:
+            return setup
         try:
-            return build_problem(loaded.spec)
+            setup = build_problem(loaded.spec)
         except ScenarioError as exc:
             if exc.path is None or str(exc.path).startswith(str(loaded.path)):
                 raise
             msg = str(exc)[len(f"{exc.path}: ") :]
             raise ScenarioError(msg, path=f"{loaded.path}: {exc.path}") from None
+        self._setups[loaded.sha256] = setup
+        return setup
 
     # -- transcriptions ------------------------------------------------------------------------
     def transcription(self, problem):
@@ -162,10 +174,8 @@ class Pipeline:
 
         with_lam = any(CRITERIA[c.name].needs_multipliers for c in problem.criteria
                        if c.name in CRITERIA)  # fmt: skip
-        nodes = NodeFunctions(problem, with_lam)
-        model = _model_hash(nodes)
-        nodes = self._nodes.setdefault(model, nodes)  # one set of node functions per model
-        key = structure_key(problem, nodes)
+        nodes, model = self._node_functions(problem, with_lam, NodeFunctions)
+        key = structure_key(problem, nodes, model)
         if key in self.transcriptions:
             # a view with this problem's parameter values; the NLP and its solvers are shared
             tr = self.transcriptions[key]
@@ -175,6 +185,28 @@ class Pipeline:
         self.transcriptions[key] = tr
         self.builds[key] = self.builds.get(key, 0) + 1
         return tr, True
+
+    def _node_functions(self, problem, with_lam: bool, make) -> tuple[object, str]:
+        """The node functions of ``problem``'s model and their model hash: kept ones where
+        the problem has the same chain, muscle and control-matrix objects (setups of one
+        scenario, and problems replaced from them, share those), else built; one set per
+        model hash."""
+        control = np.asarray(problem.control_matrix()) if problem.n_controls else None
+        ident = (id(problem.chain), id(problem.muscles), with_lam)
+        kept = self._node_sets.get(ident)
+        if kept is not None:
+            chain, muscles, matrix, nodes, model = kept
+            same_matrix = (matrix is None and control is None) or (
+                matrix is not None and control is not None and np.array_equal(matrix, control)
+            )
+            if chain is problem.chain and muscles is problem.muscles and same_matrix:
+                return nodes, model
+        nodes = make(problem, with_lam)
+        model = _model_hash(nodes)
+        nodes = self._nodes.setdefault(model, nodes)  # one set of node functions per model
+        # the chain and muscles are held, so that their ids are not reused by other objects
+        self._node_sets[ident] = (problem.chain, problem.muscles, control, nodes, model)
+        return nodes, model
 
     # -- solve -----------------------------------------------------------------------------------
     def solve(
@@ -373,9 +405,10 @@ def provenance(loaded, setup) -> dict:
     }
 
 
+@functools.cache
 def _package_versions() -> str:
     """JSON {distribution: version} of biooc's runtime dependencies as installed: the
-    versions that actually ran (compare constraints.txt)."""
+    versions that actually ran (compare constraints.txt); read once per process."""
     import json
     import re
     from importlib import metadata

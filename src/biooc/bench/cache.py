@@ -131,7 +131,9 @@ print(json.dumps({"construction_s": construction, "ipopt_s": res.wall_time_s,
 """
 
 
-def scaling_table(name: str = "reach", steps=(13, 26, 52, 104, 208), repeats: int = 3) -> list[dict]:
+def scaling_table(
+    name: str = "reach", steps=(13, 26, 52, 104, 208), repeats: int = 3
+) -> list[dict]:
     """Construction (transcription, derivative functions and the Ipopt solver, with the
     derivative cache off), Ipopt's time per iteration and peak memory against N, each N
     ``repeats`` times in a fresh process. The times are the least of the repeats: on this

@@ -147,8 +147,16 @@ def muscle_applied_force(chain: Chain, muscles: list[Muscle]) -> AppliedForce:
     return AppliedForce(force, len(muscles), "act")
 
 
-def muscle_states(chain: Chain, muscles: list[Muscle], q: np.ndarray, act: np.ndarray, dt: float):
-    """Muscle quantities of a trajectory and their discrete forces (6.23)-(6.24).
+def muscle_states(
+    chain: Chain,
+    muscles: list[Muscle],
+    q: np.ndarray,
+    act: np.ndarray,
+    dt: float,
+    muscle_set: MuscleSet | None = None,
+):
+    """Muscle quantities of a trajectory and their discrete forces (6.23)-(6.24);
+    ``muscle_set`` is the :class:`MuscleSet` of ``chain`` and ``muscles`` where one is built.
 
     Returns
     -------
@@ -156,7 +164,7 @@ def muscle_states(chain: Chain, muscles: list[Muscle], q: np.ndarray, act: np.nd
         length, direction_origin, direction_insertion, path_kind per node).
     extra : (f_plus, f_minus), each (N+1, 12K) N s, for :func:`node_multipliers`.
     """
-    ms = MuscleSet(chain, muscles)
+    ms = muscle_set if muscle_set is not None else MuscleSet(chain, muscles)
     N = q.shape[0] - 1
     F = np.zeros((N, len(muscles)))
     v, fl, fv = np.zeros_like(F), np.zeros_like(F), np.zeros_like(F)

@@ -212,7 +212,9 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
         q[n] = np.asarray(F(u[n - 1], q[n - 1])).ravel()
     controls = lay.stack(x, B.C) if problem.n_controls else np.zeros((N, 0))
     tau = problem.joint_torques(controls)
-    dm = DiscreteMechanics(chain)
+    # the transcription's node functions hold the same model's mechanics and muscles
+    nodes = tr.nodes
+    dm = nodes.dm if nodes is not None else DiscreteMechanics(chain)
     p0 = problem.initial_momentum
     muscles, extra = None, None
     if problem.n_muscles:
@@ -222,7 +224,8 @@ def recover(problem: OptimalControlProblem, tr: Transcription, x: np.ndarray):
             # the transcription's midpoint rule, so the rule holds to round-off
             blocks = activation_guess(problem, lay.stack(x, B.E), dt)
             act = blocks[B.A]
-        muscles, extra = muscle_states(problem.chain, problem.muscles, q, act, dt)
+        muscle_set = nodes.muscle_set if nodes is not None else None
+        muscles, extra = muscle_states(problem.chain, problem.muscles, q, act, dt, muscle_set)
         if problem.has_activation_dynamics:
             for k, m in enumerate(problem.muscles):
                 muscles[m.name]["excitation"] = blocks[B.E][:, k]
