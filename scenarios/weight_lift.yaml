@@ -108,6 +108,10 @@ variants:
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's
   # DeGroote-Fregly muscle, 15 ms to activate and 60 ms to deactivate, from the lower
-  # activation bound (README "Activation dynamics").
+  # activation bound (README "Activation dynamics"). Ipopt's monotone barrier update: with
+  # the adaptive one (wrapping paths) one start from the plain guess cycles at 4.694 without
+  # converging (3000 iterations, 250 s; also by continuation, 3063); with the monotone one
+  # it is Solve_Succeeded after 90 iterations (5.7 s) at 4.68866.
   activation_dynamics:
     model: {activation_dynamics: {tau_act: 0.015, tau_deact: 0.060}}
+    solver: {options: {mu_strategy: monotone}}
