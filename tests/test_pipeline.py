@@ -74,3 +74,16 @@ def test_the_kept_muscles_and_mechanics_recover_what_new_ones_do():
             value = np.asarray(value)
             if value.dtype.kind == "f":
                 np.testing.assert_array_equal(np.asarray(muscles[name][key]), value, err_msg=key)
+
+
+def test_a_pipeline_keeps_only_the_latest_setups():
+    """A sweep over many resolved scenarios on one worker: the oldest setups are dropped."""
+    from biooc import pipeline as pipeline_module
+
+    pipe = Pipeline()
+    path = SCENARIOS / "reach.yaml"
+    loads = [pipe.load(path, steps=4 + k) for k in range(pipeline_module.KEPT_SETUPS + 2)]
+    setups = [pipe.build(loaded) for loaded in loads]
+    assert len(pipe._setups) == pipeline_module.KEPT_SETUPS
+    assert pipe.build(loads[-1]) is setups[-1]
+    assert pipe.build(loads[0]) is not setups[0]  # dropped, built again

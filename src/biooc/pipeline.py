@@ -111,6 +111,17 @@ def _fields_repr(problem, skip: tuple[str, ...]) -> str:
     return repr(sorted(data.items()))
 
 
+KEPT_SETUPS = 16  # setups and node-function lookups a pipeline keeps (the latest)
+
+
+def _keep(kept: dict, key, value) -> None:
+    """Keep ``value`` under ``key`` in ``kept``, dropping the oldest beyond ``KEPT_SETUPS``:
+    a worker running a long sweep over many resolved scenarios does not hold them all."""
+    kept[key] = value
+    while len(kept) > KEPT_SETUPS:
+        del kept[next(iter(kept))]
+
+
 @dataclass
 class Solved:
     """One solve through the pipeline: the loaded scenario, its problem setup (with the
@@ -161,7 +172,7 @@ class Pipeline:
                 raise
             msg = str(exc)[len(f"{exc.path}: ") :]
             raise ScenarioError(msg, path=f"{loaded.path}: {exc.path}") from None
-        self._setups[loaded.sha256] = setup
+        _keep(self._setups, loaded.sha256, setup)
         return setup
 
     # -- transcriptions ------------------------------------------------------------------------
@@ -188,9 +199,9 @@ class Pipeline:
 
     def _node_functions(self, problem, with_lam: bool, make) -> tuple[object, str]:
         """The node functions of ``problem``'s model and their model hash: kept ones where
-        the problem has the same chain, muscle and control-matrix objects (setups of one
-        scenario, and problems replaced from them, share those), else built; one set per
-        model hash."""
+        the problem has the same chain and muscle objects (setups of one scenario, and
+        problems replaced from them, share those) and the same control matrix, else built;
+        one set per model hash."""
         control = np.asarray(problem.control_matrix()) if problem.n_controls else None
         ident = (id(problem.chain), id(problem.muscles), with_lam)
         kept = self._node_sets.get(ident)
@@ -205,7 +216,7 @@ class Pipeline:
         model = _model_hash(nodes)
         nodes = self._nodes.setdefault(model, nodes)  # one set of node functions per model
         # the chain and muscles are held, so that their ids are not reused by other objects
-        self._node_sets[ident] = (problem.chain, problem.muscles, control, nodes, model)
+        _keep(self._node_sets, ident, (problem.chain, problem.muscles, control, nodes, model))
         return nodes, model
 
     # -- solve -----------------------------------------------------------------------------------
