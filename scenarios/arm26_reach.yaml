@@ -40,6 +40,10 @@ criterion_overrides:
   # the objective: the torques alone leave the muscles' co-contraction free, an optimum that
   # is not unique
   effort: {problem: {criteria: {effort: 2.0, activation: 2.0}}}
+  # torque_change likewise is (7.7), the change of the activations with that of the
+  # torques: alone it lets the muscles change at no cost (shotput: 6.56 alone, the
+  # muscles doing the work; 246.9 with the activations' change)
+  torque_change: {problem: {criteria: {torque_change: 2.0, activation_change: 2.0}}}
 variants:
   # Excitation-driven muscles (issue 17): the excitations are the controls and the
   # activations follow first-order dynamics with the time constants of OpenSim Moco's

@@ -94,6 +94,10 @@ criterion_overrides:
   # torques, as the objective: the torques alone leave the muscles' co-contraction free, an
   # optimum that is not unique
   effort: {problem: {criteria: {effort: 1.0, activation: 100.0}}}
+  # torque_change likewise is (7.7), the change of the activations with that of the
+  # torques: alone it lets the muscles change at no cost (shotput: 6.56 alone, the
+  # muscles doing the work; 246.9 with the activations' change)
+  torque_change: {problem: {criteria: {torque_change: 1.0, activation_change: 100.0}}}
   # (7.7): the change of the activations together with the change of the joint torques
   activation_change: {problem: {criteria: {torque_change: 1.0, activation_change: 100.0}}}
   joint_reaction: {problem: {dt: 0.03, dt_range: null}}

@@ -28,9 +28,9 @@ def test_steering_joint_reaction_bounds_the_torques():
 
 
 def test_effort_of_every_shipped_muscle_driven_scenario_penalises_the_activations():
-    """(7.3) for a muscle-driven arm: with the joint torques alone the muscles' co-contraction
-    costs nothing, the optimum is not unique and Ipopt's iterates drift (throw: 3000
-    iterations without convergence)."""
+    """(7.3) and (7.7) for a muscle-driven arm: with the joint torques alone the muscles'
+    co-contraction costs nothing, the optimum is not unique and Ipopt's iterates drift
+    (throw's effort: 3000 iterations without convergence)."""
     muscle_driven = []
     for path in sorted(SCENARIOS.glob("*.yaml")):
         spec = load_scenario(path).spec
@@ -39,4 +39,8 @@ def test_effort_of_every_shipped_muscle_driven_scenario_penalises_the_activation
         muscle_driven.append(path.stem)
         criteria = load_scenario(path, criterion="effort").spec.problem.criteria
         assert criteria.get("effort", 0) > 0 and criteria.get("activation", 0) > 0, path.name
+        # (7.7): the torques' change with the activations' change
+        criteria = load_scenario(path, criterion="torque_change").spec.problem.criteria
+        assert criteria.get("torque_change", 0) > 0, path.name
+        assert criteria.get("activation_change", 0) > 0, path.name
     assert {"throw", "shotput", "shelf", "weight_lift", "arm_lift"} <= set(muscle_driven)
