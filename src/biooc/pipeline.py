@@ -202,21 +202,17 @@ class Pipeline:
         the problem has the same chain and muscle objects (setups of one scenario, and
         problems replaced from them, share those) and the same control matrix, else built;
         one set per model hash."""
-        control = np.asarray(problem.control_matrix()) if problem.n_controls else None
-        ident = (id(problem.chain), id(problem.muscles), with_lam)
+        control = np.asarray(problem.control_matrix(), float) if problem.n_controls else None
+        matrix = None if control is None else (control.shape, control.tobytes())
+        ident = (id(problem.chain), id(problem.muscles), matrix, with_lam)
         kept = self._node_sets.get(ident)
-        if kept is not None:
-            chain, muscles, matrix, nodes, model = kept
-            same_matrix = (matrix is None and control is None) or (
-                matrix is not None and control is not None and np.array_equal(matrix, control)
-            )
-            if chain is problem.chain and muscles is problem.muscles and same_matrix:
-                return nodes, model
+        if kept is not None and kept[0] is problem.chain and kept[1] is problem.muscles:
+            return kept[2], kept[3]
         nodes = make(problem, with_lam)
         model = _model_hash(nodes)
         nodes = self._nodes.setdefault(model, nodes)  # one set of node functions per model
         # the chain and muscles are held, so that their ids are not reused by other objects
-        _keep(self._node_sets, ident, (problem.chain, problem.muscles, control, nodes, model))
+        _keep(self._node_sets, ident, (problem.chain, problem.muscles, nodes, model))
         return nodes, model
 
     # -- solve -----------------------------------------------------------------------------------
