@@ -120,3 +120,35 @@ def test_placement_sums_every_local_entry_into_its_slot(upper):
     assert np.abs(_dense(got) - expected).max() <= 1e-14
     assert (np.asarray(sp.get_triplet()[0]) == row_of_nz).all()
     assert max((r.size for r, _ in place.ranks), default=0) > 0  # shared entries occurred
+
+
+def test_local_upper_triangles_assemble_the_global_upper_triangle_with_shared_inputs():
+    """Each local Hessian contributes its upper triangle only; where two inputs of one
+    instance are the same entry of x, its off-diagonal entry stands for itself and its
+    mirror: the result is triu(sum_k P_k^T H_k P_k), as from the full local Hessians."""
+    from biooc.transcription.separable import _assembly, _upper_entries
+
+    rng = np.random.default_rng(11)
+    n_x, n_z, n = 7, 5, 4
+    Z = rng.integers(0, n_x, (n_z, n))
+    Z[1, :] = Z[3, :]  # two inputs of every instance are one entry of x
+    hr, hc = np.triu_indices(n_z)
+    H = [rng.standard_normal((n_z, n_z)) for _ in range(n)]
+    H = [h + h.T for h in H]
+    expected = np.zeros((n_x, n_x))
+    for k in range(n):
+        P = np.zeros((n_z, n_x))
+        P[np.arange(n_z), Z[:, k]] = 1.0
+        expected += P.T @ H[k] @ P
+    expected = np.triu(expected)
+    v = np.concatenate([h[hr, hc] for h in H])  # per instance its triangle, column-major
+    rows, cols, twice = _upper_entries(hr, hc, Z)
+    assert twice.any() and (rows <= cols).all()
+    extra = np.flatnonzero(twice)
+    sp, _, place = _assembly(
+        n_x, n_x, np.r_[rows, rows[extra]], np.r_[cols, cols[extra]],
+        source=np.r_[np.arange(rows.size), extra],
+    )  # fmt: skip
+    vs = ca.MX.sym("v", v.size)
+    got = ca.Function("placed", [vs], [ca.MX(sp, place(vs))])(v)
+    assert np.abs(_dense(got) - expected).max() <= 1e-13

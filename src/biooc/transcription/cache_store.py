@@ -22,7 +22,7 @@ from pathlib import Path
 
 import casadi as ca
 
-FORMAT = 1
+FORMAT = 2  # 2: the Hessians' upper triangle only
 """Version of the entry layout; a change makes every older entry foreign."""
 
 MAX_STORED_INSTRUCTIONS = 400_000
@@ -88,7 +88,8 @@ def _sparsity_from_json(data: list) -> ca.Sparsity:
 @dataclass
 class NodeDerivatives:
     """The functions Ipopt's assembly needs from one node function: ``value`` (the node
-    function), ``jac`` (Jacobian nonzeros), ``hess`` (nonzeros of the Hessian of mu . value),
+    function), ``jac`` (Jacobian nonzeros), ``hess`` (nonzeros of the upper triangle of the
+    Hessian of mu . value; it is symmetric),
     ``grad`` (gradient nonzeros of a scalar term, else None), each taking the x-parts first,
     then the shared inputs (and mu for ``hess``); with the local sparsity patterns of the
     Jacobian, the Hessian and the gradient. ``source`` is 'built', 'cache' or 'compiled'."""
@@ -142,6 +143,9 @@ def build_derivatives(fn: ca.Function, n_parts: int, split=None) -> NodeDerivati
         grad = ca.gradient(out, z) if out.shape[0] == 1 else None
     else:
         jac, hess, grad = _split_derivatives(split, n_parts, z_parts, shared, mu)
+    # the upper triangle: the lower one repeats it, and carried along it doubled the
+    # assembly's work (reach at N = 208: 599,429 local Hessian entries, 309,369 in the triangle)
+    hess = ca.triu(hess)
     name = fn.name()
     jac_fn = ca.Function(f"{name}_jac", [*z_parts, *shared], [_nonzeros(jac)])
     hess_fn = ca.Function(f"{name}_hess", [*z_parts, *shared, mu], [_nonzeros(hess)])

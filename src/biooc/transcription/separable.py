@@ -6,8 +6,9 @@ function of the decision variables of a few neighbouring nodes, applied to many 
 
 - the constraint values are ``g = A_g vec(phi_b(z_bk))`` over blocks b and instances k;
 - the Jacobian nonzeros are ``A_J vec(d phi_b / dz (z_bk))``;
-- the Hessian of the Lagrangian (upper triangle) is ``A_H vec(d^2 (mu_bk . phi_b) / dz^2)``
-  with ``mu_bk`` the multipliers of the rows of instance k (the objective weight for terms),
+- the Hessian of the Lagrangian (upper triangle) is ``A_H vec(triu(d^2 (mu_bk . phi_b) /
+  dz^2))`` with ``mu_bk`` the multipliers of the rows of instance k (the objective weight for
+  terms): each local Hessian's upper triangle, every entry put in the global upper triangle,
 
 where the ``A`` are constant 0/1 matrices computed once from the index arrays (they
 place, and where an entry of x occurs in several instances, sum, the local values), applied
@@ -144,9 +145,10 @@ class Placement:
         return out
 
 
-def _placement(key: np.ndarray, keep: np.ndarray | None = None):
-    """The distinct values of ``key`` (sorted) and the :class:`Placement` of the local
-    entries on them (entries where ``keep`` is False dropped), from one stable sort."""
+def _placement(key: np.ndarray, keep: np.ndarray | None = None, source: np.ndarray | None = None):
+    """The distinct values of ``key`` (sorted) and the :class:`Placement` on them of the
+    local values ``v[source]`` (default ``source`` = arange: entry i is v[i]; an index listed
+    twice is summed twice), entries where ``keep`` is False dropped, from one stable sort."""
     src = np.arange(key.size) if keep is None else np.flatnonzero(keep)
     order = np.argsort(key[src], kind="stable")  # sources in increasing order within a key
     src = src[order]
@@ -155,20 +157,41 @@ def _placement(key: np.ndarray, keep: np.ndarray | None = None):
     start = np.flatnonzero(new)
     slot = np.cumsum(new) - 1
     rank = np.arange(sk.size) - start[slot]
+    if source is not None:
+        src = np.asarray(source, np.int64)[src]
     ranks = tuple((slot[rank == r], src[rank == r]) for r in range(1, int(rank.max(initial=0)) + 1))
     return sk[start], Placement(start.size, src[start], ranks)
 
 
-def _assembly(n_rows: int, n_cols: int, rows: np.ndarray, cols: np.ndarray, upper=False):
+def _assembly(
+    n_rows: int,
+    n_cols: int,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    upper: bool = False,
+    source: np.ndarray | None = None,
+):
     """Sparsity of the global matrix with entries at (rows, cols) (duplicates summed), the row
-    of each of its nonzeros and the :class:`Placement` of the local values in its nonzeros;
-    entries below the diagonal are dropped when ``upper``."""
+    of each of its nonzeros and the :class:`Placement` of the local values (entry i is
+    ``v[source[i]]``, default ``v[i]``) in its nonzeros; entries below the diagonal are
+    dropped when ``upper``."""
     rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
     key = cols * n_rows + rows  # column-major position of each local entry
-    unique, place = _placement(key, rows <= cols if upper else None)
+    unique, place = _placement(key, rows <= cols if upper else None, source)
     u_c, u_r = np.divmod(unique, n_rows)
     indptr = np.searchsorted(u_c, np.arange(n_cols + 1))
     return _sparsity(n_rows, n_cols, indptr, u_r), u_r, place
+
+
+def _upper_entries(hr, hc, Z: np.ndarray):
+    """Global (rows, cols) of a local upper-triangle Hessian's entries (hr <= hc, local
+    indices into the instance's inputs Z (n_z, n)), each put in the global upper triangle,
+    and the entries to count twice: an off-diagonal local entry whose two inputs are one
+    entry of x stands for itself and its mirror, both on x's diagonal."""
+    hr, hc = np.asarray(hr, np.int64), np.asarray(hc, np.int64)
+    R, C = Z[hr].ravel(order="F"), Z[hc].ravel(order="F")
+    off = np.tile(hr != hc, Z.shape[1])
+    return np.minimum(R, C), np.maximum(R, C), off & (R == C)
 
 
 def _mask_factor(mask: np.ndarray, factor) -> ca.MX:
@@ -272,7 +295,7 @@ class SeparableNLP:
         lam_g = ca.MX.sym("lam_g", n_g)
         lam_f = ca.MX.sym("lam_f")
         jac_vals, j_rows, j_cols = [], [], []
-        h_vals, h_rows, h_cols = [], [], []
+        h_vals, h_rows, h_cols, h_twice = [], [], [], []
         for blk in self.constraints:
             d, a, n, Z = deriv(blk), self._args(blk), blk.n_instances, blk.z_index
             jr, jc = d.jac_sparsity.get_triplet()
@@ -284,8 +307,10 @@ class SeparableNLP:
             if len(hr):
                 mu = ca.reshape(lam_g[blk.rows.ravel(order="F").tolist()], *blk.rows.shape)
                 h_vals.append(ca.vec(_mapped(d.hess, n, [*a, mu])))
-                h_rows.append(Z[np.asarray(hr)].ravel(order="F"))
-                h_cols.append(Z[np.asarray(hc)].ravel(order="F"))
+                r, c, twice = _upper_entries(hr, hc, Z)
+                h_rows.append(r)
+                h_cols.append(c)
+                h_twice.append(twice)
         grad_vals, grad_cols = [], []
         for blk in self.term_blocks:
             d, a, n, Z = deriv(blk), self._args(blk), blk.n_instances, blk.z_index
@@ -298,8 +323,10 @@ class SeparableNLP:
             if len(hr):
                 mu = ca.repmat(lam_f * w, 1, n)
                 h_vals.append(ca.vec(_mapped(d.hess, n, [*a, mu])))
-                h_rows.append(Z[np.asarray(hr)].ravel(order="F"))
-                h_cols.append(Z[np.asarray(hc)].ravel(order="F"))
+                r, c, twice = _upper_entries(hr, hc, Z)
+                h_rows.append(r)
+                h_cols.append(c)
+                h_twice.append(twice)
 
         def cat(parts):
             return np.concatenate(parts) if parts else np.zeros(0, int)
@@ -313,8 +340,14 @@ class SeparableNLP:
         grad_sp, _, place_grad = _assembly(n_x, 1, gc, np.zeros(gc.size, int))
         grad_nz = place_grad(ca.vertcat(*grad_vals)) if grad_vals else ca.MX(0, 1)
         grad = ca.densify(ca.MX(grad_sp, grad_nz))
-        # local Hessians are full (symmetric): keep the global upper triangle
-        hess_sp, _, place_H = _assembly(n_x, n_x, cat(h_rows), cat(h_cols), upper=True)
+        # the local Hessians' upper triangles, in the global one; an entry that stands for
+        # itself and its mirror on x's diagonal is placed twice
+        h_r, h_c = cat(h_rows), cat(h_cols)
+        twice = np.flatnonzero(cat(h_twice)) if h_twice else np.zeros(0, int)
+        source = np.r_[np.arange(h_r.size), twice]
+        hess_sp, _, place_H = _assembly(
+            n_x, n_x, np.r_[h_r, h_r[twice]], np.r_[h_c, h_c[twice]], source=source
+        )
         h_nz = place_H(ca.vertcat(*h_vals)) if h_vals else ca.MX(0, 1)
         hess = ca.Function("hess_unscaled", [x, p, lam_f, lam_g], [ca.MX(hess_sp, h_nz)])
         lam_s = ca.MX.sym("lam_g", n_g)
