@@ -212,9 +212,13 @@ def build_solver(tr: Transcription, ipopt_opts: dict) -> tuple[ca.Function, _Ite
     cache = tr.nlp.__dict__.setdefault("_solvers", {})
     if key not in cache:
         callback = _IterationCallback(tr.x.shape[0], tr.g.shape[0], None)
-        opts: dict = {"ipopt": ipopt_opts, "print_time": False, "iteration_callback": callback}
+        # no nlp_grad (the multipliers of p, which no result uses): f and g are of compiled
+        # node functions where the cache has them, which CasADi cannot differentiate
+        opts: dict = {"ipopt": ipopt_opts, "print_time": False, "iteration_callback": callback,
+                      "calc_lam_p": False, "no_nlp_grad": True}  # fmt: skip
         opts.update(tr.nlp.functions())
-        nlp = {"x": tr.x, "p": tr.p, "f": tr.objective, "g": tr.g_scaled}
+        f, g = tr.nlp.ipopt_values
+        nlp = {"x": tr.x, "p": tr.p, "f": f, "g": g}
         cache[key] = (ca.nlpsol("dmocc", "ipopt", nlp, opts), callback)
     return cache[key]
 

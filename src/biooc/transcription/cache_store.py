@@ -131,7 +131,12 @@ def _nonzeros(expr: ca.SX) -> ca.SX:
 def build_derivatives(fn: ca.Function, n_parts: int, split=None) -> NodeDerivatives:
     """The exact derivative functions of the SX node function ``fn`` (symbolic work); with
     ``split`` = (outer, inner), ``fn = outer(z, s, inner(z, s))``, by the chain rule
-    (:func:`_split_derivatives`)."""
+    (:func:`_split_derivatives`). The functions are freed of common subexpressions first
+    (the node functions are built without that search, which is only worth its time where
+    derivatives are built: throw's took 0.3 s of every warm command); the value function
+    returned is the eliminated ``fn``."""
+    fn = _eliminated(fn)
+    split = None if split is None else tuple(_eliminated(f) for f in split)
     ins = fn.sx_in()
     z_parts, shared = ins[:n_parts], ins[n_parts:]
     z = ca.vertcat(*z_parts)
@@ -154,6 +159,14 @@ def build_derivatives(fn: ca.Function, n_parts: int, split=None) -> NodeDerivati
         grad_sp = grad.sparsity()
         grad_fn = ca.Function(f"{name}_grad", [*z_parts, *shared], [_nonzeros(grad)])
     return NodeDerivatives(fn, jac_fn, hess_fn, grad_fn, jac.sparsity(), hess.sparsity(), grad_sp)
+
+
+def _eliminated(fn: ca.Function) -> ca.Function:
+    """The SX function ``fn`` (same name, inputs and outputs) without common subexpressions."""
+    if not fn.is_a("SXFunction"):
+        return fn
+    ins = fn.sx_in()
+    return ca.Function(fn.name(), ins, fn.call(ins), fn.name_in(), fn.name_out(), {"cse": True})
 
 
 def _split_derivatives(split, n_parts: int, z_parts: list, shared: list, mu: ca.SX):

@@ -160,8 +160,11 @@ class NodeFunctions:
         """The node function ``name`` of ``out``; where its muscle paths are in joint space
         (``at.used``), ``out`` is in their angles and the function is the composition of an
         outer function (ins, theta) and an inner one (ins -> theta(q)), kept in
-        :attr:`splits` (by ``id`` of the function) for the chain rule of its derivatives."""
-        opts = {"cse": True}
+        :attr:`splits` (by ``id`` of the function) for the chain rule of its derivatives.
+        Built without the search for common subexpressions: the NLP evaluates these through
+        their derivative entries (:func:`biooc.transcription.cache.derivatives`), which
+        eliminate them where they are built, and a warm command need not."""
+        opts: dict = {}
         if not at.used:
             return ca.Function(name, ins, [out], in_names, [out_name], opts)
         theta = at.theta()

@@ -94,9 +94,9 @@ def make_block(name: str, fn: ca.Function, inputs: list, n: int, split=None, **k
 
 def _reordered(fn: ca.Function, order: list[int], tag: str) -> ca.Function:
     """fn with its inputs in ``order`` (an SX function where fn is one). An SX function's
-    expressions are its own, already without common subexpressions (the node functions are
-    built with ``cse``): they are not searched again, which took 3.1 s of the shipped
-    scenarios' 3.4 s here and gave the same function, serialisation and cache key."""
+    expressions are its own and not searched for common subexpressions here: that happens
+    where its derivatives are built (:func:`biooc.transcription.cache_store.build_derivatives`),
+    on a cache miss only."""
     if fn.is_a("SXFunction"):
         ins = fn.sx_in()
         return ca.Function(f"{fn.name()}_{tag}", [ins[i] for i in order], fn.call(ins))
@@ -211,7 +211,8 @@ class SeparableNLP:
     ``weights`` gives, for each term block name, the p-expression of its weight;
     ``objective_scale`` multiplies the objective; ``dynamic_factor`` multiplies the dynamic
     rows in Ipopt's scaled view. All functions take (x, p). The values are assembled at
-    construction; the derivative functions when :meth:`functions` is first called.
+    construction, from the node functions of the derivative entries (compiled where the
+    cache has them); the NLP's derivative functions when :meth:`functions` is first called.
     """
 
     def __init__(
@@ -230,33 +231,50 @@ class SeparableNLP:
         # each block's inputs, gathered once: the values and the derivatives apply to them
         self._block_args = {id(b): self._gather(b) for b in [*constraints, *terms]}
         self.weights, self.objective_scale = weights, objective_scale
-        values, g_rows = [], []
+        self.derivative_sources: dict[str, NodeDerivatives] = {}
+        g_rows = []
         dyn_rows = np.zeros(n_g, bool)
         for blk in constraints:
-            values.append(ca.vec(_mapped(blk.fn, blk.n_instances, self._args(blk))))
             g_rows.append(blk.rows.ravel(order="F"))
             if blk.dynamic:
                 dyn_rows[blk.rows.ravel()] = True
-        g_slots, place_g = _placement(np.concatenate(g_rows))
+        g_slots, self._place_g = _placement(np.concatenate(g_rows))
         if g_slots.size != n_g or (g_slots != np.arange(n_g)).any():
             raise ValueError("the constraint blocks do not cover every row of g")
-        self.g = place_g(ca.vertcat(*values))
         self.dynamic_rows = dyn_rows
         self.factor = _mask_factor(dyn_rows, dynamic_factor)
         self._dynamic_factor = dynamic_factor
+        # of the node functions themselves: SX, so that CasADi can differentiate them
+        self.g, self.terms, self.f = self._values(lambda blk: blk.fn)
         self.g_scaled = self.g * self.factor
-        term_values: dict[str, ca.MX] = {}
-        for blk in terms:
-            total = ca.sum2(_mapped(blk.fn, blk.n_instances, self._args(blk)))
-            term_values[blk.name] = term_values.get(blk.name, 0) + total
-        self.terms = term_values
-        f = 0
-        for name, value in term_values.items():
-            f += weights[name] * value
-        self.f = f if term_values else ca.MX(0)
         self.objective = objective_scale * self.f
         self._functions: dict | None = None
-        self.derivative_sources: dict[str, NodeDerivatives] = {}
+
+    def _values(self, function_of) -> tuple[ca.MX, dict[str, ca.MX], ca.MX]:
+        """g, the terms by name and the weighted objective f (before its scale), with each
+        block's node function ``function_of(blk)``."""
+        values = [
+            ca.vec(_mapped(function_of(blk), blk.n_instances, self._args(blk)))
+            for blk in self.constraints
+        ]
+        g = self._place_g(ca.vertcat(*values))
+        terms: dict[str, ca.MX] = {}
+        for blk in self.term_blocks:
+            total = ca.sum2(_mapped(function_of(blk), blk.n_instances, self._args(blk)))
+            terms[blk.name] = terms.get(blk.name, 0) + total
+        f = 0
+        for name, value in terms.items():
+            f += self.weights[name] * value
+        return g, terms, f if terms else ca.MX(0)
+
+    def _derivatives(self, blk: Block) -> NodeDerivatives:
+        """The block's node function with its derivatives, from the cache or built (once per
+        node function); its ``value`` is the function the NLP evaluates (compiled where the
+        cache has it)."""
+        key = blk.fn.name()
+        if key not in self.derivative_sources:
+            self.derivative_sources[key] = derivatives(blk.fn, len(blk.x_index), blk.split)
+        return self.derivative_sources[key]
 
     def _args(self, blk: Block) -> list:
         """The inputs of one of this NLP's blocks (see :meth:`_gather`)."""
@@ -276,7 +294,10 @@ class SeparableNLP:
     def functions(self) -> dict[str, ca.Function]:
         """The functions Ipopt needs (CasADi's ``nlpsol`` option names): ``grad_f``,
         ``jac_g`` and ``hess_lag``, for the scaled NLP (objective times its scale, the
-        dynamic rows of g times the dynamic factor). Built once."""
+        dynamic rows of g times the dynamic factor). Built once; with them
+        :attr:`ipopt_values`, the scaled objective and g of the same node functions (for
+        ``nlpsol``'s f and g: equal to :attr:`objective` and :attr:`g_scaled`, evaluated
+        compiled where the cache has the node functions)."""
         if self._functions is None:
             self._functions = self._build_derivatives()
         return self._functions
@@ -284,20 +305,12 @@ class SeparableNLP:
     def _build_derivatives(self) -> dict[str, ca.Function]:
         x, p, n_g = self.x, self.p, self.n_g
         n_x = x.shape[0]
-        derivs = self.derivative_sources
-
-        def deriv(blk: Block) -> NodeDerivatives:
-            key = blk.fn.name()
-            if key not in derivs:
-                derivs[key] = derivatives(blk.fn, len(blk.x_index), blk.split)
-            return derivs[key]
-
         lam_g = ca.MX.sym("lam_g", n_g)
         lam_f = ca.MX.sym("lam_f")
         jac_vals, j_rows, j_cols = [], [], []
         h_vals, h_rows, h_cols, h_twice = [], [], [], []
         for blk in self.constraints:
-            d, a, n, Z = deriv(blk), self._args(blk), blk.n_instances, blk.z_index
+            d, a, n, Z = self._derivatives(blk), self._args(blk), blk.n_instances, blk.z_index
             jr, jc = d.jac_sparsity.get_triplet()
             if len(jr):
                 jac_vals.append(ca.vec(_mapped(d.jac, n, a)))
@@ -313,7 +326,7 @@ class SeparableNLP:
                 h_twice.append(twice)
         grad_vals, grad_cols = [], []
         for blk in self.term_blocks:
-            d, a, n, Z = deriv(blk), self._args(blk), blk.n_instances, blk.z_index
+            d, a, n, Z = self._derivatives(blk), self._args(blk), blk.n_instances, blk.z_index
             w = self.weights[blk.name] * self.objective_scale
             gr, _ = d.grad_sparsity.get_triplet()
             if len(gr):
@@ -351,12 +364,16 @@ class SeparableNLP:
         h_nz = place_H(ca.vertcat(*h_vals)) if h_vals else ca.MX(0, 1)
         hess = ca.Function("hess_unscaled", [x, p, lam_f, lam_g], [ca.MX(hess_sp, h_nz)])
         lam_s = ca.MX.sym("lam_g", n_g)
+        # the values Ipopt sees, of the derivative entries' node functions (compiled where the
+        # cache has them: not differentiable by CasADi, which these need not be)
+        g, _, f = self._values(lambda blk: self._derivatives(blk).value)
+        self.ipopt_values = (self.objective_scale * f, g * self.factor)
         return {
             "grad_f": ca.Function(
-                "nlp_grad_f", [x, p], [self.objective, grad], ["x", "p"], ["f", "grad_f_x"]
+                "nlp_grad_f", [x, p], [self.ipopt_values[0], grad], ["x", "p"], ["f", "grad_f_x"]
             ),
             "jac_g": ca.Function(
-                "nlp_jac_g", [x, p], [self.g_scaled, jac], ["x", "p"], ["g", "jac_g_x"]
+                "nlp_jac_g", [x, p], [self.ipopt_values[1], jac], ["x", "p"], ["g", "jac_g_x"]
             ),
             # the multipliers of the scaled rows act on the unscaled rows times the factor
             "hess_lag": ca.Function(
