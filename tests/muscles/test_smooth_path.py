@@ -202,3 +202,8 @@ def test_the_screening_compiled_through_the_cache_screens_the_same(tmp_path, mon
     assert compiled == plain
     grids = [e for e in cache_store.entries(root) if e.name == "excess_grid"]
     assert grids and all(e.compiled for e in grids)
+    # the verdicts are kept too (one per scenario's range), and read back the same
+    verdicts = [e for e in cache_store.entries(root) if e.name == "value of excess_grid"]
+    assert len(verdicts) == len(specs)
+    again = [[m.geometry.surfaces for m in build_problem(s).problem.muscles] for s in specs]
+    assert again == plain

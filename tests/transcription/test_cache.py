@@ -291,3 +291,39 @@ def test_a_background_compiler_stopped_mid_entry_leaves_no_verdict(root, tmp_pat
     assert not (root / f"{key}.compiled").exists()
     assert cache_compile.compile_all(root) == 1
     assert cache.derivatives(fn, 2).source == "compiled"
+
+
+@pytest.mark.parametrize("damage", ["payload", "truncated", "unchecked"])
+def test_a_kept_value_is_computed_once_and_a_damaged_one_computed_again(root, damage):
+    """cached_value (the screening's verdict): the second call reads the entry; a payload that
+    does not match its hash, a truncated one or a value its check refuses is recomputed."""
+    fn = _node_function()
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return [[True, False, True]]
+
+    def check(v):
+        return isinstance(v, list) and len(v) == 1 and v[0] in ([True, False, True],)
+
+    assert cache_store.cached_value(fn, "range 1", compute, check) == [[True, False, True]]
+    assert cache_store.cached_value(fn, "range 1", compute, check) == [[True, False, True]]
+    assert len(calls) == 1
+    cache_store.cached_value(fn, "range 2", compute, check)  # another range: its own entry
+    assert len(calls) == 2
+    (entry,) = [e for e in root.iterdir() if (e / "value.json").is_file()][:1]
+    payload = entry / "value.json"
+    if damage == "payload":
+        payload.write_text(json.dumps([[False, False, False]]))
+    elif damage == "truncated":
+        payload.write_text(payload.read_text()[:5])
+    else:  # a well-formed entry whose value the caller's check refuses
+        meta = json.loads((entry / "meta.json").read_text())
+        payload.write_text(json.dumps([[1, 2, 3]]))
+        meta["sha256"] = cache_store._sha256(payload)
+        (entry / "meta.json").write_text(json.dumps(meta))
+    before = len(calls)
+    for extra in ("range 1", "range 2"):
+        assert cache_store.cached_value(fn, extra, compute, check) == [[True, False, True]]
+    assert len(calls) == before + 1

@@ -183,7 +183,9 @@ def smooth_elbow_path(p1, p2, cyl1, cyl2, sphere, active=(True, True, True)):
     return length, d1, d2, kind
 
 
-def screen_surfaces(path_inputs, flexion, pronation, compile=None) -> list[tuple[bool, bool, bool]]:
+def screen_surfaces(
+    path_inputs, flexion, pronation, compile=None, memo=None
+) -> list[tuple[bool, bool, bool]]:
     """Which surfaces each muscle can touch over a joint range.
 
     ``path_inputs(theta)`` maps the joint's two angles (rad) to a list, per muscle, of the
@@ -194,7 +196,9 @@ def screen_surfaces(path_inputs, flexion, pronation, compile=None) -> list[tuple
     clearance exceeds the path's motion between grid points). ``compile`` (a function to
     function, e.g. :func:`biooc.transcription.cache_compile.compiled_function`) compiles the
     grid function, whose 27,000 points of shelf's range took 0.74 s in CasADi's virtual
-    machine. Returns the ``active`` flags per muscle."""
+    machine. ``memo(fn, extra, compute, check)`` (e.g.
+    :func:`biooc.transcription.cache_store.cached_value`) keeps the verdict of one grid
+    function over one range. Returns the ``active`` flags per muscle."""
     import numpy as np
 
     theta = ca.SX.sym("theta", 2)
@@ -216,14 +220,27 @@ def screen_surfaces(path_inputs, flexion, pronation, compile=None) -> list[tuple
             args[k] = ca.fmax(args[k], ca.fmin(SCREEN_RADIUS_FACTOR * args[k], limit))
         excess.append(fn(*args)[3])
     grid = ca.Function("excess_grid", [theta], [ca.horzcat(*excess)])
-    if compile is not None:
-        grid = compile(grid)
-    f = np.radians(np.arange(np.degrees(flexion[0]), np.degrees(flexion[1]) + 1.0, 1.0))
-    p = np.radians(np.arange(np.degrees(pronation[0]), np.degrees(pronation[1]) + 1.0, 1.0))
-    ff, pp = np.meshgrid(f, p, indexing="ij")
-    pts = np.vstack([ff.ravel(), pp.ravel()])
-    values = np.asarray(grid.map(pts.shape[1])(pts))  # (3, n_muscles * n_points)
     n_m = len(excess)
-    values = values.reshape(3, n_m, pts.shape[1], order="F")
-    touched = (values > 0).any(axis=2)  # (3, n_muscles)
-    return [tuple(bool(t) for t in touched[:, k]) for k in range(n_m)]
+
+    def compute() -> list[list[bool]]:
+        fn = grid if compile is None else compile(grid)
+        f = np.radians(np.arange(np.degrees(flexion[0]), np.degrees(flexion[1]) + 1.0, 1.0))
+        p = np.radians(np.arange(np.degrees(pronation[0]), np.degrees(pronation[1]) + 1.0, 1.0))
+        ff, pp = np.meshgrid(f, p, indexing="ij")
+        pts = np.vstack([ff.ravel(), pp.ravel()])
+        values = np.asarray(fn.map(pts.shape[1])(pts))  # (3, n_muscles * n_points)
+        values = values.reshape(3, n_m, pts.shape[1], order="F")
+        touched = (values > 0).any(axis=2)  # (3, n_muscles)
+        return [[bool(t) for t in touched[:, k]] for k in range(n_m)]
+
+    def check(value) -> bool:
+        return (
+            isinstance(value, list)
+            and len(value) == n_m
+            and all(isinstance(v, list) and len(v) == 3 for v in value)
+            and all(isinstance(t, bool) for v in value for t in v)
+        )
+
+    ranges = [float(b).hex() for b in (*flexion, *pronation)]
+    flags = compute() if memo is None else memo(grid, " ".join(ranges), compute, check)
+    return [tuple(v) for v in flags]

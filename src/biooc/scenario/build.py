@@ -227,6 +227,7 @@ def _screen_smooth_paths(chain, muscles: list, limits: list) -> list:
     from biooc.muscles.geometry import PathKind
     from biooc.muscles.smooth_path import screen_surfaces
     from biooc.transcription.cache_compile import compiled_function
+    from biooc.transcription.cache_store import cached_value
 
     smooth = [m for m in muscles if m.geometry.path is PathKind.SMOOTH]
     if not smooth:
@@ -250,8 +251,11 @@ def _screen_smooth_paths(chain, muscles: list, limits: list) -> list:
             q = chain.configuration(th)
             return [out[i].geometry.smooth_inputs(chain, q) for i in group]
 
-        # compiled through the cache (64 kB of C for the arm's 7 muscles)
-        flags = screen_surfaces(inputs, (lo[0], hi[0]), (lo[1], hi[1]), compiled_function)
+        # compiled through the cache (64 kB of C for the arm's 7 muscles), and the verdict
+        # kept there: a warm command reads it (0.25 s of throw's evaluations saved)
+        flags = screen_surfaces(
+            inputs, (lo[0], hi[0]), (lo[1], hi[1]), compiled_function, cached_value
+        )
         for i, active in zip(group, flags, strict=True):
             geometry = dataclasses.replace(out[i].geometry, surfaces=active)
             out[i] = dataclasses.replace(out[i], geometry=geometry)

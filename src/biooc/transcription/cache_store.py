@@ -452,3 +452,45 @@ def clear(root: Path | None = None) -> int:
             with contextlib.suppress(OSError):
                 entry.unlink()
     return n
+
+
+def cached_value(fn: ca.Function, extra: str, compute, check):
+    """A JSON value that depends on nothing but ``fn`` and the string ``extra`` (e.g. a
+    function's verdict over a grid), computed once per cache: read from the entry of their
+    SHA-256 where its payload checks out and ``check(value)`` holds, else ``compute()``d and
+    stored atomically (a cache that cannot be written just computes it)."""
+    from biooc import __version__
+
+    if not enabled():
+        return compute()
+    h = hashlib.sha256()
+    h.update(f"biooc-value/{FORMAT}/{__version__}/{ca.__version__}/".encode())
+    h.update(fn.serialize().encode())
+    h.update(b"/extra/" + extra.encode())
+    root, key = cache_dir(), h.hexdigest()
+    entry = root / key
+    meta = read_meta(entry, key, "value")
+    if meta is not None:
+        try:
+            value = json.loads((entry / meta["file"]).read_text())
+        except (OSError, ValueError):
+            value = None
+        if value is not None and check(value):
+            with contextlib.suppress(OSError):
+                os.utime(entry / "meta.json")  # recently used: kept by evict()
+            return value
+    if entry.exists():
+        discard(entry)  # corrupted, truncated or foreign: rebuilt, never trusted
+    value = compute()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-v-", dir=root))
+    except OSError:
+        return value
+    try:
+        (tmp / "value.json").write_text(json.dumps(value))
+        write_meta(tmp, key, "value", "value.json", name=f"value of {fn.name()}")
+        install_entry(tmp, entry)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return value
