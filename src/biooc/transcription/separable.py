@@ -249,6 +249,7 @@ class SeparableNLP:
         self.g_scaled = self.g * self.factor
         self.objective = objective_scale * self.f
         self._functions: dict | None = None
+        self.ipopt_values: tuple[ca.MX, ca.MX] | None = None  # set by functions()
 
     def _values(self, function_of) -> tuple[ca.MX, dict[str, ca.MX], ca.MX]:
         """g, the terms by name and the weighted objective f (before its scale), with each
