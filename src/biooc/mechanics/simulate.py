@@ -29,7 +29,10 @@ class Trajectory:
     p : (N+1, 12K) node momenta (N s). lam : (N+1, m) Lagrange multipliers (N).
     tau : (N, n_dof) joint torques on each interval (N m; N for a free joint's force).
     u : (N, n_dof) incremental coordinates of each step (variational only, else NaN).
-    integrator : name. wall_time_s : s. newton_iterations : (N,) per step (variational).
+    integrator : name. wall_time_s : s, the whole integration. stepping_time_s : s, of it the
+        steps alone (variational; without building or loading the step functions and
+        without the multipliers afterwards), NaN where not measured.
+    newton_iterations : (N,) per step (variational).
     applied : optional (f_plus, f_minus), each (N+1, 12K) N s: further discrete forces at the
         nodes (the muscles' (6.23)-(6.24)); their moment enters the momentum balance, where a
         muscle attached to ground makes it external.
@@ -46,6 +49,7 @@ class Trajectory:
     wall_time_s: float
     newton_iterations: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     applied: tuple[np.ndarray, np.ndarray] | None = None
+    stepping_time_s: float = float("nan")
 
     @property
     def n_steps(self) -> int:
@@ -118,6 +122,7 @@ def simulate_variational(
     chunks = None
     if not python_loop and n_steps >= 2:
         chunks = NewtonChunks.of(dm, compile).prepare(n_steps)
+    stepping = _time.perf_counter()
     if n_steps:
 
         def eval_first(x):
@@ -153,6 +158,7 @@ def simulate_variational(
                 progress(n + 1)
     else:
         chunks.run(q, u, iters, tau, dt, tol, max_iter, python_step, progress)
+    stepping = _time.perf_counter() - stepping
     lam, p = node_multipliers(dm, q, tau, dt, p0)
     return Trajectory(
         time=times,
@@ -165,6 +171,7 @@ def simulate_variational(
         dt=dt,
         wall_time_s=_time.perf_counter() - start,
         newton_iterations=iters,
+        stepping_time_s=stepping,
     )
 
 

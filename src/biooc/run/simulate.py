@@ -68,9 +68,13 @@ def run_simulation(
     write_result(out, loaded=loaded, chain=setup.chain, traj=traj, diag=diag, actuated=actuated)
     if not quiet:
         E = diag.energy_total
+        rate = f"{traj.n_steps / traj.wall_time_s:.0f} steps/s"
+        if np.isfinite(traj.stepping_time_s) and traj.stepping_time_s > 0:
+            # the steps alone: building or loading the step functions is a one-off
+            rate = f"{traj.n_steps / traj.stepping_time_s:.0f} steps/s stepping"
         console.print(
             f"{loaded.spec.name}: {setup.integrator}, {traj.n_steps} steps of {setup.dt:g} s in "
-            f"{traj.wall_time_s:.2f} s ({traj.n_steps / traj.wall_time_s:.0f} steps/s); "
+            f"{traj.wall_time_s:.2f} s ({rate}); "
             f"max |g| {diag.max_constraint_residual:.2e}, max momentum residual "
             f"{diag.max_momentum_residual:.2e} kg m^2/s, energy {E[0]:.6g} -> {E[-1]:.6g} J; "
             f"wrote {out}",
