@@ -327,3 +327,30 @@ def test_a_kept_value_is_computed_once_and_a_damaged_one_computed_again(root, da
     for extra in ("range 1", "range 2"):
         assert cache_store.cached_value(fn, extra, compute, check) == [[True, False, True]]
     assert len(calls) == before + 1
+
+
+@pytest.mark.skipif(cache_compile.compiler() is None, reason="needs a C compiler")
+def test_an_ignored_sigint_is_left_ignored_while_an_entry_compiles(root, monkeypatch):
+    """A background job starts with SIGINT ignored: compiling an entry must not take it up
+    (a Ctrl-C meant for the foreground would stop it); SIGINT is ignored again after, and
+    a handled SIGTERM is handled by the compilation and given back."""
+    fn = _node_function()
+    cache.derivatives(fn, 2)  # serialised (BIOOC_COMPILE off)
+    seen = {}
+
+    def record(*args, **kwargs):
+        seen["int"], seen["term"] = (
+            signal.getsignal(signal.SIGINT),
+            signal.getsignal(signal.SIGTERM),
+        )
+        return None  # as a refused compile
+
+    monkeypatch.setattr(cache_compile, "_compile_library", record)
+    before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        assert not cache_compile.compile_entry(root, cache_store.entry_key(fn, 2))
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)
+    assert seen["int"] == signal.SIG_IGN
+    assert seen["term"] not in (signal.SIG_IGN, signal.SIG_DFL)  # the compilation's handler

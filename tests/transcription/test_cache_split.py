@@ -133,8 +133,12 @@ def test_the_chunks_compile_as_files_of_their_own_in_parallel(tmp_path, monkeypa
 
 
 _COMPILE_SPLIT = """
+import signal
 import sys
 from pathlib import Path
+# Ctrl-C as in a terminal, also where the suite runs as a background job (which starts every
+# child with SIGINT ignored, and an ignored SIGINT does not stop a compilation)
+signal.signal(signal.SIGINT, signal.default_int_handler)
 sys.path.insert(0, {tests!r})
 from test_cache_split import _long_function
 from biooc.transcription import cache, cache_compile, cache_split, cache_store

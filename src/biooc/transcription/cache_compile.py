@@ -436,6 +436,8 @@ def compile_entry(root: Path, key: str, jobs: int = 1) -> bool:
         raise KeyboardInterrupt
 
     for sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(sig) == signal.SIG_IGN:
+            continue  # ignored (a background job's SIGINT): not a request to stop
         with contextlib.suppress(ValueError):
             previous[sig] = signal.signal(sig, stop)
     try:
