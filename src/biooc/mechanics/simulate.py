@@ -122,7 +122,7 @@ def simulate_variational(
     chunks = None
     if not python_loop and n_steps >= 2:
         chunks = NewtonChunks.of(dm, compile).prepare(n_steps)
-    stepping = _time.perf_counter()
+    stepping_from = _time.perf_counter()
     if n_steps:
 
         def eval_first(x):
@@ -158,7 +158,7 @@ def simulate_variational(
                 progress(n + 1)
     else:
         chunks.run(q, u, iters, tau, dt, tol, max_iter, python_step, progress)
-    stepping = _time.perf_counter() - stepping
+    stepping = _time.perf_counter() - stepping_from
     lam, p = node_multipliers(dm, q, tau, dt, p0)
     return Trajectory(
         time=times,

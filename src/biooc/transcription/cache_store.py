@@ -338,27 +338,39 @@ def write_meta(entry: Path, key: str, kind: str, payload: str, **extra) -> None:
     (entry / "meta.json").write_text(json.dumps(meta))
 
 
-def store_serialized(root: Path, key: str, d: NodeDerivatives) -> None:
+def write_entry(root: Path, key: str, kind: str, payload: str, text: str, **extra) -> bool:
+    """Write a one-file entry ``root/key`` (the payload ``text`` and its meta) in a temporary
+    directory and rename it into place; whether this process installed it. A cache that
+    cannot be written is skipped, never an error."""
     try:
         root.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-", dir=root))
     except OSError:
-        return  # a cache that cannot be written is skipped, never an error
+        return False
     try:
-        if sum(f.n_instructions() for f in d.functions().values()) > MAX_STORED_INSTRUCTIONS:
-            shutil.rmtree(tmp, ignore_errors=True)
-            return  # built again each time: faster than unpacking it
+        (tmp / payload).write_text(text)
+        write_meta(tmp, key, kind, payload, **extra)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return False
+    return install_entry(tmp, root / key)
+
+
+def store_serialized(root: Path, key: str, d: NodeDerivatives) -> None:
+    with contextlib.suppress(OSError):
+        root.mkdir(parents=True, exist_ok=True)  # the cache exists once it was used
+    if sum(f.n_instructions() for f in d.functions().values()) > MAX_STORED_INSTRUCTIONS:
+        return  # built again each time: faster than unpacking it
+    roles = list(d.functions())
+    try:
         s = ca.StringSerializer()
-        roles = list(d.functions())
         for role in roles:
             s.pack(d.functions()[role])
-        (tmp / "functions.casadi").write_text(s.encode())
-        write_meta(tmp, key, "serialized", "functions.casadi", roles=roles,
-                    name=d.value.name(), patterns=d.patterns())  # fmt: skip
-    except (OSError, RuntimeError):
-        shutil.rmtree(tmp, ignore_errors=True)
+        text = s.encode()
+    except RuntimeError:
         return
-    if install_entry(tmp, root / key):
+    meta = {"roles": roles, "name": d.value.name(), "patterns": d.patterns()}
+    if write_entry(root, key, "serialized", "functions.casadi", text, **meta):
         evict(root, keep=key)
 
 
@@ -482,15 +494,7 @@ def cached_value(fn: ca.Function, extra: str, compute, check):
     if entry.exists():
         discard(entry)  # corrupted, truncated or foreign: rebuilt, never trusted
     value = compute()
-    try:
-        root.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{key[:16]}-v-", dir=root))
-    except OSError:
-        return value
-    try:
-        (tmp / "value.json").write_text(json.dumps(value))
-        write_meta(tmp, key, "value", "value.json", name=f"value of {fn.name()}")
-        install_entry(tmp, entry)
-    except OSError:
-        shutil.rmtree(tmp, ignore_errors=True)
+    name = f"value of {fn.name()}"
+    if write_entry(root, key, "value", "value.json", json.dumps(value), name=name):
+        evict(root, keep=key)
     return value

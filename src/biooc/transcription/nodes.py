@@ -46,7 +46,8 @@ class NodeFunctions:
         self.n_muscles = n_m = len(muscles)
         n_c = problem.n_controls
         S = ca.DM(problem.control_matrix()) if n_c else ca.DM.zeros(c.n_dof, 0)
-        opts = {"cse": True}
+        # the block functions are built plain (see _function); muscle_force, evaluated as it
+        # is, with its common subexpressions eliminated
         qa, qb, qc = (ca.SX.sym(n, c.n_q) for n in ("q_prev", "q_now", "q_next"))
         ca_, cb = ca.SX.sym("c_prev", n_c), ca.SX.sym("c_now", n_c)
         aa, ab = ca.SX.sym("act_prev", n_m), ca.SX.sym("act_now", n_m)
@@ -88,11 +89,11 @@ class NodeFunctions:
                 force = ca.substitute(force, at.theta(), at.inner())
             self.muscle_force = ca.Function(
                 "muscle_force", [act, q0, q1, h], [force], ["act", "q_now", "q_next", "dt"],
-                ["F"], opts,
+                ["F"], {"cse": True},
             )  # fmt: skip
         self.reparam = ca.Function(
             "reparam", [u, qa, qb], [qb - c.reparametrise(u, qa)], ["u", "q_prev", "q_now"],
-            ["r"], opts,
+            ["r"],
         )  # fmt: skip
         del_in = [qa, qb, qc, ca_, cb, aa, ab]
         del_names = ["q_prev", "q_now", "q_next", "c_prev", "c_now", "act_prev", "act_now"]
@@ -114,7 +115,7 @@ class NodeFunctions:
             residual = del_residual(_NodePaths(self.muscle_set, None))
             full = residual - h * c.constraint_jacobian(qb).T @ lam
             self.del_full = ca.Function(
-                "del_full", [*del_in, lam, h], [full], [*del_names, "lam", "dt"], ["r"], opts
+                "del_full", [*del_in, lam, h], [full], [*del_names, "lam", "dt"], ["r"]
             )
         # node 0: (q_0, q_1) = (qa, qb), interval 0 with (c_now, act_now)
         at = paths()
